@@ -1,0 +1,568 @@
+r"""Right-hand side of the crane-cargo-ship model: allocation-free, over flat float64 arrays.
+
+Units are SI throughout (m, kg, s, N, N m, rad). The indices of ``y`` (state), ``p``
+(parameters) and ``aux`` (outputs) are defined in :mod:`crane_env.kernel.layout`.
+
+Model (seed section 3 with the errata of design.md section 2):
+
+* drive: ramp ``dw_ref/dt = clip(K_r (w_cmd - w_ref), +-alpha)``; torque lag
+  ``dM/dt = d_v (clip(beta (w_ref - w1), +-M_max) - M)`` (eq. 4);
+* shafts: twist ``D12 = phi1 - u_R phi2`` in both equations (eqs. 5-6), ``D910 = phi2 - phi10``;
+* drum: rotation plus a centre that moves in the journal clearance, Hunt-Crossley contact
+  ``F = K d^n (1 + chi d_dot) >= 0`` and regularised Stribeck friction (eqs. 7-27);
+* ropes: tension-only falls ``F = max(0, k (e + tau e_dot))``, ``k = EA/l`` at the current
+  unstretched length ``l`` (eqs. 42-57); three spreader sheaves per rope with inertia coupled by
+  short segments (eqs. 58-63), or one tension per rope (massless sheaves);
+* container + spreader: rigid body about its centre of mass, Cardan angles,
+  ``I w_dot + w x I w = M_body``, ``th_ddot = G2^-1 (w_dot - G2_dot th_dot)`` (eqs. 28-41);
+* hold: walls at ``+-(L/2 + gap)`` about the oscillating cell centre (eq. 66), all 8 corners
+  against the X and Y walls while below the rim (the wall stiffness fades out linearly over
+  the cell guides' entry chamfer just below the rim, so a contact ends continuously), vector-regularised Stribeck friction
+  ``F_t = -mu(|v_t|) F_N v_t / sqrt(|v_t|^2 + eps^2)`` (eqs. 64-77); the 4 bottom corners on the
+  floor (the container below).
+
+The energy ledger (``S_E_*``, ``S_D_*``) is integrated with the state, so
+``motor work + wall work = dKE + dPE + dU + sum(dissipation)`` closes to the integrator's error.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from crane_env.kernel.layout import (
+    A_BEARING_FN, A_BEARING_FRICTION_POWER, A_CORNER_FN, A_FALL_T, A_FLOOR_FN,
+    A_FLOOR_FRICTION_POWER, A_KINETIC, A_MOTOR_POWER, A_MOTOR_TORQUE, A_N_WALL_CONTACTS,
+    A_POTENTIAL, A_SEG_T, A_SHIP_POS, A_SHIP_VEL, A_U_CONTACT, A_U_ROPE, A_U_SHAFT,
+    A_WALL_FN, A_WALL_FORCE, A_WALL_FRICTION_POWER, CORNER_SIGNS, P_AX_L, P_AX_R, P_AY, P_AZ, P_CHAMFER,
+    P_BETA, P_C2, P_C10, P_C12, P_C910, P_CHIB, P_CHIW, P_CLEAR, P_COM, P_CS, P_DEPTH, P_DV,
+    P_EA, P_EPS, P_EPSF, P_G, P_GAPX, P_GAPY, P_I1, P_I2, P_I10, P_IS, P_IXX, P_IYY, P_IZZ,
+    P_K12, P_K910, P_KB, P_KF, P_KW, P_L0, P_LSEG, P_LX, P_LY, P_LZ, P_M10, P_MASS,
+    P_MASSLESS, P_MMAX, P_MUB0, P_MUB1, P_MUF, P_MUW0, P_MUW1, P_NB, P_NW, P_R10, P_RAMP,
+    P_RAMP_GAIN, P_RIGID_DRUM, P_RS, P_RSHAFT, P_SHIP_A, P_SHIP_PH, P_SHIP_W, P_TAU_ROPE,
+    P_U, P_VS, P_ZTOP, S_ANG, S_ANGD, S_D_BEARING_CONTACT, S_D_BEARING_FRICTION,
+    S_D_FLOOR_CONTACT, S_D_FLOOR_FRICTION, S_D_RIM, S_D_ROPE, S_D_SHAFT, S_D_WALL_CONTACT,
+    S_D_WALL_FRICTION, S_DVX, S_DVZ, S_DX, S_DZ, S_E_MOTOR, S_E_ROPE_PAID, S_E_WALL, S_M,
+    S_PHI1, S_PHI2, S_PHI10, S_POS, S_SHEAVE_PHI, S_SHEAVE_W, S_VEL, S_W1, S_W2, S_W10,
+    S_WREF,
+)
+
+
+@njit(cache=True, inline="always")
+def hertz_power(d, n):
+    """``d**n`` for a penetration ``d > 0``, fast for the Hertz exponent 1.5."""
+    if n == 1.5:
+        return d * math.sqrt(d)
+    return d**n
+
+
+@njit(cache=True, inline="always")
+def stribeck_ratio(speed, mu0, mu1, vs, eps):
+    """``mu(|v|) / sqrt(|v|^2 + eps^2)``: times ``F_N v`` gives the friction force (N)."""
+    return (mu1 + (mu0 - mu1) * math.exp(-speed / vs)) / math.sqrt(speed * speed + eps * eps)
+
+
+@njit(cache=True, inline="always")
+def rope_segment(ea, tau, l, ldot, e, edot):
+    """Tension-only spring-damper of unstretched length ``l`` (m) and stretch ``e`` (m).
+
+    Returns ``(F, dissipation rate, paid-energy rate, strain energy)`` in (N, W, W, J).
+    With ``U = EA e^2 / (2 l)``: ``F e_dot = dU/dt + D + S``, ``D = (F - k e) e_dot >= 0``,
+    ``S = k e^2 l_dot / (2 l)``.
+    """
+    if e <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    k = ea / l
+    f = k * (e + tau * edot)
+    if f < 0.0:
+        f = 0.0
+    return f, (f - k * e) * edot, 0.5 * k * e * e * ldot / l, 0.5 * k * e * e
+
+
+@njit(cache=True, inline="always")
+def rot_matrix(th1, th2, th3):
+    """Rows of A = Rx(th1) Ry(th2) Rz(th3) as a 9-tuple (body -> world)."""
+    c1, s1 = math.cos(th1), math.sin(th1)
+    c2, s2 = math.cos(th2), math.sin(th2)
+    c3, s3 = math.cos(th3), math.sin(th3)
+    return (c2 * c3, -c2 * s3, s2,
+            c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
+            s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2)
+
+
+@njit(cache=True, inline="always")
+def body_point(a, px, py, pz, vx, vy, vz, w1, w2, w3, rx, ry, rz):
+    """World position and velocity of the body point at ``r`` from the centre of mass (body)."""
+    ox = a[0] * rx + a[1] * ry + a[2] * rz
+    oy = a[3] * rx + a[4] * ry + a[5] * rz
+    oz = a[6] * rx + a[7] * ry + a[8] * rz
+    cx = w2 * rz - w3 * ry
+    cy = w3 * rx - w1 * rz
+    cz = w1 * ry - w2 * rx
+    return (px + ox, py + oy, pz + oz,
+            vx + a[0] * cx + a[1] * cy + a[2] * cz,
+            vy + a[3] * cx + a[4] * cy + a[5] * cz,
+            vz + a[6] * cx + a[7] * cy + a[8] * cz)
+
+
+@njit(cache=True, inline="always")
+def body_moment(a, rx, ry, rz, fx, fy, fz):
+    """Moment (body frame) of the world force ``f`` applied at body point ``r``."""
+    bx = a[0] * fx + a[3] * fy + a[6] * fz
+    by = a[1] * fx + a[4] * fy + a[7] * fz
+    bz = a[2] * fx + a[5] * fy + a[8] * fz
+    return ry * bz - rz * by, rz * bx - rx * bz, rx * by - ry * bx
+
+
+@njit(cache=True)
+def rhs(t, y, p, w_cmd, dy, aux):
+    """Time derivative ``dy`` of the state ``y`` at time ``t`` (s); fills ``aux``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s); the ship's motion is a function of it.
+    y : float64[N_STATE]
+        State (layout.S_*).
+    p : float64[N_PARAM]
+        Parameters (layout.P_*).
+    w_cmd : float
+        Motor speed command (rad/s) before the drive's ramp.
+    dy : float64[N_STATE]
+        Output: derivatives.
+    aux : float64[N_AUX]
+        Output: forces, powers and energies at this state (layout.A_*).
+    """
+    g = p[P_G]
+
+    # ------------------------------------------------------------ drive and shafts
+    w_ref = y[S_WREF]
+    ramp = p[P_RAMP]
+    dw = p[P_RAMP_GAIN] * (w_cmd - w_ref)
+    if dw > ramp:
+        dw = ramp
+    elif dw < -ramp:
+        dw = -ramp
+    dy[S_WREF] = dw
+    m_mot = y[S_M]
+    w1 = y[S_W1]
+    w2 = y[S_W2]
+    w10 = y[S_W10]
+    mmax = p[P_MMAX]
+    m_target = p[P_BETA] * (w_ref - w1)
+    if m_target > mmax:
+        m_target = mmax
+    elif m_target < -mmax:
+        m_target = -mmax
+    dy[S_M] = p[P_DV] * (m_target - m_mot)
+
+    u = p[P_U]
+    d12 = y[S_PHI1] - u * y[S_PHI2]
+    d12d = w1 - u * w2
+    t12 = p[P_K12] * d12 + p[P_C12] * d12d
+    d910 = y[S_PHI2] - y[S_PHI10]
+    d910d = w2 - w10
+    t910 = p[P_K910] * d910 + p[P_C910] * d910d
+    dy[S_PHI1] = w1
+    dy[S_W1] = (m_mot - t12) / p[P_I1]
+    dy[S_PHI2] = w2
+    dy[S_W2] = (u * t12 - t910 - p[P_C2] * w2) / p[P_I2]
+    drum_torque = t910 - p[P_C10] * w10
+    d_shaft = (p[P_C12] * d12d * d12d + p[P_C910] * d910d * d910d + p[P_C2] * w2 * w2
+               + p[P_C10] * w10 * w10)
+    u_shaft = 0.5 * p[P_K12] * d12 * d12 + 0.5 * p[P_K910] * d910 * d910
+
+    # ------------------------------------------------------------ ship (eq. 66)
+    ax_, ay_, az_ = p[P_SHIP_A], p[P_SHIP_A + 1], p[P_SHIP_A + 2]
+    wx_, wy_, wz_ = p[P_SHIP_W], p[P_SHIP_W + 1], p[P_SHIP_W + 2]
+    argx = wx_ * t + p[P_SHIP_PH]
+    argy = wy_ * t + p[P_SHIP_PH + 1]
+    argz = wz_ * t + p[P_SHIP_PH + 2]
+    sx = ax_ * math.sin(argx)
+    sy = ay_ * math.sin(argy)
+    sz = az_ * math.sin(argz)
+    svx = ax_ * wx_ * math.cos(argx)
+    svy = ay_ * wy_ * math.cos(argy)
+    svz = az_ * wz_ * math.cos(argz)
+
+    # ------------------------------------------------------------ container kinematics
+    px, py, pz = y[S_POS], y[S_POS + 1], y[S_POS + 2]
+    vx, vy, vz = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+    th1, th2, th3 = y[S_ANG], y[S_ANG + 1], y[S_ANG + 2]
+    td1, td2, td3 = y[S_ANGD], y[S_ANGD + 1], y[S_ANGD + 2]
+    a = rot_matrix(th1, th2, th3)
+    c2, s2 = math.cos(th2), math.sin(th2)
+    c3, s3 = math.cos(th3), math.sin(th3)
+    om1 = c2 * c3 * td1 + s3 * td2  # body angular velocity w = G2 th_dot (eq. 35)
+    om2 = -c2 * s3 * td1 + c3 * td2
+    om3 = s2 * td1 + td3
+    cx, cy, cz = p[P_COM], p[P_COM + 1], p[P_COM + 2]
+    mass = p[P_MASS]
+
+    fx = 0.0
+    fy = 0.0
+    fz = -mass * g
+    mb1 = 0.0
+    mb2 = 0.0
+    mb3 = 0.0
+
+    # ------------------------------------------------------------ ropes and sheaves
+    rigid = p[P_RIGID_DRUM] > 0.5
+    if rigid:
+        ddx = 0.0
+        ddz = 0.0
+        ddvx = 0.0
+        ddvz = 0.0
+    else:
+        ddx, ddz, ddvx, ddvz = y[S_DX], y[S_DZ], y[S_DVX], y[S_DVZ]
+    r10 = p[P_R10]
+    rs = p[P_RS]
+    ea = p[P_EA]
+    tau = p[P_TAU_ROPE]
+    lseg = p[P_LSEG]
+    ztop = p[P_ZTOP]
+    ay = p[P_AY]
+    az = p[P_AZ] - cz
+    phi10 = y[S_PHI10]
+    massless = p[P_MASSLESS] > 0.5
+    f_drum_x = 0.0
+    f_drum_z = 0.0
+    d_rope = 0.0
+    s_rope = 0.0
+    u_rope = 0.0
+    ke_sheaves = 0.0
+    for r in range(2):
+        xs = (p[P_AX_L] if r == 0 else p[P_AX_R]) - cx
+        # fall A: spreader (xs, -b) -> drum (moves with the drum centre)
+        rya = -ay - cy
+        qax, qay, qaz, vax, vay, vaz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                                  xs, rya, az)
+        dax = xs + cx + ddx - qax
+        day = -ay - qay
+        daz = ztop + ddz - qaz
+        la = math.sqrt(dax * dax + day * day + daz * daz)
+        lda = (dax * (ddvx - vax) - day * vay + daz * (ddvz - vaz)) / la
+        # fall B: spreader (xs, +b) -> trolley anchor (fixed)
+        ryb = ay - cy
+        qbx, qby, qbz, vbx, vby, vbz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                                  xs, ryb, az)
+        dbx = xs + cx - qbx
+        dby = ay - qby
+        dbz = ztop - qbz
+        lb = math.sqrt(dbx * dbx + dby * dby + dbz * dbz)
+        ldb = -(dbx * vbx + dby * vby + dbz * vbz) / lb
+        base = S_SHEAVE_PHI + 3 * r
+        wbase = S_SHEAVE_W + 3 * r
+        if massless:
+            l_tot = p[P_L0 + 2 * r] + p[P_L0 + 2 * r + 1] + 2.0 * lseg - r10 * phi10
+            ld_tot = -r10 * w10
+            e = la + lb + 2.0 * lseg - l_tot
+            ed = lda + ldb - ld_tot
+            fa, dr, sr, ur = rope_segment(ea, tau, l_tot, ld_tot, e, ed)
+            fb = fa
+            d_rope += dr
+            s_rope += sr
+            u_rope += ur
+            aux[A_SEG_T + 2 * r] = fa
+            aux[A_SEG_T + 2 * r + 1] = fa
+            for j in range(3):
+                dy[base + j] = 0.0
+                dy[wbase + j] = 0.0
+        else:
+            ph0, ph1, ph2 = y[base], y[base + 1], y[base + 2]
+            ws0, ws1, ws2 = y[wbase], y[wbase + 1], y[wbase + 2]
+            l_a = p[P_L0 + 2 * r] - r10 * phi10 + rs * ph0
+            ld_a = -r10 * w10 + rs * ws0
+            fa, dr, sr, ur = rope_segment(ea, tau, l_a, ld_a, la - l_a, lda - ld_a)
+            d_rope += dr
+            s_rope += sr
+            u_rope += ur
+            l_1 = lseg - rs * ph0 + rs * ph1
+            ld_1 = -rs * ws0 + rs * ws1
+            f1, dr, sr, ur = rope_segment(ea, tau, l_1, ld_1, lseg - l_1, -ld_1)
+            d_rope += dr
+            s_rope += sr
+            u_rope += ur
+            l_2 = lseg - rs * ph1 + rs * ph2
+            ld_2 = -rs * ws1 + rs * ws2
+            f2, dr, sr, ur = rope_segment(ea, tau, l_2, ld_2, lseg - l_2, -ld_2)
+            d_rope += dr
+            s_rope += sr
+            u_rope += ur
+            l_b = p[P_L0 + 2 * r + 1] - rs * ph2
+            ld_b = -rs * ws2
+            fb, dr, sr, ur = rope_segment(ea, tau, l_b, ld_b, lb - l_b, ldb - ld_b)
+            d_rope += dr
+            s_rope += sr
+            u_rope += ur
+            inv_is = 1.0 / p[P_IS]
+            cs = p[P_CS]
+            dy[base] = ws0
+            dy[base + 1] = ws1
+            dy[base + 2] = ws2
+            dy[wbase] = (rs * (fa - f1) - cs * ws0) * inv_is
+            dy[wbase + 1] = (rs * (f1 - f2) - cs * ws1) * inv_is
+            dy[wbase + 2] = (rs * (f2 - fb) - cs * ws2) * inv_is
+            d_shaft += cs * (ws0 * ws0 + ws1 * ws1 + ws2 * ws2)
+            ke_sheaves += 0.5 * p[P_IS] * (ws0 * ws0 + ws1 * ws1 + ws2 * ws2)
+            aux[A_SEG_T + 2 * r] = f1
+            aux[A_SEG_T + 2 * r + 1] = f2
+        aux[A_FALL_T + 2 * r] = fa
+        aux[A_FALL_T + 2 * r + 1] = fb
+        # forces on the spreader pull towards the upper ends; fall A pulls the drum down
+        ka = fa / la
+        kb = fb / lb
+        fx += ka * dax + kb * dbx
+        fy += ka * day + kb * dby
+        fz += ka * daz + kb * dbz
+        m1, m2, m3 = body_moment(a, xs, rya, az, ka * dax, ka * day, ka * daz)
+        mb1 += m1
+        mb2 += m2
+        mb3 += m3
+        m1, m2, m3 = body_moment(a, xs, ryb, az, kb * dbx, kb * dby, kb * dbz)
+        mb1 += m1
+        mb2 += m2
+        mb3 += m3
+        f_drum_x -= ka * dax
+        f_drum_z -= ka * daz
+        drum_torque -= r10 * fa
+
+    # ------------------------------------------------------------ drum journal bearing
+    u_contact = 0.0
+    fn_b = 0.0
+    p_bf = 0.0
+    d_bc = 0.0
+    if rigid:
+        dy[S_DX] = 0.0
+        dy[S_DZ] = 0.0
+        dy[S_DVX] = 0.0
+        dy[S_DVZ] = 0.0
+    else:
+        ecc = math.sqrt(ddx * ddx + ddz * ddz)
+        pen = ecc - p[P_CLEAR]
+        if pen > 0.0 and ecc > 0.0:
+            nx = ddx / ecc
+            nz = ddz / ecc
+            pend = nx * ddvx + nz * ddvz
+            nb = p[P_NB]
+            f_el = p[P_KB] * hertz_power(pen, nb)
+            fn_b = f_el * (1.0 + p[P_CHIB] * pend)
+            if fn_b < 0.0:
+                fn_b = 0.0
+            d_bc = (fn_b - f_el) * pend
+            u_contact += f_el * pen / (nb + 1.0)
+            tx = -nz
+            tz = nx
+            vrel = ddvx * tx + ddvz * tz + p[P_RSHAFT] * w10
+            ff = stribeck_ratio(abs(vrel), p[P_MUB0], p[P_MUB1], p[P_VS], p[P_EPS]) * fn_b * vrel
+            f_drum_x += -fn_b * nx - ff * tx
+            f_drum_z += -fn_b * nz - ff * tz
+            drum_torque -= ff * p[P_RSHAFT]
+            p_bf = ff * vrel
+        inv_m10 = 1.0 / p[P_M10]
+        dy[S_DX] = ddvx
+        dy[S_DZ] = ddvz
+        dy[S_DVX] = f_drum_x * inv_m10
+        dy[S_DVZ] = f_drum_z * inv_m10 - g
+    dy[S_PHI10] = w10
+    dy[S_W10] = drum_torque / p[P_I10]
+
+    # ------------------------------------------------------------ hold walls and floor
+    lx, ly, lz = p[P_LX], p[P_LY], p[P_LZ]
+    wall_x = lx + p[P_GAPX]
+    wall_y = ly + p[P_GAPY]
+    rim = sz + p[P_DEPTH]
+    kw = p[P_KW]
+    nw = p[P_NW]
+    chiw = p[P_CHIW]
+    muw0, muw1, vs, eps = p[P_MUW0], p[P_MUW1], p[P_VS], p[P_EPS]
+    kf, muf, epsf = p[P_KF], p[P_MUF], p[P_EPSF]
+    chamfer = p[P_CHAMFER]
+    d_wc = 0.0
+    d_wf = 0.0
+    d_rim = 0.0
+    d_fc = 0.0
+    d_ff = 0.0
+    e_wall = 0.0
+    n_contacts = 0.0
+    fcx = 0.0
+    fcy = 0.0
+    fcz = 0.0
+    for i in range(4):
+        aux[A_WALL_FN + i] = 0.0
+    for k in range(8):
+        sg = CORNER_SIGNS[k]
+        rx = sg[0] * lx - cx
+        ry = sg[1] * ly - cy
+        rz = sg[2] * lz - cz
+        qx, qy, qz, ux, uy, uz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3, rx, ry, rz)
+        rvx = ux - svx
+        rvy = uy - svy
+        rvz = uz - svz
+        kfx = 0.0
+        kfy = 0.0
+        kfz = 0.0
+        corner_fn = 0.0
+        if qz < rim:
+            # the walls fade out linearly over the entry chamfer below the rim: factor fade,
+            # d(fade)/dt = -rvz / chamfer inside the band
+            below = rim - qz
+            fade = 1.0
+            dfade = 0.0
+            if below < chamfer:
+                fade = below / chamfer
+                dfade = -rvz / chamfer
+            # X walls: normal along X, friction in the Y-Z plane
+            relx = qx - sx
+            if relx > 0.0:
+                pen = relx - wall_x
+                sgn = -1.0
+            else:
+                pen = -relx - wall_x
+                sgn = 1.0
+            if pen > 0.0:
+                pend = -sgn * rvx
+                f_el = fade * kw * hertz_power(pen, nw)
+                fn = f_el * (1.0 + chiw * pend)
+                if fn < 0.0:
+                    fn = 0.0
+                vt = math.sqrt(rvy * rvy + rvz * rvz)
+                mr = stribeck_ratio(vt, muw0, muw1, vs, eps) * fn
+                kfx += sgn * fn
+                kfy -= mr * rvy
+                kfz -= mr * rvz
+                d_wc += (fn - f_el) * pend
+                d_wf += mr * vt * vt
+                u_contact += f_el * pen / (nw + 1.0)
+                if dfade != 0.0:
+                    d_rim -= dfade * f_el * pen / ((nw + 1.0) * fade)
+                corner_fn += fn
+                n_contacts += 1.0
+                aux[A_WALL_FN + (0 if sgn < 0.0 else 1)] += fn
+            # Y walls: normal along Y, friction in the X-Z plane
+            rely = qy - sy
+            if rely > 0.0:
+                pen = rely - wall_y
+                sgn = -1.0
+            else:
+                pen = -rely - wall_y
+                sgn = 1.0
+            if pen > 0.0:
+                pend = -sgn * rvy
+                f_el = fade * kw * hertz_power(pen, nw)
+                fn = f_el * (1.0 + chiw * pend)
+                if fn < 0.0:
+                    fn = 0.0
+                vt = math.sqrt(rvx * rvx + rvz * rvz)
+                mr = stribeck_ratio(vt, muw0, muw1, vs, eps) * fn
+                kfy += sgn * fn
+                kfx -= mr * rvx
+                kfz -= mr * rvz
+                d_wc += (fn - f_el) * pend
+                d_wf += mr * vt * vt
+                u_contact += f_el * pen / (nw + 1.0)
+                if dfade != 0.0:
+                    d_rim -= dfade * f_el * pen / ((nw + 1.0) * fade)
+                corner_fn += fn
+                n_contacts += 1.0
+                aux[A_WALL_FN + (2 if sgn < 0.0 else 3)] += fn
+        aux[A_CORNER_FN + k] = corner_fn
+        if k < 4:
+            # floor (the container below): normal +Z, friction in the X-Y plane
+            pen = sz - qz
+            fn = 0.0
+            if pen > 0.0:
+                pend = -rvz
+                f_el = kf * hertz_power(pen, nw)
+                fn = f_el * (1.0 + chiw * pend)
+                if fn < 0.0:
+                    fn = 0.0
+                vt2 = rvx * rvx + rvy * rvy
+                mr = muf * fn / math.sqrt(vt2 + epsf * epsf)
+                kfz += fn
+                kfx -= mr * rvx
+                kfy -= mr * rvy
+                d_fc += (fn - f_el) * pend
+                d_ff += mr * vt2
+                u_contact += f_el * pen / (nw + 1.0)
+            aux[A_FLOOR_FN + k] = fn
+        if kfx != 0.0 or kfy != 0.0 or kfz != 0.0:
+            fx += kfx
+            fy += kfy
+            fz += kfz
+            fcx += kfx
+            fcy += kfy
+            fcz += kfz
+            e_wall += kfx * svx + kfy * svy + kfz * svz
+            m1, m2, m3 = body_moment(a, rx, ry, rz, kfx, kfy, kfz)
+            mb1 += m1
+            mb2 += m2
+            mb3 += m3
+
+    # ------------------------------------------------------------ rigid-body dynamics
+    inv_m = 1.0 / mass
+    dy[S_POS] = vx
+    dy[S_POS + 1] = vy
+    dy[S_POS + 2] = vz
+    dy[S_VEL] = fx * inv_m
+    dy[S_VEL + 1] = fy * inv_m
+    dy[S_VEL + 2] = fz * inv_m
+    i1, i2, i3 = p[P_IXX], p[P_IYY], p[P_IZZ]
+    wd1 = (mb1 - (i3 - i2) * om2 * om3) / i1  # Euler: I w_dot = M - w x I w
+    wd2 = (mb2 - (i1 - i3) * om3 * om1) / i2
+    wd3 = (mb3 - (i2 - i1) * om1 * om2) / i3
+    # G2_dot th_dot
+    gd1 = (-s2 * c3 * td2 - c2 * s3 * td3) * td1 + c3 * td3 * td2
+    gd2 = (s2 * s3 * td2 - c2 * c3 * td3) * td1 - s3 * td3 * td2
+    gd3 = c2 * td2 * td1
+    b1 = wd1 - gd1
+    b2 = wd2 - gd2
+    b3 = wd3 - gd3
+    tdd1 = (c3 * b1 - s3 * b2) / c2
+    dy[S_ANG] = td1
+    dy[S_ANG + 1] = td2
+    dy[S_ANG + 2] = td3
+    dy[S_ANGD] = tdd1
+    dy[S_ANGD + 1] = s3 * b1 + c3 * b2
+    dy[S_ANGD + 2] = b3 - s2 * tdd1
+
+    # ------------------------------------------------------------ ledger and outputs
+    dy[S_E_MOTOR] = m_mot * w1
+    dy[S_E_WALL] = e_wall
+    dy[S_D_ROPE] = d_rope
+    dy[S_E_ROPE_PAID] = s_rope
+    dy[S_D_SHAFT] = d_shaft
+    dy[S_D_BEARING_CONTACT] = d_bc
+    dy[S_D_BEARING_FRICTION] = p_bf
+    dy[S_D_WALL_CONTACT] = d_wc
+    dy[S_D_WALL_FRICTION] = d_wf
+    dy[S_D_FLOOR_CONTACT] = d_fc
+    dy[S_D_FLOOR_FRICTION] = d_ff
+    dy[S_D_RIM] = d_rim
+
+    aux[A_MOTOR_TORQUE] = m_mot
+    aux[A_MOTOR_POWER] = m_mot * w1
+    aux[A_WALL_FRICTION_POWER] = d_wf
+    aux[A_FLOOR_FRICTION_POWER] = d_ff
+    aux[A_BEARING_FRICTION_POWER] = p_bf
+    aux[A_BEARING_FN] = fn_b
+    aux[A_SHIP_POS] = sx
+    aux[A_SHIP_POS + 1] = sy
+    aux[A_SHIP_POS + 2] = sz
+    aux[A_SHIP_VEL] = svx
+    aux[A_SHIP_VEL + 1] = svy
+    aux[A_SHIP_VEL + 2] = svz
+    aux[A_U_ROPE] = u_rope
+    aux[A_U_CONTACT] = u_contact
+    aux[A_U_SHAFT] = u_shaft
+    aux[A_KINETIC] = (0.5 * mass * (vx * vx + vy * vy + vz * vz)
+                      + 0.5 * (i1 * om1 * om1 + i2 * om2 * om2 + i3 * om3 * om3)
+                      + 0.5 * p[P_I1] * w1 * w1 + 0.5 * p[P_I2] * w2 * w2
+                      + 0.5 * p[P_I10] * w10 * w10
+                      + 0.5 * p[P_M10] * (ddvx * ddvx + ddvz * ddvz) + ke_sheaves)
+    aux[A_POTENTIAL] = mass * g * pz + p[P_M10] * g * ddz
+    aux[A_N_WALL_CONTACTS] = n_contacts
+    aux[A_WALL_FORCE] = fcx
+    aux[A_WALL_FORCE + 1] = fcy
+    aux[A_WALL_FORCE + 2] = fcz
