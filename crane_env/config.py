@@ -69,7 +69,12 @@ def load_config(name_or_path: str | Path | CraneConfig = "paper") -> CraneConfig
     if data is None:
         data = {}
     try:
-        return config_from_dict(data)
+        cfg = config_from_dict(data)
+        if cfg.numerics.dt > 0.0:
+            from crane_env.numerics import check_dt  # the kernel is needed only here
+
+            check_dt(cfg, cfg.numerics.dt)
+        return cfg
     except ConfigError as exc:
         raise ConfigError(exc.key, f"{exc.args[0].split(': ', 1)[1]} (in {path})") from None
 

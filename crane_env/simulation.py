@@ -20,6 +20,7 @@ from crane_env import kernel as K
 from crane_env.config import load_config
 from crane_env.errors import ConfigError
 from crane_env.kernel import layout as L
+from crane_env.numerics import check_dt
 from crane_env.packing import default_dt, initial_state, pack_params
 from crane_env.params import CraneConfig
 from crane_env.scenario import Scenario
@@ -298,6 +299,8 @@ def _resolve_dt(cfg: CraneConfig, dt: float | None) -> tuple[float, int]:
     h = default_dt(cfg) if dt is None else float(dt)
     if not (h > 0.0 and math.isfinite(h)):
         raise ConfigError("dt", f"{dt!r} s: must be a positive number of seconds")
+    if dt is not None:
+        check_dt(cfg, h)
     period = cfg.numerics.control_period
     nsub = max(1, round(period / h))
     if abs(nsub * h - period) > 1e-9 * period:

@@ -1,0 +1,53 @@
+"""Gymnasium and Stable-Baselines3 environments over the batched crane kernel.
+
+* :class:`~crane_env.envs.lift.CraneLiftEnv`: the Gymnasium environment ``CraneLift-v0``;
+* :class:`~crane_env.envs.vector.CraneLiftVectorEnv`: its natively batched Gymnasium
+  ``VectorEnv`` (``gymnasium.make_vec("CraneLift-v0", num_envs=64)``);
+* :class:`~crane_env.envs.sb3.CraneLiftSB3VecEnv`: an SB3 ``VecEnv`` over the same batch;
+* :class:`~crane_env.envs.lift.LiftTask`: the one batched implementation of the task
+  (observation, reward, termination) that all three share.
+
+This module imports nothing heavy: the classes load on first attribute access, so that
+``crane_env`` can call :func:`register_envs` at import time cheaply.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+ENV_ID = "CraneLift-v0"
+#: registered episode length in control steps (400 x 0.1 s = 40 s of simulated time)
+DEFAULT_MAX_EPISODE_STEPS = 400
+
+_LAZY = {
+    "CraneLiftEnv": "crane_env.envs.lift",
+    "LiftTask": "crane_env.envs.lift",
+    "CraneLiftVectorEnv": "crane_env.envs.vector",
+    "CraneLiftSB3VecEnv": "crane_env.envs.sb3",
+    "ScenarioDistribution": "crane_env.envs.distribution",
+    "DEFAULT_DISTRIBUTION": "crane_env.envs.distribution",
+}
+
+
+def register_envs() -> None:
+    """Register ``CraneLift-v0`` with Gymnasium (idempotent: a second call does nothing)."""
+    import gymnasium
+
+    if ENV_ID in gymnasium.registry:
+        return
+    gymnasium.register(
+        id=ENV_ID,
+        entry_point="crane_env.envs.lift:CraneLiftEnv",
+        vector_entry_point="crane_env.envs.vector:CraneLiftVectorEnv",
+        max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
+    )
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "ENV_ID", "register_envs", *_LAZY]

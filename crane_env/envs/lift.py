@@ -1,0 +1,728 @@
+r"""The lifting task: one batched implementation, and the single Gymnasium environment over it.
+
+:class:`LiftTask` holds ``n`` independent lifts as rows of float64 arrays and advances all of
+them with one call of the numba kernel; it computes observations, reward terms, termination and
+``info`` for the whole batch with vectorised numpy. The single environment
+(:class:`CraneLiftEnv`, ``n = 1``), the Gymnasium vector environment
+(:mod:`crane_env.envs.vector`) and the SB3 ``VecEnv`` (:mod:`crane_env.envs.sb3`) are thin
+adapters over it, so the three produce identical trajectories for the same seeds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from crane_env.config import load_config
+from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
+from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
+from crane_env.errors import ConfigError
+from crane_env.kernel import (
+    STATUS_OK, batch_advance, batch_advance_parallel, evaluate, new_work,
+)
+from crane_env.kernel import layout as L
+from crane_env.packing import default_dt, initial_state, pack_params
+from crane_env.params import GRAVITY, CraneConfig
+from crane_env.scenario import Scenario
+
+DEFAULT_CONTROL_PERIOD = 0.1  # s
+#: number of envs above which the batch uses the multi-threaded kernel
+PARALLEL_THRESHOLD = 64
+
+# ------------------------------------------------------------------ observation table
+# (name, meaning, unit, divisor text, low, high); the value is (physical value) / divisor
+OBS_TABLE: tuple[tuple[str, str, str, str, float, float], ...] = (
+    ("hoist_position", "hook travel r10 phi10 / 2 since the start (drum-derived)", "m",
+     "hold depth", -1.0, 2.0),
+    ("hoist_speed", "hook speed r10 w10 / 2", "m/s", "hook speed at synchronous speed", -2.0,
+     2.0),
+    ("fall_tension_0", "tension of fall 0 (rope 0, -y)", "N", "rated share (see Arguments)",
+     0.0, 3.0),
+    ("fall_tension_1", "tension of fall 1 (rope 0, +y)", "N", "rated share", 0.0, 3.0),
+    ("fall_tension_2", "tension of fall 2 (rope 1, -y)", "N", "rated share", 0.0, 3.0),
+    ("fall_tension_3", "tension of fall 3 (rope 1, +y)", "N", "rated share", 0.0, 3.0),
+    ("motor_speed", "motor rotor speed w1", "rad/s", "synchronous speed w0", -2.0, 2.0),
+    ("motor_torque", "motor torque", "N m", "drive torque limit", -1.5, 1.5),
+    ("offset_x", "container centre X relative to the cell centre", "m", "0.1 m", -2.0, 2.0),
+    ("offset_y", "container centre Y relative to the cell centre", "m", "0.1 m", -2.0, 2.0),
+    ("tilt_x", "Cardan angle th1 (about X)", "rad", "0.05 rad", -2.0, 2.0),
+    ("tilt_y", "Cardan angle th2 (about Y)", "rad", "0.05 rad", -2.0, 2.0),
+    ("yaw", "Cardan angle th3 (about Z)", "rad", "0.05 rad", -2.0, 2.0),
+    ("tilt_x_rate", "d th1 / dt", "rad/s", "0.2 rad/s", -2.0, 2.0),
+    ("tilt_y_rate", "d th2 / dt", "rad/s", "0.2 rad/s", -2.0, 2.0),
+    ("yaw_rate", "d th3 / dt", "rad/s", "0.2 rad/s", -2.0, 2.0),
+    ("ship_x", "cell (ship) offset X", "m", "0.05 m", -2.0, 2.0),
+    ("ship_y", "cell (ship) offset Y", "m", "0.05 m", -2.0, 2.0),
+    ("ship_vx", "cell (ship) velocity X", "m/s", "0.1 m/s", -2.0, 2.0),
+    ("ship_vy", "cell (ship) velocity Y", "m/s", "0.1 m/s", -2.0, 2.0),
+    ("margin_px", "gap between the +X wall and the container's outermost corner", "m",
+     "0.1 m", -1.0, 2.0),
+    ("margin_mx", "same, -X wall", "m", "0.1 m", -1.0, 2.0),
+    ("margin_py", "same, +Y wall", "m", "0.1 m", -1.0, 2.0),
+    ("margin_my", "same, -Y wall", "m", "0.1 m", -1.0, 2.0),
+    ("time_fraction", "elapsed time / time limit", "s", "time_limit", 0.0, 1.0),
+)
+OBS_NAMES = tuple(row[0] for row in OBS_TABLE)
+OBS_DIM = len(OBS_TABLE)
+OBS_LOW = np.array([row[4] for row in OBS_TABLE], dtype=np.float32)
+OBS_HIGH = np.array([row[5] for row in OBS_TABLE], dtype=np.float32)
+_OBS_LOW64 = OBS_LOW.astype(np.float64)
+_OBS_HIGH64 = OBS_HIGH.astype(np.float64)
+(O_HOIST, O_HSPEED, O_TENSION, O_WMOTOR, O_TORQUE, O_OFFSET, O_ANG, O_ANGD, O_SHIP, O_SHIPV,
+ O_MARGIN, O_TIME) = 0, 1, 2, 6, 7, 8, 10, 13, 16, 18, 20, 24
+
+# ------------------------------------------------------------------ reward
+REWARD_TERMS = ("friction", "contact", "energy", "progress", "time", "success", "failure")
+DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
+    "friction": 0.1,  # per kJ dissipated by wall friction
+    "contact": 1.0,  # per (rated weight x second) of sampled wall normal force
+    "energy": 1.0,  # per MJ of positive motor work
+    "progress": 1.0,  # per m of container height gained
+    "time": 0.01,  # per control step
+    "success": 10.0,  # once, at success
+    "failure": 10.0,  # once, at failure
+}
+
+#: ``info["failure"]`` values; index = internal failure code
+FAILURES = ("", "numerical", "rope_overload", "contact_force")
+F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT = 0, 1, 2, 3
+
+INFO_KEYS = (tuple(f"reward_{k}" for k in REWARD_TERMS) + (
+    "motor_power", "friction_power", "motor_energy", "wall_friction_energy",
+    "wall_contact_energy", "floor_friction_energy", "hoist_height", "clearance",
+    "contact_force", "contact_force_max", "fall_tension_max", "n_wall_contacts", "time",
+    "is_success", "failure", "action_clipped", "obs_clipped", "scenario"))
+
+_CORNERS = np.array(L.CORNER_SIGNS, dtype=np.float64)  # (8, 3)
+_OPTION_KEYS = ("scenario", "config")
+
+
+# ------------------------------------------------------------------ helpers
+def resolve_config(config: CraneConfig | str | Path | None, fidelity: str | None) -> CraneConfig:
+    """The parameter set of the environment.
+
+    ``config`` is a :class:`CraneConfig`, a profile name or YAML path for
+    :func:`crane_env.load_config`, or ``None`` for the paper profile. ``fidelity``: ``"fast"``
+    (massless sheaves, rigid drum support), ``"full"`` (inertial sheaves, drum in its bearing) or
+    ``None`` (the config's own switches; the fast variant when ``config`` is ``None``).
+    """
+    if fidelity not in (None, "fast", "full"):
+        raise ValueError(f"fidelity must be 'fast', 'full' or None, got {fidelity!r}")
+    if config is None:
+        cfg = load_config("paper")
+        fidelity = fidelity or "fast"
+    elif isinstance(config, CraneConfig):
+        cfg = config
+    elif isinstance(config, (str, Path)):
+        cfg = load_config(config)
+    else:
+        raise ConfigError("config", "expected a CraneConfig, a profile name or a YAML path, got "
+                                    f"{type(config).__name__} {config!r}")
+    if fidelity == "fast":
+        cfg = cfg.replace(model={"sheaves": "massless", "drum_support": "rigid"})
+    elif fidelity == "full":
+        cfg = cfg.replace(model={"sheaves": "inertial", "drum_support": "bearing"})
+    return cfg
+
+
+def as_scenario(value: Any) -> Scenario:
+    """A :class:`Scenario` from a scenario or a mapping of its fields."""
+    if isinstance(value, Scenario):
+        return value
+    if isinstance(value, Mapping):
+        return Scenario.from_dict(dict(value))
+    raise ConfigError("scenario", "expected a Scenario or a dict of its fields, got "
+                                  f"{type(value).__name__} {value!r}")
+
+
+def check_options(options: Mapping | None, extra: Sequence[str] = ()) -> dict:
+    """Validate the keys of ``reset(options=...)``."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be a dict, got {type(options).__name__} {options!r}")
+    allowed = (*_OPTION_KEYS, *extra)
+    for key in options:
+        if key not in allowed:
+            raise ValueError(f"unknown reset option {key!r}; allowed: {', '.join(allowed)}")
+    return dict(options)
+
+
+def as_actions(action: Any, n: int, shapes: Sequence[tuple[int, ...]]) -> np.ndarray:
+    """Validate an action batch; returns a fresh float64 array of shape ``(n,)`` (unclipped).
+
+    Raises ``ValueError`` naming the value and the expected shape and range when it is not
+    numeric, has the wrong shape or is not finite.
+    """
+    expect = " or ".join(str(s) for s in shapes)
+    try:
+        a = np.array(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action {action!r} is not numeric; expected an array of shape "
+                         f"{expect} in [-1, 1]") from None
+    if a.shape not in [tuple(s) for s in shapes]:
+        raise ValueError(f"action {action!r} has shape {a.shape}; expected shape {expect} "
+                         "in [-1, 1]")
+    a = a.reshape(n)
+    if not np.isfinite(a).all():
+        raise ValueError(f"action {action!r} is not finite; expected finite values of shape "
+                         f"{expect} in [-1, 1]")
+    return a
+
+
+def scenario_dict(sc: Scenario) -> dict:
+    """The scenario as a plain dict (tuples for vectors, so a shallow copy is independent)."""
+    return {k: (tuple(v) if isinstance(v, list) else v) for k, v in sc.to_dict().items()}
+
+
+# ------------------------------------------------------------------ the batched task
+class LiftTask:
+    """``n`` lifts advanced together: state, observation, reward and termination, batched.
+
+    All arrays have the batch as their first axis; physics in float64. One :meth:`step` is one
+    control period: the actions (fractions of the synchronous speed, already clipped) are held
+    for ``substeps`` RK4 steps of ``dt`` by one call of ``batch_advance`` (or
+    ``batch_advance_parallel`` above :data:`PARALLEL_THRESHOLD` envs).
+
+    See :class:`CraneLiftEnv` for the meaning of the arguments.
+    """
+
+    def __init__(self, num_envs: int = 1, *, config: CraneConfig | str | Path | None = None,
+                 fidelity: str | None = None, control_period: float = DEFAULT_CONTROL_PERIOD,
+                 substeps: int | None = None, time_limit: float | None = None,
+                 distribution: ScenarioDistribution | None = None,
+                 reward_weights: Mapping[str, float] | None = None,
+                 rated_load: float = 40000.0, overload_factor: float = 2.5,
+                 max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
+                 parallel: bool | None = None):
+        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        n = int(num_envs)
+        self.n = n
+        if not (isinstance(control_period, (int, float)) and math.isfinite(control_period)
+                and 1e-4 <= control_period <= 10.0):
+            raise ValueError(f"control_period must be in [1e-4, 10] s, got {control_period!r}")
+        self.control_period = float(control_period)
+        if substeps is not None and not (isinstance(substeps, (int, np.integer))
+                                         and substeps >= 1):
+            raise ValueError(f"substeps must be a positive integer or None, got {substeps!r}")
+        self._substeps_arg = None if substeps is None else int(substeps)
+        if time_limit is None:
+            time_limit = DEFAULT_MAX_EPISODE_STEPS * self.control_period
+        if not (isinstance(time_limit, (int, float)) and time_limit > 0):
+            raise ValueError(f"time_limit must be a positive number of seconds, got "
+                             f"{time_limit!r}")
+        self.time_limit = float(time_limit)
+        self.distribution = DEFAULT_DISTRIBUTION if distribution is None else distribution
+        if not isinstance(self.distribution, ScenarioDistribution):
+            raise ValueError("distribution must be a ScenarioDistribution, got "
+                             f"{type(self.distribution).__name__}")
+        weights = dict(DEFAULT_REWARD_WEIGHTS)
+        for k, v in (reward_weights or {}).items():
+            if k not in weights:
+                raise ValueError(f"unknown reward term {k!r}; terms: {', '.join(REWARD_TERMS)}")
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ValueError(f"reward weight {k!r} must be a finite number, got {v!r}")
+            weights[k] = float(v)
+        self.reward_weights = weights
+        for name, v in (("rated_load", rated_load), ("overload_factor", overload_factor),
+                        ("max_contact_force", max_contact_force)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
+        self.rated_load = float(rated_load)
+        self.overload_factor = float(overload_factor)
+        self.max_contact_force = float(max_contact_force)
+        self.clear_margin = float(clear_margin)
+        self.fidelity = fidelity
+        self.parallel = n > PARALLEL_THRESHOLD if parallel is None else bool(parallel)
+        self._kernel = batch_advance_parallel if self.parallel else batch_advance
+
+        self.ys = np.zeros((n, L.N_STATE))
+        self.ps = np.zeros((n, L.N_PARAM))
+        self.aux = np.zeros((n, L.N_AUX))
+        self.work = new_work(n)
+        self.status = np.zeros(n, dtype=np.int64)
+        self.t = np.zeros(n)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self._prev_motor = np.zeros(n)
+        self._prev_fric = np.zeros(n)
+        self._prev_height = np.zeros(n)
+        self.action_clipped = np.zeros(n, dtype=np.int64)
+        self.obs_clipped = np.zeros(n, dtype=np.int64)
+        self.scenarios: list[Scenario | None] = [None] * n
+        self._scenario_dicts: list[dict] = [{} for _ in range(n)]
+        # per-env constants (set at reset)
+        self._inv_scale = np.ones((n, OBS_DIM))
+        self._local = np.zeros((n, 8, 3))  # corners relative to the CoM, body frame
+        self._wall = np.zeros((n, 2))  # wall distance from the cell centre, X and Y
+        self._com = np.zeros((n, 3))
+        # results of the last step / reset
+        self.terms = {k: np.zeros(n) for k in REWARD_TERMS}
+        self.reward = np.zeros(n)
+        self.success = np.zeros(n, dtype=bool)
+        self.failure = np.zeros(n, dtype=np.int64)
+        self.obs = np.zeros((n, OBS_DIM), dtype=np.float32)
+        self._clearance = np.zeros(n)
+        self._height = np.zeros(n)
+        self.set_config(config)
+
+    # ---------------------------------------------------------------- configuration
+    def set_config(self, config: CraneConfig | str | Path) -> None:
+        """Use another parameter set from the next :meth:`reset` of each env on."""
+        cfg = resolve_config(config, self.fidelity)
+        self.config = cfg
+        if self._substeps_arg is None:
+            self.substeps = max(1, math.ceil(self.control_period / default_dt(cfg) - 1e-9))
+        else:
+            self.substeps = self._substeps_arg
+        self.dt = self.control_period / self.substeps
+        self._period = self.dt * self.substeps
+        mass = self.rated_load + cfg.container.spreader_mass
+        self.rated_weight = mass * GRAVITY  # N
+        self.rated_share = self.rated_weight / 4.0  # N per fall
+        self.tension_limit = self.overload_factor * self.rated_share  # N
+
+    # ---------------------------------------------------------------- reset
+    def reset(self, rows: Sequence[int] | np.ndarray, scenarios: Sequence[Scenario]) -> None:
+        """Start new lifts in ``rows`` with ``scenarios``; updates :attr:`obs` for them."""
+        cfg = self.config
+        dy = np.zeros(L.N_STATE)
+        for i, sc in zip(rows, scenarios, strict=True):
+            p = pack_params(cfg, sc)
+            y = initial_state(cfg, sc, p)
+            self.ps[i] = p
+            self.ys[i] = y
+            evaluate(0.0, self.ys[i], self.ps[i], 0.0, dy, self.aux[i])
+            self.scenarios[i] = sc
+            self._scenario_dicts[i] = scenario_dict(sc)
+            inv = np.ones(OBS_DIM)
+            inv[O_HOIST] = 1.0 / p[L.P_DEPTH]
+            inv[O_HSPEED] = p[L.P_U] / p[L.P_W0]
+            inv[O_TENSION:O_TENSION + 4] = 1.0 / self.rated_share
+            inv[O_WMOTOR] = 1.0 / p[L.P_W0]
+            inv[O_TORQUE] = 1.0 / p[L.P_MMAX]
+            inv[O_OFFSET:O_OFFSET + 2] = 1.0 / 0.1
+            inv[O_ANG:O_ANG + 3] = 1.0 / 0.05
+            inv[O_ANGD:O_ANGD + 3] = 1.0 / 0.2
+            inv[O_SHIP:O_SHIP + 2] = 1.0 / 0.05
+            inv[O_SHIPV:O_SHIPV + 2] = 1.0 / 0.1
+            inv[O_MARGIN:O_MARGIN + 4] = 1.0 / 0.1
+            inv[O_TIME] = 1.0 / self.time_limit
+            self._inv_scale[i] = inv
+            half = np.array([p[L.P_LX], p[L.P_LY], p[L.P_LZ]])
+            com = p[L.P_COM:L.P_COM + 3]
+            self._com[i] = com
+            self._local[i] = _CORNERS * half - com
+            self._wall[i] = (p[L.P_LX] + p[L.P_GAPX], p[L.P_LY] + p[L.P_GAPY])
+        rows = np.asarray(rows, dtype=np.int64)
+        self.t[rows] = 0.0
+        self.steps[rows] = 0
+        self.action_clipped[rows] = 0
+        self.obs_clipped[rows] = 0
+        for k in REWARD_TERMS:
+            self.terms[k][rows] = 0.0
+        self.reward[rows] = 0.0
+        self.success[rows] = False
+        self.failure[rows] = F_NONE
+        obs, nclip = self._measure()
+        self.obs[rows] = obs[rows]
+        self.obs_clipped[rows] = nclip[rows]
+        self._prev_motor[rows] = self.ys[rows, L.S_E_MOTOR]
+        self._prev_fric[rows] = self.ys[rows, L.S_D_WALL_FRICTION]
+        self._prev_height[rows] = self._height[rows]
+
+    # ---------------------------------------------------------------- geometry + observation
+    def _measure(self) -> tuple[np.ndarray, np.ndarray]:
+        """Observation of every env (clipped float32, fresh) and the number of clipped elements;
+        updates the container's clearance above the rim and its height in the hold frame."""
+        ys, aux = self.ys, self.aux
+        n = self.n
+        th = ys[:, L.S_ANG:L.S_ANG + 3]
+        c = np.cos(th)
+        s = np.sin(th)
+        c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2]
+        s1, s2, s3 = s[:, 0], s[:, 1], s[:, 2]
+        a = np.empty((n, 3, 3))
+        a[:, 0, 0] = c2 * c3
+        a[:, 0, 1] = -c2 * s3
+        a[:, 0, 2] = s2
+        a[:, 1, 0] = c1 * s3 + s1 * s2 * c3
+        a[:, 1, 1] = c1 * c3 - s1 * s2 * s3
+        a[:, 1, 2] = -s1 * c2
+        a[:, 2, 0] = s1 * s3 - c1 * s2 * c3
+        a[:, 2, 1] = s1 * c3 + c1 * s2 * s3
+        a[:, 2, 2] = c1 * c2
+        pos = ys[:, L.S_POS:L.S_POS + 3]
+        at = a.transpose(0, 2, 1)
+        corners = pos[:, None, :] + self._local @ at  # (n, 8, 3) world
+        centre = pos - (self._com[:, None, :] @ at)[:, 0, :]
+        ship = aux[:, L.A_SHIP_POS:L.A_SHIP_POS + 3]
+        self._clearance = (corners[:, :4, 2].min(axis=1) - ship[:, 2]
+                           - self.ps[:, L.P_DEPTH])
+        self._height = pos[:, 2] - ship[:, 2]
+
+        raw = np.empty((n, OBS_DIM))
+        half_r = 0.5 * self.ps[:, L.P_R10]
+        raw[:, O_HOIST] = half_r * ys[:, L.S_PHI10]
+        raw[:, O_HSPEED] = ys[:, L.S_W10]  # x u / w0 == hook speed / full hook speed
+        raw[:, O_TENSION:O_TENSION + 4] = aux[:, L.A_FALL_T:L.A_FALL_T + 4]
+        raw[:, O_WMOTOR] = ys[:, L.S_W1]
+        raw[:, O_TORQUE] = aux[:, L.A_MOTOR_TORQUE]
+        raw[:, O_OFFSET:O_OFFSET + 2] = centre[:, :2] - ship[:, :2]
+        raw[:, O_ANG:O_ANG + 3] = th
+        raw[:, O_ANGD:O_ANGD + 3] = ys[:, L.S_ANGD:L.S_ANGD + 3]
+        raw[:, O_SHIP:O_SHIP + 2] = ship[:, :2]
+        raw[:, O_SHIPV:O_SHIPV + 2] = aux[:, L.A_SHIP_VEL:L.A_SHIP_VEL + 2]
+        cmax = corners.max(axis=1)
+        cmin = corners.min(axis=1)
+        raw[:, O_MARGIN] = ship[:, 0] + self._wall[:, 0] - cmax[:, 0]
+        raw[:, O_MARGIN + 1] = cmin[:, 0] - (ship[:, 0] - self._wall[:, 0])
+        raw[:, O_MARGIN + 2] = ship[:, 1] + self._wall[:, 1] - cmax[:, 1]
+        raw[:, O_MARGIN + 3] = cmin[:, 1] - (ship[:, 1] - self._wall[:, 1])
+        raw[:, O_TIME] = self.t
+        raw *= self._inv_scale
+        clipped = np.clip(raw, _OBS_LOW64, _OBS_HIGH64)
+        nclip = np.count_nonzero(clipped != raw, axis=1)
+        return clipped.astype(np.float32), nclip
+
+    # ---------------------------------------------------------------- step
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """Advance every env by one control period with ``actions`` (float64 ``(n,)`` in
+        [-1, 1]); returns the termination flags and updates :attr:`obs`, :attr:`reward`,
+        :attr:`terms`, :attr:`success` and :attr:`failure`."""
+        ys_prev = self.ys.copy()
+        aux_prev = self.aux.copy()
+        w_cmd = actions * self.ps[:, L.P_W0]
+        self._kernel(self.t, self.ys, self.ps, w_cmd, self.dt, self.substeps, self.work,
+                     self.aux, self.status)
+        bad = self.status != STATUS_OK
+        if bad.any():  # keep the last finite state: the observation stays finite
+            self.ys[bad] = ys_prev[bad]
+            self.aux[bad] = aux_prev[bad]
+        self.steps += 1
+        self.t = self.steps * self._period
+        obs, nclip = self._measure()
+        self.obs = obs
+        self.obs_clipped += nclip
+
+        ys, aux, w = self.ys, self.aux, self.reward_weights
+        e_motor = ys[:, L.S_E_MOTOR]
+        fric = ys[:, L.S_D_WALL_FRICTION]
+        d_motor = np.maximum(e_motor - self._prev_motor, 0.0)
+        d_fric = fric - self._prev_fric
+        gain = self._height - self._prev_height
+        self._prev_motor = e_motor.copy()
+        self._prev_fric = fric.copy()
+        self._prev_height = self._height.copy()
+
+        t_max = aux[:, L.A_FALL_T:L.A_FALL_T + 4].max(axis=1)
+        f_max = aux[:, L.A_WALL_FN:L.A_WALL_FN + 4].max(axis=1)
+        failure = np.zeros(self.n, dtype=np.int64)
+        failure[f_max > self.max_contact_force] = F_CONTACT
+        failure[t_max > self.tension_limit] = F_OVERLOAD
+        failure[bad] = F_NUMERICAL
+        failed = failure != F_NONE
+        success = (self._clearance > self.clear_margin) & ~failed
+        self.failure = failure
+        self.success = success
+
+        f_sum = aux[:, L.A_CORNER_FN:L.A_CORNER_FN + 8].sum(axis=1)
+        terms = self.terms
+        terms["friction"] = -w["friction"] * (d_fric * 1e-3)
+        terms["contact"] = -w["contact"] * (f_sum / self.rated_weight * self.control_period)
+        terms["energy"] = -w["energy"] * (d_motor * 1e-6)
+        terms["progress"] = w["progress"] * gain
+        terms["time"] = np.full(self.n, -w["time"])
+        terms["success"] = w["success"] * success
+        terms["failure"] = -w["failure"] * failed
+        total = np.zeros(self.n)
+        for k in REWARD_TERMS:  # the same order as ``sum(info[f"reward_{k}"] ...)``
+            total = total + terms[k]
+        self.reward = total
+        return success | failed
+
+    # ---------------------------------------------------------------- info
+    def info_columns(self) -> dict[str, np.ndarray]:
+        """``info`` of every env as fresh arrays of shape ``(n,)`` (keys :data:`INFO_KEYS`)."""
+        ys, aux = self.ys, self.aux
+        out: dict[str, np.ndarray] = {f"reward_{k}": self.terms[k].copy() for k in REWARD_TERMS}
+        out["motor_power"] = aux[:, L.A_MOTOR_POWER].copy()
+        out["friction_power"] = aux[:, L.A_WALL_FRICTION_POWER].copy()
+        out["motor_energy"] = ys[:, L.S_E_MOTOR].copy()
+        out["wall_friction_energy"] = ys[:, L.S_D_WALL_FRICTION].copy()
+        out["wall_contact_energy"] = ys[:, L.S_D_WALL_CONTACT].copy()
+        out["floor_friction_energy"] = ys[:, L.S_D_FLOOR_FRICTION].copy()
+        out["hoist_height"] = 0.5 * self.ps[:, L.P_R10] * ys[:, L.S_PHI10]
+        out["clearance"] = self._clearance.copy()
+        out["contact_force"] = aux[:, L.A_CORNER_FN:L.A_CORNER_FN + 8].sum(axis=1)
+        out["contact_force_max"] = aux[:, L.A_WALL_FN:L.A_WALL_FN + 4].max(axis=1)
+        out["fall_tension_max"] = aux[:, L.A_FALL_T:L.A_FALL_T + 4].max(axis=1)
+        out["n_wall_contacts"] = aux[:, L.A_N_WALL_CONTACTS].astype(np.int64)
+        out["time"] = self.t.copy()
+        out["is_success"] = self.success.copy()
+        out["failure"] = np.array(FAILURES, dtype=object)[self.failure]
+        out["action_clipped"] = self.action_clipped.copy()
+        out["obs_clipped"] = self.obs_clipped.copy()
+        sc = np.empty(self.n, dtype=object)
+        for i, d in enumerate(self._scenario_dicts):
+            sc[i] = dict(d)
+        out["scenario"] = sc
+        return out
+
+    def info_list(self) -> list[dict]:
+        """``info`` of every env as a list of dicts of Python scalars."""
+        cols = self.info_columns()
+        keys = list(cols)
+        values = [cols[k].tolist() for k in keys]
+        return [dict(zip(keys, row, strict=True)) for row in zip(*values, strict=True)]
+
+
+# ------------------------------------------------------------------ the Gymnasium env
+class CraneLiftEnv(gym.Env):
+    r"""Lift a container out of a ship's cell guide with a ship-to-shore crane's hoist.
+
+    Description
+    -----------
+    The crane-cargo-ship model of Bogdevicius et al. (Eksploatacja i Niezawodnosc 2022): an
+    asynchronous hoist motor with a torque lag and a ramped drive, an elastic two-shaft gearbox,
+    the hoist drum, two wire ropes reeved 2:1 (four load-bearing falls) and the container +
+    spreader as a rigid body in the ship's cell guide, whose walls oscillate with the ship
+    (Hertz contact with Stribeck friction at the container's corners). The agent sets the hoist
+    motor's speed reference each control period; the task is to lift the container clear of the
+    hold quickly while wasting little energy and rubbing and striking the cell walls as little
+    as possible. The physics (float64, fixed-step RK4) is the numba kernel of
+    :mod:`crane_env.kernel`; this class is the ``n = 1`` case of :class:`LiftTask`, the
+    batched task that :class:`~crane_env.envs.vector.CraneLiftVectorEnv` and
+    :class:`~crane_env.envs.sb3.CraneLiftSB3VecEnv` share.
+
+    Action Space
+    ------------
+    ``Box(-1.0, 1.0, (1,), float32)``:
+
+    ===  ====================  ======  =====================================================
+    idx  name                  unit    meaning and scaling
+    ===  ====================  ======  =====================================================
+    0    hoist speed reference  -      motor speed reference as a fraction of the synchronous
+                                       speed w0 (78.83 rad/s in the paper profile): the
+                                       kernel's command is ``action * w0`` rad/s; positive
+                                       hoists, negative lowers; 1.0 is full hoisting speed
+                                       (about 0.69 m/s of hook speed at rated slip). The
+                                       drive's ramp (0 to w0 in 0.7 s) and torque limit act
+                                       on it physically.
+    ===  ====================  ======  =====================================================
+
+    The action is held for one control period (``control_period``, default 0.1 s). A finite
+    action outside [-1, 1] is clipped and counted in ``info["action_clipped"]``; a non-finite
+    action or one of another shape than ``(1,)`` (or a scalar) raises ``ValueError``.
+
+    Observation Space
+    -----------------
+    ``Box(low, high, (25,), float32)``. Each element is its physical value divided by the
+    divisor below, then clipped to ``[low, high]``; the number of clipped elements is counted in
+    ``info["obs_clipped"]``. Every call returns a fresh array.
+
+    ===  ================  =====  ========================================  ====================  ====  ====
+    idx  name              unit   meaning                                   divisor               low   high
+    ===  ================  =====  ========================================  ====================  ====  ====
+    0    hoist_position    m      hook travel ``r10 phi10 / 2`` since the   hold depth (10 m)     -1    2
+                                  start (drum-derived, 2:1 reeving)
+    1    hoist_speed       m/s    hook speed ``r10 w10 / 2``                full hook speed       -2    2
+                                                                            ``w0 r10 / (2 u)``
+    2-5  fall_tension_i    N      tension of fall i (0, 1: rope 0 at        rated share           0     3
+                                  -y, +y; 2, 3: rope 1)                     ``(rated_load +
+                                                                            spreader) g / 4``
+    6    motor_speed       rad/s  motor rotor speed                         w0                    -2    2
+    7    motor_torque      N m    motor torque                              torque limit          -1.5  1.5
+    8    offset_x          m      container centre X relative to the        0.1 m                 -2    2
+                                  (moving) cell centre
+    9    offset_y          m      same, Y                                   0.1 m                 -2    2
+    10   tilt_x            rad    Cardan angle th1 (about X)                0.05 rad              -2    2
+    11   tilt_y            rad    Cardan angle th2 (about Y)                0.05 rad              -2    2
+    12   yaw               rad    Cardan angle th3 (about Z)                0.05 rad              -2    2
+    13   tilt_x_rate       rad/s  d th1 / dt                                0.2 rad/s             -2    2
+    14   tilt_y_rate       rad/s  d th2 / dt                                0.2 rad/s             -2    2
+    15   yaw_rate          rad/s  d th3 / dt                                0.2 rad/s             -2    2
+    16   ship_x            m      cell (ship) offset X                      0.05 m                -2    2
+    17   ship_y            m      cell (ship) offset Y                      0.05 m                -2    2
+    18   ship_vx           m/s    cell (ship) velocity X                    0.1 m/s               -2    2
+    19   ship_vy           m/s    cell (ship) velocity Y                    0.1 m/s               -2    2
+    20   margin_px         m      distance from the +X wall to the          0.1 m                 -1    2
+                                  container's outermost corner (< 0: in
+                                  contact)
+    21   margin_mx         m      same, -X wall                             0.1 m                 -1    2
+    22   margin_py         m      same, +Y wall                             0.1 m                 -1    2
+    23   margin_my         m      same, -Y wall                             0.1 m                 -1    2
+    24   time_fraction     s      elapsed time                              ``time_limit``        0     1
+    ===  ================  =====  ========================================  ====================  ====  ====
+
+    The ship's Z motion is not observed: the default distribution keeps it at zero.
+
+    Rewards
+    -------
+    The reward of a step is the sum, in this order, of the terms below; each is also returned as
+    ``info["reward_<term>"]`` and they add up to the reward exactly
+    (``reward == sum(info[f"reward_{k}"] for k in REWARD_TERMS)``). The weights ``w`` are the
+    ``reward_weights`` argument (a dict overriding :data:`DEFAULT_REWARD_WEIGHTS`).
+
+    ==========  ========  ==============================================================
+    term        default   value
+    ==========  ========  ==============================================================
+    friction    0.1       ``-w`` x energy dissipated by wall friction during the step (kJ)
+                          (= mean wall-friction power x control period), from the kernel's
+                          energy ledger
+    contact     1.0       ``-w`` x sum of the 8 corner-wall normal forces at the end of the
+                          step / rated weight ``(rated_load + spreader) g`` x control
+                          period (s): a sampled wall impulse
+    energy      1.0       ``-w`` x positive part of the motor's shaft work during the step
+                          (MJ), from the ledger; regenerated energy is not rewarded
+    progress    1.0       ``+w`` x height gained by the container's centre of mass in the
+                          hold frame during the step (m; negative when lowered)
+    time        0.01      ``-w`` every step
+    success     10.0      ``+w`` on the step that ends in success
+    failure     10.0      ``-w`` on the step that ends in failure
+    ==========  ========  ==============================================================
+
+    Starting State
+    --------------
+    The container rests on the hold floor (the container below) in the centre of its cell,
+    moving with the ship, ropes just taut, motor at standstill. The scenario (cargo mass,
+    centre-of-mass offset, gaps, ship motion, initial offset in the cell) is
+    ``reset(options={"scenario": Scenario or dict})`` or drawn with ``self.np_random`` from
+    ``distribution`` (default :data:`~crane_env.envs.distribution.DEFAULT_DISTRIBUTION`: the
+    paper's measured masses, 67 % 25-32 t, 15 % 2-4 t, the rest 4-25 t; gaps 10-50 mm per side;
+    ship motion 0-20 mm at 0.2-0.4 Hz in X and Y with random phase; small centre-of-mass
+    offsets). ``options={"config": CraneConfig, profile name or YAML path}`` replaces the
+    parameter set from that reset on.
+
+    Episode End
+    -----------
+    Termination (``terminated=True``):
+
+    * success: the lowest bottom corner of the container is more than ``clear_margin``
+      (0.1 m) above the rim of the cell (``info["is_success"]=True``);
+    * failure ``"rope_overload"``: a fall tension exceeds ``overload_factor`` (2.5) x the
+      static share of the rated load, ``(rated_load + spreader) g / 4`` (247 kN by default);
+    * failure ``"contact_force"``: a wall's total normal force exceeds ``max_contact_force``
+      (1 MN);
+    * failure ``"numerical"``: the integration produced a non-finite state; the last finite
+      state is kept, so the final observation is finite.
+
+    ``info["failure"]`` is the failure's name, ``""`` when there is none. Truncation: after
+    ``max_episode_steps`` (400 steps = 40 s) by Gymnasium's ``TimeLimit`` wrapper that
+    ``gymnasium.make`` adds. A full-speed lift takes about 15 s.
+
+    Arguments
+    ---------
+    ``gymnasium.make("CraneLift-v0", **kwargs)``:
+
+    ==================  ===========  =========================================================
+    argument            default      meaning
+    ==================  ===========  =========================================================
+    config              None         CraneConfig, profile name (``"paper"``, ``"sts"``) or
+                                     YAML path; None: the paper profile
+    fidelity            None         ``"fast"``: massless sheaves + rigid drum support
+                                     (RK4 step 2 ms); ``"full"``: inertial sheaves + drum in
+                                     its bearing (0.2 ms); None: the config's own switches, or
+                                     ``"fast"`` when ``config`` is None
+    control_period      0.1          s per step (the action is held over it)
+    substeps            None         RK4 steps per control period; None:
+                                     ``ceil(control_period / default_dt(config))`` (50 fast,
+                                     500 full); the RK4 step is control_period / substeps
+    time_limit          None         s, the divisor of ``time_fraction``; None:
+                                     400 x control_period
+    distribution        None         :class:`ScenarioDistribution` of the reset scenarios
+    reward_weights      None         dict overriding :data:`DEFAULT_REWARD_WEIGHTS`
+    rated_load          40000        kg, the crane's rated load under the spreader
+    overload_factor     2.5          rope overload limit, x the rated static fall share
+    max_contact_force   1e6          N, wall-force failure limit
+    clear_margin        0.1          m above the rim for success
+    render_mode         None         no rendering is implemented
+    ==================  ===========  =========================================================
+
+    ``info`` (every step and reset): ``reward_<term>`` for each term (0 at reset),
+    ``motor_power`` and ``friction_power`` (W, at the end of the step), the ledger's cumulative
+    ``motor_energy``, ``wall_friction_energy``, ``wall_contact_energy`` and
+    ``floor_friction_energy`` (J), ``hoist_height`` (m), ``clearance`` (m, lowest bottom corner
+    above the rim), ``contact_force`` (N, sum of the corner-wall normal forces),
+    ``contact_force_max`` (N, the largest wall's), ``fall_tension_max`` (N),
+    ``n_wall_contacts``, ``time`` (s), ``is_success``, ``failure``, ``action_clipped`` and
+    ``obs_clipped`` (counts since the reset), ``scenario`` (dict of the Scenario's fields).
+
+    Version History
+    ---------------
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, *,
+                 config: CraneConfig | str | Path | None = None, fidelity: str | None = None,
+                 control_period: float = DEFAULT_CONTROL_PERIOD, substeps: int | None = None,
+                 time_limit: float | None = None,
+                 distribution: ScenarioDistribution | None = None,
+                 reward_weights: Mapping[str, float] | None = None,
+                 rated_load: float = 40000.0, overload_factor: float = 2.5,
+                 max_contact_force: float = 1.0e6, clear_margin: float = 0.1):
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (no rendering)")
+        self.render_mode = render_mode
+        self.task = LiftTask(1, config=config, fidelity=fidelity, control_period=control_period,
+                             substeps=substeps, time_limit=time_limit,
+                             distribution=distribution, reward_weights=reward_weights,
+                             rated_load=rated_load, overload_factor=overload_factor,
+                             max_contact_force=max_contact_force, clear_margin=clear_margin,
+                             parallel=False)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space = spaces.Box(OBS_LOW.copy(), OBS_HIGH.copy(), dtype=np.float32)
+        self._started = False
+
+    @property
+    def scenario(self) -> Scenario | None:
+        """The current lift's scenario."""
+        return self.task.scenarios[0]
+
+    @property
+    def config(self) -> CraneConfig:
+        """The current parameter set."""
+        return self.task.config
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        opts = check_options(options)
+        if "config" in opts:
+            self.task.set_config(opts["config"])
+        if opts.get("scenario") is not None:
+            sc = as_scenario(opts["scenario"])
+        else:
+            sc = self.task.distribution.sample(self.np_random)
+        self.task.reset([0], [sc])
+        self._started = True
+        return self.task.obs[0].copy(), self._info()
+
+    def step(self, action):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        a = as_actions(action, 1, ((1,), ()))
+        clipped = np.clip(a, -1.0, 1.0)
+        self.task.action_clipped += clipped != a
+        terminated = self.task.step(clipped)
+        return (self.task.obs[0].copy(), float(self.task.reward[0]), bool(terminated[0]), False,
+                self._info())
+
+    def _info(self) -> dict:
+        return self.task.info_list()[0]
+
+    def render(self):
+        return None
+
+
+__all__ = ["DEFAULT_CONTROL_PERIOD", "DEFAULT_REWARD_WEIGHTS", "FAILURES", "INFO_KEYS",
+           "OBS_DIM", "OBS_HIGH", "OBS_LOW", "OBS_NAMES", "OBS_TABLE", "REWARD_TERMS",
+           "CraneLiftEnv", "LiftTask", "as_actions", "as_scenario", "check_options",
+           "resolve_config", "scenario_dict"]

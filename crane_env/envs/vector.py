@@ -1,0 +1,211 @@
+"""A natively batched Gymnasium ``VectorEnv`` of ``CraneLift-v0``.
+
+All sub-environments are rows of one :class:`~crane_env.envs.lift.LiftTask` and advance in one
+call of the numba kernel per step (``batch_advance``; ``batch_advance_parallel`` above 64 envs).
+Sub-environment ``i`` behaves exactly like a :class:`~crane_env.envs.lift.CraneLiftEnv` that
+was reset with ``seed + i`` and wrapped in ``TimeLimit(max_episode_steps)``.
+
+Autoreset: :attr:`gymnasium.vector.AutoresetMode.NEXT_STEP` (Gymnasium's default). The step
+on which a sub-environment terminates or truncates returns its final observation and info;
+the next :meth:`step` ignores its action, resets it (drawing the next scenario from its own
+generator) and returns the first observation of the new episode with reward 0,
+``terminated=False`` and ``truncated=False``.
+
+``infos`` is a dict of arrays of shape ``(num_envs,)`` with the keys of
+:data:`~crane_env.envs.lift.INFO_KEYS` and, for each, a boolean mask ``"_<key>"`` (all true:
+every sub-environment reports every key on every step).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
+from crane_env.envs.distribution import ScenarioDistribution
+from crane_env.envs.lift import (
+    DEFAULT_CONTROL_PERIOD, OBS_HIGH, OBS_LOW, LiftTask, as_actions, as_scenario, check_options,
+)
+from crane_env.params import CraneConfig
+from crane_env.scenario import Scenario
+
+
+def _per_env_scenarios(value: Any, n: int) -> list[Scenario | None]:
+    """``options["scenario"]``: one scenario for all envs, or a sequence of ``n`` (None: draw)."""
+    if value is None:
+        return [None] * n
+    if isinstance(value, (Scenario, Mapping)):
+        sc = as_scenario(value)
+        return [sc] * n
+    if isinstance(value, Sequence) and not isinstance(value, (str, bytes)):
+        if len(value) != n:
+            raise ValueError(f"options['scenario'] has {len(value)} entries; expected one per "
+                             f"env ({n}) or a single Scenario")
+        return [None if v is None else as_scenario(v) for v in value]
+    raise ValueError("options['scenario'] must be a Scenario, a dict or a sequence of them, got "
+                     f"{type(value).__name__}")
+
+
+class CraneLiftVectorEnv(VectorEnv):
+    """``num_envs`` lifts stepped together (see the module docstring and
+    :class:`~crane_env.envs.lift.CraneLiftEnv` for spaces, reward and episode end).
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of sub-environments.
+    max_episode_steps : int or None
+        Truncation after this many steps of a sub-environment's episode (``gymnasium.make_vec``
+        passes the registered 400); None or <= 0: no truncation.
+    parallel : bool or None
+        Use the multi-threaded kernel; None: when ``num_envs > 64``.
+    time_limit : float or None
+        Divisor of the ``time_fraction`` observation (s); None:
+        ``max_episode_steps * control_period`` (40 s by default).
+    **kwargs
+        The other arguments of :class:`~crane_env.envs.lift.CraneLiftEnv` (``config``,
+        ``fidelity``, ``control_period``, ``substeps``, ``distribution``, ``reward_weights``,
+        ``rated_load``, ``overload_factor``, ``max_contact_force``, ``clear_margin``).
+
+    ``reset(seed=s)`` seeds sub-environment ``i``'s generator with ``s + i`` (``seed`` may also be
+    a list of ``num_envs`` seeds). ``options``: ``"scenario"`` (one Scenario/dict for all, or a
+    sequence of ``num_envs``, None entries drawn), ``"config"`` (the parameter set from now on)
+    and ``"reset_mask"`` (boolean ``(num_envs,)``: reset only these sub-environments).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, *,
+                 max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
+                 parallel: bool | None = None, render_mode: str | None = None,
+                 config: CraneConfig | str | Path | None = None, fidelity: str | None = None,
+                 control_period: float = DEFAULT_CONTROL_PERIOD, substeps: int | None = None,
+                 time_limit: float | None = None,
+                 distribution: ScenarioDistribution | None = None,
+                 reward_weights: Mapping[str, float] | None = None,
+                 rated_load: float = 40000.0, overload_factor: float = 2.5,
+                 max_contact_force: float = 1.0e6, clear_margin: float = 0.1):
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r} is not supported (no rendering)")
+        self.render_mode = None
+        if max_episode_steps is not None and max_episode_steps <= 0:
+            max_episode_steps = None
+        self.max_episode_steps = max_episode_steps
+        if time_limit is None and max_episode_steps is not None:
+            time_limit = max_episode_steps * control_period
+        self.task = LiftTask(num_envs, config=config, fidelity=fidelity,
+                             control_period=control_period, substeps=substeps,
+                             time_limit=time_limit, distribution=distribution,
+                             reward_weights=reward_weights, rated_load=rated_load,
+                             overload_factor=overload_factor,
+                             max_contact_force=max_contact_force, clear_margin=clear_margin,
+                             parallel=parallel)
+        self.num_envs = self.task.n
+        self.single_observation_space = spaces.Box(OBS_LOW.copy(), OBS_HIGH.copy(),
+                                                   dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.rngs: list[np.random.Generator] | None = None
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._started = False
+        self._action_shapes = ((self.num_envs, 1), (self.num_envs,))
+
+    # ---------------------------------------------------------------- reset
+    def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
+        n = self.num_envs
+        opts = check_options(options, extra=("reset_mask",))
+        mask = opts.get("reset_mask")
+        if mask is None:
+            rows = np.arange(n)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_:
+                raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({n},),"
+                                 f" got {mask!r}")
+            if not self._started and not mask.all():
+                raise ValueError("the first reset must reset every sub-environment")
+            rows = np.flatnonzero(mask)
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            super().reset(seed=int(seed))
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed has {len(seeds)} entries; expected {n} or one int")
+        if self.rngs is None:
+            self.rngs = [seeding.np_random(s)[0] for s in seeds]
+        else:
+            for i in rows:
+                if seeds[i] is not None:
+                    self.rngs[i] = seeding.np_random(seeds[i])[0]
+        if "config" in opts:
+            if mask is not None and not mask.all():
+                raise ValueError("options['config'] needs a reset of every sub-environment")
+            self.task.set_config(opts["config"])
+        given = _per_env_scenarios(opts.get("scenario"), n)
+        self._reset_rows(rows, given)
+        self._autoreset[rows] = False
+        self._started = True
+        return self.task.obs.copy(), self._infos()
+
+    def _reset_rows(self, rows: np.ndarray, given: list[Scenario | None] | None = None) -> None:
+        scenarios = []
+        for i in rows:
+            sc = None if given is None else given[i]
+            scenarios.append(self.task.distribution.sample(self.rngs[i]) if sc is None else sc)
+        self.task.reset(rows, scenarios)
+
+    # ---------------------------------------------------------------- step
+    def step(self, actions):
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        task = self.task
+        a = as_actions(actions, self.num_envs, self._action_shapes)
+        clipped = np.clip(a, -1.0, 1.0)
+        task.action_clipped += clipped != a
+        terminated = task.step(clipped)
+        if self.max_episode_steps is not None:
+            truncated = task.steps >= self.max_episode_steps
+        else:
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        ar = self._autoreset
+        if ar.any():  # NEXT_STEP: these finished on the previous step; start their next episode
+            rows = np.flatnonzero(ar)
+            self._reset_rows(rows)
+            terminated[rows] = False
+            truncated[rows] = False
+        self._autoreset = terminated | truncated
+        return (task.obs.copy(), task.reward.copy(), terminated, truncated, self._infos())
+
+    def _infos(self) -> dict[str, np.ndarray]:
+        cols = self.task.info_columns()
+        out: dict[str, np.ndarray] = {}
+        for k, v in cols.items():
+            out[k] = v
+            out[f"_{k}"] = np.ones(self.num_envs, dtype=bool)
+        return out
+
+    # ---------------------------------------------------------------- misc
+    @property
+    def scenarios(self) -> list[Scenario | None]:
+        """The current scenario of each sub-environment."""
+        return list(self.task.scenarios)
+
+    def render(self):
+        return None
+
+    def close_extras(self, **kwargs):
+        pass
+
+
+__all__ = ["CraneLiftVectorEnv"]
