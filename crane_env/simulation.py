@@ -136,6 +136,16 @@ class Trajectory:
         return self.aux[:, L.A_CORNER_FN:L.A_CORNER_FN + 8]
 
     @property
+    def peak_corner_force(self) -> np.ndarray:
+        """Largest corner wall normal force over each control period, at every RK4 step (N)."""
+        return self.aux[:, L.A_PEAK_CORNER_FN]
+
+    @property
+    def peak_fall_tension(self) -> np.ndarray:
+        """Largest fall tension over each control period, at every RK4 step (N)."""
+        return self.aux[:, L.A_PEAK_FALL_T]
+
+    @property
     def floor_force(self) -> np.ndarray:
         return self.aux[:, L.A_FLOOR_FN:L.A_FLOOR_FN + 4]
 

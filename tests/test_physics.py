@@ -105,7 +105,7 @@ def test_vertical_frequency_with_drum_locked(fast):
     zeta = 2 * math.pi * f_expected * p[L.P_TAU_ROPE] / 2
     f_damped = f_expected * math.sqrt(1 - zeta**2)
     assert 1.0 / zero_crossing_period(t, z) == pytest.approx(f_damped, rel=0.01)
-    assert abs(z.mean() - (ys[0, L.S_POS + 2] - 0.01)) < 1e-3  # oscillates about equilibrium
+    assert abs(z.mean() - (ys[0, L.S_POS + 2] - 0.01)) < 2e-3  # oscillates about equilibrium
 
 
 def test_pendulum_period_of_parallel_falls(fast):

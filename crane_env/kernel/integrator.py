@@ -11,7 +11,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from crane_env.kernel.layout import N_DYN, N_STATE
+from crane_env.kernel.layout import (
+    A_CORNER_FN, A_FALL_T, A_PEAK_CORNER_FN, A_PEAK_FALL_T, N_DYN, N_STATE,
+)
 from crane_env.kernel.physics import rhs
 
 STATUS_OK = 0
@@ -44,14 +46,36 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
 
 
 @njit(cache=True)
+def _peaks(aux, peak_fn, peak_t):
+    for k in range(8):
+        if aux[A_CORNER_FN + k] > peak_fn:
+            peak_fn = aux[A_CORNER_FN + k]
+    for k in range(4):
+        if aux[A_FALL_T + k] > peak_t:
+            peak_t = aux[A_FALL_T + k]
+    return peak_fn, peak_t
+
+
+@njit(cache=True)
 def advance(t, y, p, w_cmd, h, nsub, work, aux):
-    """``nsub`` RK4 steps from ``t``; refreshes ``aux`` at the end. Returns a status code."""
+    """``nsub`` RK4 steps from ``t``; refreshes ``aux`` at the end. Returns a status code.
+
+    ``aux[A_PEAK_CORNER_FN]`` and ``aux[A_PEAK_FALL_T]`` receive the largest corner wall force
+    and fall tension seen at any step of the call (each step's last stage is evaluated at
+    ``t + h``), so impacts shorter than the call are not missed.
+    """
+    peak_fn = 0.0
+    peak_t = 0.0
     for s in range(nsub):
         rk4_step(t + s * h, y, p, w_cmd, h, work, aux)
+        peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
     for i in range(N_STATE):
         if not math.isfinite(y[i]):
             return STATUS_NONFINITE
     rhs(t + nsub * h, y, p, w_cmd, work[0], aux)
+    peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+    aux[A_PEAK_CORNER_FN] = peak_fn
+    aux[A_PEAK_FALL_T] = peak_t
     for i in range(aux.shape[0]):
         if not math.isfinite(aux[i]):
             return STATUS_NONFINITE

@@ -146,7 +146,9 @@ A_KINETIC = 39  # kinetic energy of every body (J)
 A_POTENTIAL = 40  # gravity potential of container and drum (J)
 A_N_WALL_CONTACTS = 41  # number of active corner-wall contacts
 A_WALL_FORCE = 42  # total wall + floor force on the container, X, Y, Z (N)
-N_AUX = 45
+A_PEAK_CORNER_FN = 45  # largest corner wall normal force during the last advance() call (N)
+A_PEAK_FALL_T = 46  # largest fall tension during the last advance() call (N)
+N_AUX = 47
 
 AUX_NAMES = (
     [f"fall_tension_{i}" for i in range(4)] + [f"segment_tension_{i}" for i in range(4)]
@@ -155,7 +157,8 @@ AUX_NAMES = (
        "motor_power", "wall_friction_power", "floor_friction_power", "bearing_friction_power",
        "bearing_force", "ship_x", "ship_y", "ship_z", "ship_vx", "ship_vy", "ship_vz",
        "u_rope", "u_contact", "u_shaft", "kinetic", "potential", "n_wall_contacts",
-       "contact_force_x", "contact_force_y", "contact_force_z"]
+       "contact_force_x", "contact_force_y", "contact_force_z", "peak_corner_force",
+       "peak_fall_tension"]
 )
 
 # corner k of the container in body coordinates: (SX[k] Lx, SY[k] Ly, SZ[k] Lz); the first
