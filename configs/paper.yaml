@@ -55,6 +55,7 @@ hold:
 model:
   drum_support: bearing
   sheaves: inertial
+  reeving: independent        # left and right ropes carry their own tension (seed Fig. 4)
 numerics:
   dt: 0.0                     # 0: default of the fidelity (2e-4 s for the full model)
   control_period: 0.05

@@ -132,6 +132,7 @@ def pack_params(cfg: CraneConfig, sc: Scenario) -> np.ndarray:
     p[L.P_SHIP_W:L.P_SHIP_W + 3] = sc.ship_omega
     p[L.P_SHIP_PH:L.P_SHIP_PH + 3] = sc.ship_phase
     p[L.P_CHAMFER] = h.entry_chamfer
+    p[L.P_EQUALISED] = 1.0 if cfg.model.reeving == "equalised" else 0.0
     return p
 
 

@@ -236,6 +236,11 @@ class ModelParams(_Group):
     sheaves: str = choice("inertial", ("inertial", "massless"),
                           "'inertial': sheave rotations with inertia (seed eqs. 58-63); "
                           "'massless': one tension per rope")
+    reeving: str = choice("independent", ("independent", "equalised"),
+                          "'independent': left and right ropes carry their own tension (the "
+                          "seed's Fig. 4); 'equalised': a left-right equaliser gives all four "
+                          "falls one tension, so a centre-of-mass offset tilts the box "
+                          "(needs sheaves: massless)")
 
 
 @dataclass(frozen=True)
@@ -273,6 +278,9 @@ class CraneConfig:
         if d.shaft_radius >= d.radius:
             raise ConfigError("drum.shaft_radius", f"{d.shaft_radius:g} m must be below the "
                               f"drum radius {d.radius:g} m")
+        if self.model.reeving == "equalised" and self.model.sheaves != "massless":
+            raise ConfigError("model.reeving", "'equalised' needs model.sheaves: 'massless' "
+                              "(the equaliser is modelled as one massless rope)")
         c = self.container
         if c.attach_x_left >= c.length / 2 or c.attach_x_right >= c.length / 2:
             raise ConfigError("container.attach_x_left", "the falls must attach within the "

@@ -257,3 +257,24 @@ def test_nonfinite_state_is_reported_not_hidden(fast):
     y[L.S_VEL] = np.nan
     st = K.advance(0.0, y, p, 0.0, 1e-3, 2, K.new_work(), np.zeros(L.N_AUX))
     assert st == K.STATUS_NONFINITE
+
+
+def test_equalised_reeving_shares_one_tension_and_tilts_to_the_geometric_limit(fast):
+    """With a left-right equaliser all four falls carry m g / 4 and a CoM offset tilts the box
+    until the CoM lies under the attachments' centre: th2 ~ x_C / h (h above the CoM)."""
+    cfg = fast.replace(model={"reeving": "equalised"})
+    sc = Scenario(cargo_mass=20000, com_offset=(0.03, 0, 0), ship_amplitude=(0, 0, 0),
+                  gap_x=0.1, gap_y=0.1)
+    tr = simulate(cfg, sc, 1.0, t_end=8.0)
+    sel = tr.t > 5.0
+    tension = tr.fall_tension[sel]
+    np.testing.assert_allclose(tension, tension[:, :1].repeat(4, axis=1), rtol=1e-12)
+    np.testing.assert_allclose(tension.mean(), tr.params[L.P_MASS] * GRAVITY / 4, rtol=2e-3)
+    h = 2.6 / 2 + 0.3
+    assert tr.orientation[sel, 1].mean() == pytest.approx(math.atan(0.03 / h), rel=0.05)
+    assert closure_error(tr) < 1e-6
+
+
+def test_equalised_reeving_needs_massless_sheaves(paper):
+    with pytest.raises(crane_env.ConfigError, match="model.reeving"):
+        paper.replace(model={"reeving": "equalised"})

@@ -123,7 +123,8 @@ P_SHIP_A = 66  # ship amplitude X, Y, Z (m)
 P_SHIP_W = 69  # ship angular frequency X, Y, Z (rad/s)
 P_SHIP_PH = 72  # ship phase X, Y, Z (rad)
 P_CHAMFER = 75  # height of the entry chamfer below the rim over which the walls fade out (m)
-N_PARAM = 76
+P_EQUALISED = 76  # 1.0: both ropes joined by an equaliser (one tension; massless sheaves only)
+N_PARAM = 77
 
 # ---------------------------------------------------------------- auxiliary outputs
 A_FALL_T = 0  # 4 fall tensions (N)

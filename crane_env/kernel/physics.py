@@ -12,7 +12,8 @@ Model (seed section 3 with the errata of design.md section 2):
   ``F = K d^n (1 + chi d_dot) >= 0`` and regularised Stribeck friction (eqs. 7-27);
 * ropes: tension-only falls ``F = max(0, k (e + tau e_dot))``, ``k = EA/l`` at the current
   unstretched length ``l`` (eqs. 42-57); three spreader sheaves per rope with inertia coupled by
-  short segments (eqs. 58-63), or one tension per rope (massless sheaves);
+  short segments (eqs. 58-63), or one tension per rope (massless sheaves), or one tension for
+  both ropes (massless sheaves with a left-right equaliser);
 * container + spreader: rigid body about its centre of mass, Cardan angles,
   ``I w_dot + w x I w = M_body``, ``th_ddot = G2^-1 (w_dot - G2_dot th_dot)`` (eqs. 28-41);
 * hold: walls at ``+-(L/2 + gap)`` about the oscillating cell centre (eq. 66), all 8 corners
@@ -37,7 +38,7 @@ from crane_env.kernel.layout import (
     A_POTENTIAL, A_SEG_T, A_SHIP_POS, A_SHIP_VEL, A_U_CONTACT, A_U_ROPE, A_U_SHAFT,
     A_WALL_FN, A_WALL_FORCE, A_WALL_FRICTION_POWER, CORNER_SIGNS, P_AX_L, P_AX_R, P_AY, P_AZ, P_CHAMFER,
     P_BETA, P_C2, P_C10, P_C12, P_C910, P_CHIB, P_CHIW, P_CLEAR, P_COM, P_CS, P_DEPTH, P_DV,
-    P_EA, P_EPS, P_EPSF, P_G, P_GAPX, P_GAPY, P_I1, P_I2, P_I10, P_IS, P_IXX, P_IYY, P_IZZ,
+    P_EA, P_EPS, P_EPSF, P_EQUALISED, P_G, P_GAPX, P_GAPY, P_I1, P_I2, P_I10, P_IS, P_IXX, P_IYY, P_IZZ,
     P_K12, P_K910, P_KB, P_KF, P_KW, P_L0, P_LSEG, P_LX, P_LY, P_LZ, P_M10, P_MASS,
     P_MASSLESS, P_MMAX, P_MUB0, P_MUB1, P_MUF, P_MUW0, P_MUW1, P_NB, P_NW, P_R10, P_RAMP,
     P_RAMP_GAIN, P_RIGID_DRUM, P_RS, P_RSHAFT, P_SHIP_A, P_SHIP_PH, P_SHIP_W, P_TAU_ROPE,
@@ -104,6 +105,18 @@ def body_point(a, px, py, pz, vx, vy, vz, w1, w2, w3, rx, ry, rz):
             vx + a[0] * cx + a[1] * cy + a[2] * cz,
             vy + a[3] * cx + a[4] * cy + a[5] * cz,
             vz + a[6] * cx + a[7] * cy + a[8] * cz)
+
+
+@njit(cache=True, inline="always")
+def fall_geometry(a, px, py, pz, vx, vy, vz, w1, w2, w3, rx, ry, rz, tx, ty, tz, tvx, tvz):
+    """A fall from body point ``r`` (from the CoM, body frame) to its upper end ``T`` (world),
+    which moves with velocity (tvx, 0, tvz): returns (T - R, its length, length rate)."""
+    qx, qy, qz, ux, uy, uz = body_point(a, px, py, pz, vx, vy, vz, w1, w2, w3, rx, ry, rz)
+    dx = tx - qx
+    dy = ty - qy
+    dz = tz - qz
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return dx, dy, dz, length, (dx * (tvx - ux) - dy * uy + dz * (tvz - uz)) / length
 
 
 @njit(cache=True, inline="always")
@@ -232,29 +245,53 @@ def rhs(t, y, p, w_cmd, dy, aux):
     s_rope = 0.0
     u_rope = 0.0
     ke_sheaves = 0.0
+    equalised = p[P_EQUALISED] > 0.5
+    f_eq = 0.0
+    if equalised:
+        # one rope over all four falls (left-right equaliser): one tension
+        sum_l = 0.0
+        sum_ld = 0.0
+        for r in range(2):
+            xw = p[P_AX_L] if r == 0 else p[P_AX_R]
+            _, _, _, la, lda = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                             xw - cx, -ay - cy, az, xw + ddx, -ay, ztop + ddz,
+                                             ddvx, ddvz)
+            _, _, _, lb, ldb = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                             xw - cx, ay - cy, az, xw, ay, ztop, 0.0, 0.0)
+            sum_l += la + lb + 2.0 * lseg
+            sum_ld += lda + ldb
+        l_tot = 0.0
+        for i in range(4):
+            l_tot += p[P_L0 + i]
+        l_tot += 4.0 * lseg - 2.0 * r10 * phi10
+        ld_tot = -2.0 * r10 * w10
+        f_eq, dr, sr, ur = rope_segment(ea, tau, l_tot, ld_tot, sum_l - l_tot, sum_ld - ld_tot)
+        d_rope += dr
+        s_rope += sr
+        u_rope += ur
     for r in range(2):
-        xs = (p[P_AX_L] if r == 0 else p[P_AX_R]) - cx
+        xw = p[P_AX_L] if r == 0 else p[P_AX_R]
+        xs = xw - cx
         # fall A: spreader (xs, -b) -> drum (moves with the drum centre)
         rya = -ay - cy
-        qax, qay, qaz, vax, vay, vaz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                                  xs, rya, az)
-        dax = xs + cx + ddx - qax
-        day = -ay - qay
-        daz = ztop + ddz - qaz
-        la = math.sqrt(dax * dax + day * day + daz * daz)
-        lda = (dax * (ddvx - vax) - day * vay + daz * (ddvz - vaz)) / la
+        dax, day, daz, la, lda = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                               xs, rya, az, xw + ddx, -ay, ztop + ddz,
+                                               ddvx, ddvz)
         # fall B: spreader (xs, +b) -> trolley anchor (fixed)
         ryb = ay - cy
-        qbx, qby, qbz, vbx, vby, vbz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                                  xs, ryb, az)
-        dbx = xs + cx - qbx
-        dby = ay - qby
-        dbz = ztop - qbz
-        lb = math.sqrt(dbx * dbx + dby * dby + dbz * dbz)
-        ldb = -(dbx * vbx + dby * vby + dbz * vbz) / lb
+        dbx, dby, dbz, lb, ldb = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                               xs, ryb, az, xw, ay, ztop, 0.0, 0.0)
         base = S_SHEAVE_PHI + 3 * r
         wbase = S_SHEAVE_W + 3 * r
-        if massless:
+        if equalised:
+            fa = f_eq
+            fb = f_eq
+            aux[A_SEG_T + 2 * r] = fa
+            aux[A_SEG_T + 2 * r + 1] = fa
+            for j in range(3):
+                dy[base + j] = 0.0
+                dy[wbase + j] = 0.0
+        elif massless:
             l_tot = p[P_L0 + 2 * r] + p[P_L0 + 2 * r + 1] + 2.0 * lseg - r10 * phi10
             ld_tot = -r10 * w10
             e = la + lb + 2.0 * lseg - l_tot
