@@ -8,10 +8,13 @@ Public API: :func:`load_config`, :class:`Scenario`, :func:`simulate`, :class:`Tr
 """
 
 from crane_env.config import load_config
+from crane_env.envs import register_envs
 from crane_env.errors import ConfigError
 from crane_env.params import CraneConfig
 from crane_env.scenario import Scenario
 from crane_env.simulation import Controller, Measurement, Trajectory, closure_error, simulate
+
+register_envs()
 
 __version__ = "0.1.0"
 

@@ -24,7 +24,11 @@ from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
 from crane_env.errors import ConfigError
 from crane_env.kernel import (
-    STATUS_OK, batch_advance, batch_advance_parallel, evaluate, new_work,
+    STATUS_OK,
+    batch_advance,
+    batch_advance_parallel,
+    evaluate,
+    new_work,
 )
 from crane_env.kernel import layout as L
 from crane_env.packing import default_dt, initial_state, pack_params
@@ -34,6 +38,8 @@ from crane_env.scenario import Scenario
 DEFAULT_CONTROL_PERIOD = 0.1  # s
 #: number of envs above which the batch uses the multi-threaded kernel
 PARALLEL_THRESHOLD = 64
+#: an observed quantity beyond this many times its divisor means the integration diverged
+DIVERGENCE_LIMIT = 1.0e3
 
 # ------------------------------------------------------------------ observation table
 # (name, meaning, unit, divisor text, low, high); the value is (physical value) / divisor
@@ -299,6 +305,8 @@ class LiftTask:
             self.ps[i] = p
             self.ys[i] = y
             evaluate(0.0, self.ys[i], self.ps[i], 0.0, dy, self.aux[i])
+            self.aux[i, L.A_PEAK_CORNER_FN] = self.aux[i, L.A_CORNER_FN:L.A_CORNER_FN + 8].max()
+            self.aux[i, L.A_PEAK_FALL_T] = self.aux[i, L.A_FALL_T:L.A_FALL_T + 4].max()
             self.scenarios[i] = sc
             self._scenario_dicts[i] = scenario_dict(sc)
             inv = np.ones(OBS_DIM)
@@ -389,6 +397,7 @@ class LiftTask:
         raw *= self._inv_scale
         clipped = np.clip(raw, _OBS_LOW64, _OBS_HIGH64)
         nclip = np.count_nonzero(clipped != raw, axis=1)
+        self._diverged = np.abs(raw).max(axis=1) > DIVERGENCE_LIMIT
         return clipped.astype(np.float32), nclip
 
     # ---------------------------------------------------------------- step
@@ -401,13 +410,20 @@ class LiftTask:
         w_cmd = actions * self.ps[:, L.P_W0]
         self._kernel(self.t, self.ys, self.ps, w_cmd, self.dt, self.substeps, self.work,
                      self.aux, self.status)
-        bad = self.status != STATUS_OK
-        if bad.any():  # keep the last finite state: the observation stays finite
-            self.ys[bad] = ys_prev[bad]
-            self.aux[bad] = aux_prev[bad]
         self.steps += 1
         self.t = self.steps * self._period
+        # a diverged env keeps its state before the step: its observation stays finite
+        bad = self.status != STATUS_OK
+        if bad.any():
+            self.ys[bad] = ys_prev[bad]
+            self.aux[bad] = aux_prev[bad]
         obs, nclip = self._measure()
+        diverged = self._diverged
+        if diverged.any():
+            self.ys[diverged] = ys_prev[diverged]
+            self.aux[diverged] = aux_prev[diverged]
+            obs, nclip = self._measure()
+            bad = bad | diverged
         self.obs = obs
         self.obs_clipped += nclip
 
@@ -421,8 +437,9 @@ class LiftTask:
         self._prev_fric = fric.copy()
         self._prev_height = self._height.copy()
 
-        t_max = aux[:, L.A_FALL_T:L.A_FALL_T + 4].max(axis=1)
-        f_max = aux[:, L.A_WALL_FN:L.A_WALL_FN + 4].max(axis=1)
+        # peaks over every RK4 step of the period (the kernel tracks them): short impacts count
+        t_max = aux[:, L.A_PEAK_FALL_T]
+        f_max = aux[:, L.A_PEAK_CORNER_FN]
         failure = np.zeros(self.n, dtype=np.int64)
         failure[f_max > self.max_contact_force] = F_CONTACT
         failure[t_max > self.tension_limit] = F_OVERLOAD
@@ -461,8 +478,8 @@ class LiftTask:
         out["hoist_height"] = 0.5 * self.ps[:, L.P_R10] * ys[:, L.S_PHI10]
         out["clearance"] = self._clearance.copy()
         out["contact_force"] = aux[:, L.A_CORNER_FN:L.A_CORNER_FN + 8].sum(axis=1)
-        out["contact_force_max"] = aux[:, L.A_WALL_FN:L.A_WALL_FN + 4].max(axis=1)
-        out["fall_tension_max"] = aux[:, L.A_FALL_T:L.A_FALL_T + 4].max(axis=1)
+        out["contact_force_max"] = aux[:, L.A_PEAK_CORNER_FN].copy()
+        out["fall_tension_max"] = aux[:, L.A_PEAK_FALL_T].copy()
         out["n_wall_contacts"] = aux[:, L.A_N_WALL_CONTACTS].astype(np.int64)
         out["time"] = self.t.copy()
         out["is_success"] = self.success.copy()
@@ -508,7 +525,7 @@ class CraneLiftEnv(gym.Env):
     ===  ====================  ======  =====================================================
     idx  name                  unit    meaning and scaling
     ===  ====================  ======  =====================================================
-    0    hoist speed reference  -      motor speed reference as a fraction of the synchronous
+    0    hoist_speed_ref       -       motor speed reference as a fraction of the synchronous
                                        speed w0 (78.83 rad/s in the paper profile): the
                                        kernel's command is ``action * w0`` rad/s; positive
                                        hoists, negative lowers; 1.0 is full hoisting speed
@@ -607,11 +624,14 @@ class CraneLiftEnv(gym.Env):
     * success: the lowest bottom corner of the container is more than ``clear_margin``
       (0.1 m) above the rim of the cell (``info["is_success"]=True``);
     * failure ``"rope_overload"``: a fall tension exceeds ``overload_factor`` (2.5) x the
-      static share of the rated load, ``(rated_load + spreader) g / 4`` (247 kN by default);
-    * failure ``"contact_force"``: a wall's total normal force exceeds ``max_contact_force``
-      (1 MN);
-    * failure ``"numerical"``: the integration produced a non-finite state; the last finite
-      state is kept, so the final observation is finite.
+      static share of the rated load, ``(rated_load + spreader) g / 4`` (247 kN by default), at
+      any RK4 step of the control period;
+    * failure ``"contact_force"``: a corner's wall normal force exceeds ``max_contact_force``
+      (1 MN) at any RK4 step of the control period;
+    * failure ``"numerical"``: the integration diverged: the kernel reported a non-finite
+      state, or an observed quantity exceeds 1000 x its divisor (:data:`DIVERGENCE_LIMIT`,
+      e.g. a fall tension of 1000 rated shares); the state before the step is kept, so the
+      final observation is finite and the step's physical reward terms are 0.
 
     ``info["failure"]`` is the failure's name, ``""`` when there is none. Truncation: after
     ``max_episode_steps`` (400 steps = 40 s) by Gymnasium's ``TimeLimit`` wrapper that
@@ -626,21 +646,23 @@ class CraneLiftEnv(gym.Env):
     ==================  ===========  =========================================================
     config              None         CraneConfig, profile name (``"paper"``, ``"sts"``) or
                                      YAML path; None: the paper profile
-    fidelity            None         ``"fast"``: massless sheaves + rigid drum support
-                                     (RK4 step 2 ms); ``"full"``: inertial sheaves + drum in
-                                     its bearing (0.2 ms); None: the config's own switches, or
-                                     ``"fast"`` when ``config`` is None
+    fidelity            None         ``"fast"``: massless sheaves + rigid drum support (a
+                                     ~20x larger RK4 step, see
+                                     :func:`crane_env.packing.default_dt`); ``"full"``:
+                                     inertial sheaves + drum in its bearing; None: the
+                                     config's own switches, or ``"fast"`` when ``config`` is
+                                     None
     control_period      0.1          s per step (the action is held over it)
     substeps            None         RK4 steps per control period; None:
-                                     ``ceil(control_period / default_dt(config))`` (50 fast,
-                                     500 full); the RK4 step is control_period / substeps
+                                     ``ceil(control_period / default_dt(config))``; the RK4
+                                     step is control_period / substeps
     time_limit          None         s, the divisor of ``time_fraction``; None:
                                      400 x control_period
     distribution        None         :class:`ScenarioDistribution` of the reset scenarios
     reward_weights      None         dict overriding :data:`DEFAULT_REWARD_WEIGHTS`
     rated_load          40000        kg, the crane's rated load under the spreader
     overload_factor     2.5          rope overload limit, x the rated static fall share
-    max_contact_force   1e6          N, wall-force failure limit
+    max_contact_force   1e6          N, corner wall-force failure limit
     clear_margin        0.1          m above the rim for success
     render_mode         None         no rendering is implemented
     ==================  ===========  =========================================================
@@ -649,8 +671,9 @@ class CraneLiftEnv(gym.Env):
     ``motor_power`` and ``friction_power`` (W, at the end of the step), the ledger's cumulative
     ``motor_energy``, ``wall_friction_energy``, ``wall_contact_energy`` and
     ``floor_friction_energy`` (J), ``hoist_height`` (m), ``clearance`` (m, lowest bottom corner
-    above the rim), ``contact_force`` (N, sum of the corner-wall normal forces),
-    ``contact_force_max`` (N, the largest wall's), ``fall_tension_max`` (N),
+    above the rim), ``contact_force`` (N, sum of the corner-wall normal forces at the end of
+    the step), ``contact_force_max`` and ``fall_tension_max`` (N, the largest corner-wall
+    normal force and fall tension at any RK4 step of the step: the failure criteria),
     ``n_wall_contacts``, ``time`` (s), ``is_success``, ``failure``, ``action_clipped`` and
     ``obs_clipped`` (counts since the reset), ``scenario`` (dict of the Scenario's fields).
 

@@ -29,7 +29,13 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs.lift import (
-    DEFAULT_CONTROL_PERIOD, OBS_HIGH, OBS_LOW, LiftTask, as_actions, as_scenario, check_options,
+    DEFAULT_CONTROL_PERIOD,
+    OBS_HIGH,
+    OBS_LOW,
+    LiftTask,
+    as_actions,
+    as_scenario,
+    check_options,
 )
 
 

@@ -31,7 +31,13 @@ from gymnasium.vector.utils import batch_space
 from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs.distribution import ScenarioDistribution
 from crane_env.envs.lift import (
-    DEFAULT_CONTROL_PERIOD, OBS_HIGH, OBS_LOW, LiftTask, as_actions, as_scenario, check_options,
+    DEFAULT_CONTROL_PERIOD,
+    OBS_HIGH,
+    OBS_LOW,
+    LiftTask,
+    as_actions,
+    as_scenario,
+    check_options,
 )
 from crane_env.params import CraneConfig
 from crane_env.scenario import Scenario
