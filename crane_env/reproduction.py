@@ -91,7 +91,10 @@ def headline(cfg: CraneConfig) -> dict[str, float | Trajectory]:
     }
 
 
-def power_vs_mass(cfg: CraneConfig, masses=np.arange(2000.0, 32001.0, 2000.0)):
+PAPER_MASSES = np.arange(2000.0, 32001.0, 2000.0)  # kg, Fig. 13's range
+
+
+def power_vs_mass(cfg: CraneConfig, masses=PAPER_MASSES):
     """Lifting power (W) against cargo mass (kg), Fig. 13."""
     return masses, np.array([simulate(cfg, Scenario(cargo_mass=m), 1.0, t_end=LIFT_TIME)
                              .lifting_power() for m in masses])
@@ -184,8 +187,7 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
     out.mkdir(parents=True, exist_ok=True)
     rows = PAPER_TABLE3[::2] if quick else PAPER_TABLE3
     phases = 2 if quick else phases
-    masses = np.array([2000.0, 12000.0, 22000.0, 32000.0]) if quick else \
-        np.arange(2000.0, 32001.0, 2000.0)
+    masses = np.array([2000.0, 12000.0, 22000.0, 32000.0]) if quick else PAPER_MASSES
     h = headline(cfg)
     masses, powers = power_vs_mass(cfg, masses)
     t3 = table3(cfg, phases=phases, rows=rows)

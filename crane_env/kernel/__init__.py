@@ -42,8 +42,15 @@ numba.config.CACHE_DIR = str(CACHE_DIR)
 try:
     from crane_env.kernel import layout  # noqa: E402
     from crane_env.kernel.integrator import (  # noqa: E402
-        STATUS_NONFINITE, STATUS_OK, advance, batch_advance, batch_advance_parallel, evaluate,
-        new_work, record, rk4_step,
+        STATUS_NONFINITE,
+        STATUS_OK,
+        advance,
+        batch_advance,
+        batch_advance_parallel,
+        evaluate,
+        new_work,
+        record,
+        rk4_step,
     )
     from crane_env.kernel.physics import rhs  # noqa: E402
 finally:

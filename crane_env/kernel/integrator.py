@@ -12,7 +12,12 @@ import numpy as np
 from numba import njit, prange
 
 from crane_env.kernel.layout import (
-    A_CORNER_FN, A_FALL_T, A_PEAK_CORNER_FN, A_PEAK_FALL_T, N_DYN, N_STATE,
+    A_CORNER_FN,
+    A_FALL_T,
+    A_PEAK_CORNER_FN,
+    A_PEAK_FALL_T,
+    N_DYN,
+    N_STATE,
 )
 from crane_env.kernel.physics import rhs
 
