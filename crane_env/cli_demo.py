@@ -1,0 +1,54 @@
+"""``crane-env demo``: the showcase run by ``make demo``."""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("demo", help="the showcase: reference lift, baselines, recording")
+    p.add_argument("--out", type=Path, default=Path("out/demo"), help="output directory")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import crane_env
+    from crane_env.reproduction import headline, summary_lines
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = crane_env.load_config("paper")
+    print("crane_env demo: the seed paper's reference crane (full model: drum in its bearing,")
+    print("inertial sheaves, RK4 at 5e-5 s), full-speed lift out of a 10 m cell guide\n")
+    t0 = time.time()
+    h = headline(cfg)
+    for line in summary_lines(h):
+        print("  " + line)
+    print(f"  ({time.time() - t0:.1f} s wall for two lifts of 18-22 s)\n")
+    print("  paper vs model for every figure and Table 3: docs/reproduction/reproduction.md")
+    print("  regenerate with: crane-env reproduce --out docs/reproduction\n")
+
+    for section in _SECTIONS:
+        section(out)
+    return 0
+
+
+def _section(module: str):
+    """A demo section contributed by another part of the toolkit, if it is installed."""
+
+    def run_section(out: Path) -> None:
+        if importlib.util.find_spec(module.split(".")[0]) is None:
+            return
+        if importlib.util.find_spec(module) is None:
+            return
+        fn = getattr(importlib.import_module(module), "demo_section", None)
+        if fn is not None:
+            fn(out)
+
+    return run_section
+
+
+_SECTIONS = (_section("baselines.demo"), _section("agents.demo"),
+             _section("crane_env.recording"))
