@@ -319,9 +319,12 @@ def _resolve_dt(cfg: CraneConfig, dt: float | None) -> tuple[float, int]:
     return h, nsub
 
 
+REFERENCE_REFINEMENT = 10  # the fine reference mode divides the default step by this
+
+
 def simulate(config: CraneConfig | str = "paper", scenario: Scenario | None = None,
              speed_reference: SpeedReference = 1.0, t_end: float = 20.0,
-             dt: float | None = None) -> Trajectory:
+             dt: float | None = None, reference: bool = False) -> Trajectory:
     """Simulate one lift from rest in the cell.
 
     Parameters
@@ -339,6 +342,9 @@ def simulate(config: CraneConfig | str = "paper", scenario: Scenario | None = No
     dt : float, optional
         RK4 step (s); the config's default for its fidelity if omitted. Must divide the
         control period.
+    reference : bool
+        Fine reference mode for convergence checks: the default step divided by
+        ``REFERENCE_REFINEMENT`` (10). Cannot be combined with ``dt``.
     """
     cfg = load_config(config)
     sc = Scenario() if scenario is None else scenario
@@ -346,6 +352,10 @@ def simulate(config: CraneConfig | str = "paper", scenario: Scenario | None = No
         raise ConfigError("scenario", f"expected a crane_env.Scenario, got {type(sc).__name__}")
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and 0 < t_end <= 3600):
         raise ConfigError("t_end", f"{t_end!r} s: allowed (0, 3600] s")
+    if reference:
+        if dt is not None:
+            raise ConfigError("dt", "give either dt or reference=True, not both")
+        dt = default_dt(cfg) / REFERENCE_REFINEMENT
     h, nsub = _resolve_dt(cfg, dt)
     period = nsub * h
     n = int(round(t_end / period))

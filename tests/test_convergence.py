@@ -20,8 +20,8 @@ MODELS = {
 }
 
 
-def figures(cfg, sc, dt, t_end=2.5):
-    tr = simulate(cfg, sc, 1.0, t_end=t_end, dt=dt)
+def figures(cfg, sc, dt, t_end=2.5, reference=False):
+    tr = simulate(cfg, sc, 1.0, t_end=t_end, dt=dt, reference=reference)
     return np.array([tr.lifting_power(window=(1.0, t_end)), tr.energy["wall_friction"][-1],
                      tr.peak_corner_force.max()])
 
@@ -32,7 +32,7 @@ def test_default_step_within_one_percent_of_ten_times_finer(paper, model, mass):
     cfg = paper.replace(model=MODELS[model])
     sc = Scenario(cargo_mass=mass)
     h = default_dt(cfg)
-    coarse, fine = figures(cfg, sc, h), figures(cfg, sc, h / 10)
+    coarse, fine = figures(cfg, sc, h), figures(cfg, sc, None, reference=True)
     assert fine[1] > 0 and fine[2] > 0  # there is wall contact in the window
     np.testing.assert_allclose(coarse, fine, rtol=0.01)
 
