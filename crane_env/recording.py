@@ -20,6 +20,7 @@ scenario can be compared in one viewer. Each episode is a :class:`~crane_env.Tra
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import re
@@ -330,9 +331,14 @@ def _summary(name: str, traj: Trajectory, ep: EnvEpisode | None) -> str:
             ("motor work", f(float(e["motor_work"][-1]), "kJ", 1e-3)),
             ("wall friction energy", f(float(e["wall_friction"][-1]), "kJ", 1e-3)),
             ("wall contact energy", f(float(e["wall_contact"][-1]), "kJ", 1e-3)),
-            ("peak fall tension", f(float(traj.fall_tension.max()), "kN", 1e-3)),
-            ("peak wall force", f(float(traj.wall_force.max()), "kN", 1e-3)),
+            ("peak fall tension (samples)", f(float(traj.fall_tension.max()), "kN", 1e-3)),
+            ("peak wall force (samples)", f(float(traj.wall_force.max()), "kN", 1e-3)),
         ]
+        for label, attr in (("peak fall tension (every RK4 step)", "peak_fall_tension"),
+                            ("peak corner force (every RK4 step)", "peak_corner_force")):
+            if hasattr(type(traj), attr):  # the kernel's per-period peaks, where it has them
+                rows.append((label, f(_safe(lambda a=attr: np.max(getattr(traj, a))), "kN",
+                                      1e-3)))
         lines += ["", "| quantity | value |", "|---|---|"]
         lines += [f"| {k} | {v} |" for k, v in rows]
     if ep is not None:
@@ -811,8 +817,155 @@ def view(path: str | Path, *, web: bool = False, wait: bool = False,
     return proc
 
 
+# ------------------------------------------------------------------ command line and demo
+def resolve_policy(spec: str) -> tuple[str | None, Any]:
+    """A ``--policy`` argument: ``[NAME=]VALUE`` where VALUE is a number (constant speed
+    reference / action) or ``module:attribute`` (a Controller, a function, an SB3 model...; a
+    class is instantiated without arguments). Returns ``(NAME or None, policy)``."""
+    name, sep, value = spec.partition("=")
+    if not sep:
+        name, value = None, spec
+    value = value.strip()
+    try:
+        return name, float(value)
+    except ValueError:
+        pass
+    module, sep, attr = value.partition(":")
+    if not sep or not module or not attr:
+        raise ValueError(f"--policy {spec!r}: expected a number or module:attribute")
+    import importlib
+
+    obj: Any = importlib.import_module(module)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    if isinstance(obj, type):
+        obj = obj()
+    return name or attr.split(".")[-1], obj
+
+
+def _scenario_arg(args) -> Scenario:
+    fields: dict[str, Any] = {}
+    if getattr(args, "scenario", None):
+        text = args.scenario
+        if Path(text).is_file():
+            import yaml
+
+            fields.update(yaml.safe_load(Path(text).read_text()) or {})
+        else:
+            import json
+
+            fields.update(json.loads(text))
+    for key, attr in (("cargo_mass", "mass"), ("gap_x", "gap"), ("gap_y", "gap")):
+        if getattr(args, attr, None) is not None:
+            fields[key] = getattr(args, attr)
+    return Scenario.from_dict(fields) if fields else Scenario()
+
+
+def add_parser(sub) -> None:
+    """Register ``crane-env record`` and ``crane-env view`` (the CLI plugin interface)."""
+    p = sub.add_parser("record", help="simulate lifts (or run a CraneLift-v0 episode) and "
+                       "write a rerun recording (.rrd)")
+    p.add_argument("--policy", action="append", default=None, metavar="[NAME=]SPEC",
+                   help="speed reference: a number in [-1, 1] or module:attribute (a "
+                   "Controller, f(t), or with --env an obs -> action callable / SB3 model); "
+                   "repeat to compare several policies in one file (default: 1.0)")
+    p.add_argument("--scenario", default=None,
+                   help="scenario fields as JSON ('{\"cargo_mass\": 32000}') or a YAML file")
+    p.add_argument("--mass", type=float, default=None, help="cargo mass (kg)")
+    p.add_argument("--gap", type=float, default=None, help="gap per side (m)")
+    p.add_argument("--config", default="paper", help="profile name or YAML path")
+    p.add_argument("--fast", action="store_true",
+                   help="massless sheaves and a rigid drum support (quicker)")
+    p.add_argument("--t-end", type=float, default=20.0, help="duration (s)")
+    p.add_argument("--env", action="store_true",
+                   help="run CraneLift-v0 episodes instead of simulate() (records rewards)")
+    p.add_argument("--seed", type=int, default=0, help="reset seed (with --env)")
+    p.add_argument("--max-steps", type=int, default=None, help="step limit (with --env)")
+    p.add_argument("--force-scale", type=float, default=FORCE_SCALE,
+                   help="contact-force arrows: N per m (default 50 kN per m)")
+    p.add_argument("--out", type=Path, default=Path("lift.rrd"), help="output .rrd file")
+    p.add_argument("--view", action="store_true", help="open the viewer afterwards")
+    p.set_defaults(func=record_main)
+    v = sub.add_parser("view", help="open a rerun recording in the viewer")
+    v.add_argument("file", type=Path)
+    v.add_argument("--web", action="store_true",
+                   help="serve the web viewer (works on a headless machine)")
+    v.add_argument("--port", type=int, default=9090, help="web viewer port")
+    v.set_defaults(func=view_main)
+
+
+def record_main(args) -> int:
+    """``crane-env record``: thin wrapper over :func:`record_policies` /
+    :func:`record_env_episode`."""
+    from crane_env.config import load_config
+
+    specs = args.policy or ["1.0"]
+    policies: dict[str, Any] = {}
+    for spec in specs:
+        name, pol = resolve_policy(spec)
+        policies[name or policy_name(pol)] = pol
+    sc = _scenario_arg(args)
+    cfg = load_config(args.config)
+    if args.fast:
+        cfg = cfg.replace(model={"sheaves": "massless", "drum_support": "rigid"})
+    if args.env:
+        episodes: dict[str, Recordable] = {}
+        for name, pol in policies.items():
+            env = make_env("CraneLift-v0", config=cfg)
+            try:
+                episodes[name] = run_env_episode(env, pol, seed=args.seed,
+                                                 options={"scenario": sc},
+                                                 max_steps=args.max_steps)
+            finally:
+                env.close()
+        path = record_trajectories(episodes, args.out, force_scale=args.force_scale)
+    else:
+        path = record_policies(policies, sc, args.out, cfg, args.t_end,
+                               force_scale=args.force_scale)
+    print(f"wrote {path} ({', '.join(policies)}); open it with: crane-env view {path}")
+    if args.view:
+        return view_main(argparse.Namespace(file=path, web=False, port=9090))
+    return 0
+
+
+def view_main(args) -> int:
+    """``crane-env view FILE [--web]``; exit code 1 with the reason where no viewer opens."""
+    try:
+        proc = view(args.file, web=args.web, port=args.port)
+    except (ViewerUnavailable, FileNotFoundError, ImportError) as exc:
+        print(f"crane-env view: {exc}", file=sys.stderr)
+        return 1
+    try:
+        proc.wait()
+    except KeyboardInterrupt:
+        proc.terminate()
+    return 0
+
+
+def soft_start(t: float) -> float:
+    """A demo speed profile: 25 % of full speed at first, full speed after 3 s."""
+    return min(1.0, 0.25 + t / 4.0)
+
+
+def demo_section(out: Path) -> Path | None:
+    """``crane-env demo``'s recording: full speed vs a soft start on the reference lift."""
+    try:
+        _rerun()
+    except ImportError as exc:
+        print(f"  recording skipped: {exc}")
+        return None
+    t0 = time.time()
+    path = record_policies({"full_speed": 1.0, "soft_start": soft_start}, Scenario(),
+                           Path(out) / "lift.rrd", "paper", 20.0)
+    print(f"  rerun recording of a full-speed lift and a soft start (3-D scene, drive, loads, "
+          f"energy): {path} ({time.time() - t0:.1f} s)")
+    print(f"  open it with: crane-env view {path}   (headless: crane-env view --web {path})\n")
+    return path
+
+
 __all__ = ["ENV_SERIES", "FORCE_SCALE", "INSTALL_HINT", "SCENE", "SERIES", "EnvEpisode",
            "ViewerUnavailable", "contact_arrows", "entity_name", "entity_paths", "has_display",
            "make_env", "policy_name", "quaternions_xyzw", "record_env_episode",
            "record_policies", "record_policy", "record_trajectories", "record_trajectory",
-           "rerun_executable", "run_env_episode", "series_values", "tension_colors", "view"]
+           "rerun_executable", "run_env_episode", "series_values", "tension_colors", "view",
+           "add_parser", "demo_section", "record_main", "resolve_policy", "view_main"]
