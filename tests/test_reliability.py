@@ -1,0 +1,80 @@
+"""Reliability: loud errors for bad actions, local recovery from numerical faults, flat memory."""
+
+import importlib.util
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import crane_env  # noqa: F401
+from crane_env.envs.sb3 import CraneLiftSB3VecEnv
+from crane_env.envs.vector import CraneLiftVectorEnv
+from crane_env.kernel import layout as L
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.mark.parametrize("bad, words", [
+    (np.array([[np.nan], [0.0]], dtype=np.float32), "nan"),
+    (np.array([[np.inf], [0.0]], dtype=np.float32), "inf"),
+    (np.zeros((2, 2), dtype=np.float32), "shape"),
+    (np.zeros((3, 1), dtype=np.float32), "shape"),
+])
+def test_vector_and_sb3_reject_bad_actions(bad, words):
+    venv = CraneLiftVectorEnv(num_envs=2)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=words):
+        venv.step(bad)
+    sb3 = CraneLiftSB3VecEnv(num_envs=2)
+    sb3.seed(0)
+    sb3.reset()
+    with pytest.raises(ValueError, match=words):
+        sb3.step(bad)
+
+
+def test_out_of_range_actions_are_clipped_and_counted_in_every_env():
+    venv = CraneLiftVectorEnv(num_envs=2)
+    venv.reset(seed=0)
+    _, _, _, _, info = venv.step(np.array([[3.0], [0.5]], dtype=np.float32))
+    assert list(info["action_clipped"]) == [1, 0]
+    env = gym.make("CraneLift-v0")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([-7.0], dtype=np.float32))
+    assert info["action_clipped"] == 1
+
+
+def test_fault_in_one_sub_env_ends_only_that_episode():
+    """A NaN injected into sub-env 1's state ends its episode ('numerical') with a finite
+    observation; sub-envs 0 and 2 continue exactly as in an unfaulted twin."""
+    a = CraneLiftVectorEnv(num_envs=3)
+    b = CraneLiftVectorEnv(num_envs=3)
+    a.reset(seed=11)
+    b.reset(seed=11)
+    act = np.full((3, 1), 0.8, dtype=np.float32)
+    for _ in range(5):
+        a.step(act)
+        b.step(act)
+    a.task.ys[1, L.S_VEL] = np.nan
+    oa, ra, ta, tra, ia = a.step(act)
+    ob, rb, tb, trb, ib = b.step(act)
+    assert np.isfinite(oa).all()
+    assert ta[1] and ia["failure"][1] == "numerical"
+    assert not ta[0] and not ta[2]
+    np.testing.assert_array_equal(oa[[0, 2]], ob[[0, 2]])
+    np.testing.assert_array_equal(ra[[0, 2]], rb[[0, 2]])
+    # next step: sub-env 1 auto-resets to a fresh, finite episode; the others still agree
+    oa, *_ = a.step(act)
+    ob, *_ = b.step(act)
+    assert np.isfinite(oa).all()
+    np.testing.assert_array_equal(oa[[0, 2]], ob[[0, 2]])
+    assert np.isfinite(a.task.ys).all()
+
+
+def test_short_soak_memory_stays_flat():
+    spec = importlib.util.spec_from_file_location("soak", ROOT / "scripts" / "soak.py")
+    soak = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(soak)
+    samples = soak.soak(steps=40_000, envs=16, reports=8, quiet=True)
+    base = samples[1][1]
+    assert max(s[1] for s in samples) - base < 8.0  # MB
