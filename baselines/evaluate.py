@@ -1,0 +1,249 @@
+"""The evaluation harness: any hoist policy over a list of lifts in the batched environment.
+
+:func:`evaluate` runs one episode per scenario, all of them as sub-environments of one
+:class:`~crane_env.envs.vector.CraneLiftVectorEnv` (in chunks of ``batch``), and returns one
+dict per episode with the figures of :data:`METRICS`; :func:`summarize` averages them per
+policy and :func:`write_table` writes the rows as CSV and Markdown.
+
+The tuning objective (:func:`objective`, the ``objective`` column): per episode
+
+    J = friction energy (kJ) + contact energy (kJ) + time_weight (kJ/s) x max(0, T - T_ref)
+
+with T the lift time (time to lift the whole box 0.1 m above the rim), T_ref =
+:data:`T_REF` (15 s, the full-speed lift time of the paper profile) and ``time_weight``
+:data:`TIME_WEIGHT` (0.1 kJ per s); a failed or truncated lift counts T = the time limit and
+adds :data:`FAILURE_PENALTY` (50 kJ). Lower is better.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.base import HoistPolicy, as_policy
+from crane_env.envs.vector import CraneLiftVectorEnv
+from crane_env.scenario import Scenario
+
+#: per-episode figures: key -> (unit, meaning)
+METRICS: dict[str, tuple[str, str]] = {
+    "success": ("-", "the box left the hold without failure within the time limit"),
+    "lift_time": ("s", "time to lift the box's bottom 0.1 m above the rim (successes)"),
+    "motor_energy": ("kJ", "motor shaft work (mostly m g h: not reducible)"),
+    "friction_energy": ("kJ", "energy dissipated by friction on the cell walls"),
+    "contact_energy": ("kJ", "energy dissipated in the wall contacts (impacts)"),
+    "contact_impulse": ("N s", "integral of the sum of the corner-wall normal forces"),
+    "peak_motor_power": ("kW", "largest motor power at the control instants"),
+    "peak_contact_force": ("kN", "largest corner-wall normal force (every RK4 step)"),
+    "peak_rope_tension": ("kN", "largest fall tension (every RK4 step)"),
+    "objective": ("kJ", "tuning objective J (see the module docstring)"),
+}
+T_REF = 15.0  # s
+TIME_WEIGHT = 0.1  # kJ per s beyond T_REF
+FAILURE_PENALTY = 50.0  # kJ
+
+
+def episode_objective(r: Mapping[str, Any], time_limit: float, *,
+                      time_weight: float = TIME_WEIGHT, t_ref: float = T_REF,
+                      failure_penalty: float = FAILURE_PENALTY) -> float:
+    """The tuning objective J of one episode (kJ)."""
+    t = r["lift_time"] if r["success"] else time_limit
+    j = r["friction_energy"] + r["contact_energy"] + time_weight * max(0.0, t - t_ref)
+    return float(j + (0.0 if r["success"] else failure_penalty))
+
+
+def objective(results: Sequence[Mapping[str, Any]]) -> float:
+    """Mean :func:`episode_objective` over the episodes (kJ)."""
+    return float(np.mean([r["objective"] for r in results]))
+
+
+def _policy_name(policy: Any, pol: HoistPolicy) -> str:
+    if isinstance(policy, (str, Path)):
+        return Path(policy).name if Path(str(policy)).exists() else str(policy)
+    return getattr(pol, "name", type(pol).__name__)
+
+
+def evaluate(policy: Any, scenarios: Sequence[Scenario | None] | int, *, seed: int = 0,
+             env_kwargs: Mapping[str, Any] | None = None, progress: bool = True,
+             batch: int = 64, name: str | None = None) -> list[dict]:
+    """Run ``policy`` for one episode per scenario; one dict per episode.
+
+    Parameters
+    ----------
+    policy
+        A :class:`~baselines.base.HoistPolicy`, a baseline name, a path to a saved agent or a
+        callable ``obs (n, 25) -> actions``.
+    scenarios
+        Scenarios (a ``None`` entry is drawn by the env), or an int: that many drawn scenarios.
+        Sub-env ``i`` of a chunk is reset with seed ``seed + i`` (the draw of a ``None`` entry).
+    env_kwargs
+        Arguments of :class:`~crane_env.envs.vector.CraneLiftVectorEnv` (``config``,
+        ``fidelity``, ``control_period``, ``max_episode_steps``, ...); default: ``CraneLift-v0``.
+    progress
+        Show a tqdm progress bar (episodes done).
+    batch
+        Sub-environments per vector env (at most 64 runs the single-threaded kernel).
+    """
+    pol = as_policy(policy)
+    label = name or _policy_name(policy, pol)
+    if isinstance(scenarios, (int, np.integer)):
+        scenarios = [None] * int(scenarios)
+    scenarios = list(scenarios)
+    kwargs = dict(env_kwargs or {})
+    results: list[dict] = []
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(scenarios), desc=f"evaluate {label}", unit="lift", leave=False)
+    try:
+        for start in range(0, len(scenarios), batch):
+            chunk = scenarios[start:start + batch]
+            results.extend(_run_chunk(pol, label, chunk, seed + start, kwargs, start, bar))
+    finally:
+        if bar is not None:
+            bar.close()
+    return results
+
+
+def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs: dict,
+               index0: int, bar) -> list[dict]:
+    n = len(scenarios)
+    env = CraneLiftVectorEnv(num_envs=n, **kwargs)
+    obs, info = env.reset(seed=seed, options={"scenario": scenarios})
+    used = env.scenarios
+    period = env.task.control_period
+    time_limit = env.task.time_limit
+    pol.reset(n)
+    e0 = {k: info[k].astype(float).copy() for k in
+          ("motor_energy", "wall_friction_energy", "wall_contact_energy")}
+    active = np.ones(n, dtype=bool)
+    impulse = np.zeros(n)
+    p_motor = np.full(n, -np.inf)
+    f_peak = np.zeros(n)
+    t_peak = info["fall_tension_max"].astype(float).copy()
+    final: dict[int, dict] = {}
+    max_steps = env.max_episode_steps or 10 ** 9
+    for _ in range(max_steps + 1):
+        act = np.asarray(pol.act(obs), dtype=np.float32).reshape(n, 1)
+        act = np.where(active[:, None], np.nan_to_num(act), 0.0)
+        obs, _r, term, trunc, info = env.step(act)
+        impulse[active] += info["contact_force"][active] * period
+        p_motor[active] = np.maximum(p_motor[active], info["motor_power"][active])
+        f_peak[active] = np.maximum(f_peak[active], info["contact_force_max"][active])
+        t_peak[active] = np.maximum(t_peak[active], info["fall_tension_max"][active])
+        done = (term | trunc) & active
+        for i in np.flatnonzero(done):
+            ok = bool(info["is_success"][i])
+            final[i] = {
+                "success": ok, "failure": str(info["failure"][i]) or ("" if ok else "time_limit"),
+                "time": float(info["time"][i]),
+                "motor_energy": (info["motor_energy"][i] - e0["motor_energy"][i]) / 1e3,
+                "friction_energy": (info["wall_friction_energy"][i]
+                                    - e0["wall_friction_energy"][i]) / 1e3,
+                "contact_energy": (info["wall_contact_energy"][i]
+                                   - e0["wall_contact_energy"][i]) / 1e3,
+            }
+        active &= ~done
+        if bar is not None and done.any():
+            bar.update(int(done.sum()))
+        if not active.any():
+            break
+    out = []
+    for i in range(n):
+        f = final.get(i)
+        if f is None:  # cannot happen with a time limit; without one, stopped at max_steps
+            f = {"success": False, "failure": "time_limit", "time": float(env.task.t[i]),
+                 "motor_energy": math.nan, "friction_energy": math.nan,
+                 "contact_energy": math.nan}
+        sc = used[i]
+        r = {"policy": label, "episode": index0 + i, "cargo_mass_t": sc.cargo_mass / 1e3,
+             "gap_x_mm": sc.gap_x * 1e3, "gap_y_mm": sc.gap_y * 1e3,
+             "success": f["success"], "failure": f["failure"],
+             "lift_time": f["time"] if f["success"] else math.nan,
+             "motor_energy": float(f["motor_energy"]),
+             "friction_energy": float(f["friction_energy"]),
+             "contact_energy": float(f["contact_energy"]),
+             "contact_impulse": float(impulse[i]),
+             "peak_motor_power": float(p_motor[i]) / 1e3,
+             "peak_contact_force": float(f_peak[i]) / 1e3,
+             "peak_rope_tension": float(t_peak[i]) / 1e3,
+             "time_limit": time_limit}
+        r["objective"] = episode_objective(r, time_limit)
+        out.append(r)
+    env.close()
+    return out
+
+
+SUMMARY_COLUMNS = ("policy", "episodes", "success_rate", "lift_time", "motor_energy",
+                   "friction_energy", "contact_energy", "contact_impulse", "peak_motor_power",
+                   "peak_contact_force", "peak_rope_tension", "objective")
+
+
+def summarize(results: Sequence[Mapping[str, Any]]) -> list[dict]:
+    """One row per policy (in order of first appearance): episodes, success rate and the mean
+    of each figure over the episodes (the lift time over the successful ones; the peaks are the
+    means of the per-episode peaks)."""
+    rows = []
+    names = list(dict.fromkeys(r["policy"] for r in results))
+    for name in names:
+        rs = [r for r in results if r["policy"] == name]
+        row: dict[str, Any] = {"policy": name, "episodes": len(rs),
+                               "success_rate": float(np.mean([r["success"] for r in rs]))}
+        for key in SUMMARY_COLUMNS[3:]:
+            vals = np.array([r[key] for r in rs], dtype=float)
+            vals = vals[np.isfinite(vals)]
+            row[key] = float(vals.mean()) if vals.size else math.nan
+        rows.append(row)
+    return rows
+
+
+_UNITS = {"episodes": "", "success_rate": "", **{k: v[0] for k, v in METRICS.items()}}
+_FORMATS = {"success_rate": "{:.2f}", "lift_time": "{:.2f}", "motor_energy": "{:.1f}",
+            "friction_energy": "{:.3f}", "contact_energy": "{:.3f}", "contact_impulse": "{:.0f}",
+            "peak_motor_power": "{:.1f}", "peak_contact_force": "{:.1f}",
+            "peak_rope_tension": "{:.1f}", "objective": "{:.3f}"}
+
+
+def _fmt(key: str, v: Any) -> str:
+    if isinstance(v, float):
+        return "n/a" if math.isnan(v) else _FORMATS.get(key, "{:.4g}").format(v)
+    return str(v)
+
+
+def format_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The rows as a Markdown table (header with units)."""
+    if not rows:
+        return ""
+    keys = list(rows[0])
+    head = [f"{k} ({_UNITS[k]})" if _UNITS.get(k) not in (None, "", "-") else k for k in keys]
+    lines = ["| " + " | ".join(head) + " |",
+             "|" + "|".join("---" if k == "policy" else "---:" for k in keys) + "|"]
+    for r in rows:
+        lines.append("| " + " | ".join(_fmt(k, r[k]) for k in keys) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_table(rows: Sequence[Mapping[str, Any]], path_stem: str | Path,
+                preamble: str = "") -> tuple[Path, Path]:
+    """Write ``rows`` to ``<path_stem>.csv`` and ``<path_stem>.md``; returns both paths."""
+    stem = Path(path_stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
+    keys = list(rows[0]) if rows else list(SUMMARY_COLUMNS)
+    with csv_path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    md_path.write_text((preamble.rstrip() + "\n\n" if preamble else "") + format_markdown(rows))
+    return csv_path, md_path
+
+
+__all__ = ["FAILURE_PENALTY", "METRICS", "SUMMARY_COLUMNS", "TIME_WEIGHT", "T_REF",
+           "episode_objective", "evaluate", "format_markdown", "objective", "summarize",
+           "write_table"]
