@@ -273,8 +273,9 @@ def reference(case: Case, t_span: float, refine: int = 50) -> np.ndarray:
 def bench_solve_ivp(case: Case, t_span: float = 0.5, repeats: int = 3,
                     ref: np.ndarray | None = None) -> dict:
     """scipy RK45 (rtol 1e-6, atol 1e-9) on the same right-hand side vs our jitted RK4 at
-    matched accuracy: our step is the default one, halved until our error is no larger than
-    solve_ivp's. Returns errors, our step and the wall-time ratio (scipy / ours)."""
+    matched accuracy: the largest step (within 90 % of the RK4 stability limit) whose error is
+    no larger than solve_ivp's. Also the ratio at the default step, whose error may be smaller.
+    Returns errors, our step and the wall-time ratios (scipy / ours)."""
     from scipy.integrate import solve_ivp
 
     ref = reference(case, t_span) if ref is None else ref
@@ -299,8 +300,9 @@ def bench_solve_ivp(case: Case, t_span: float = 0.5, repeats: int = 3,
     n0 = int(round(t_span / case.h))
     err = err_default = _container_error(_rk4(case, case.h, t_span), ref)
     t_default = _median_time(lambda: _rk4(case, case.h, t_span), max(repeats, 5))
-    # matched accuracy: the fewest steps (never a step above the default) with our error no
-    # larger than solve_ivp's; RK4's error ~ h^4 gives the first guess
+    # matched accuracy: the fewest steps with our error no larger than solve_ivp's, the step
+    # kept within 90 % of the RK4 stability limit of the fidelity; RK4's error ~ h^4 gives the
+    # first guess when the default step is not accurate enough
     n = n0
     if err > err_ivp:
         n = math.ceil(n0 * (err_default / err_ivp) ** 0.25)
@@ -308,6 +310,16 @@ def bench_solve_ivp(case: Case, t_span: float = 0.5, repeats: int = 3,
         while err > err_ivp and n < 64 * n0:
             n = math.ceil(n * 1.05)
             err = _container_error(_rk4(case, t_span / n, t_span), ref)
+    else:
+        from crane_env.numerics import stability_limit
+
+        n_min = math.ceil(t_span / (0.9 * stability_limit(case.cfg)))
+        while n > n_min:
+            m = max(n_min, int(n / 1.05))
+            e = _container_error(_rk4(case, t_span / m, t_span), ref)
+            if e > err_ivp:
+                break
+            n, err = m, e
     h = t_span / n
     t_ours = _median_time(lambda: _rk4(case, h, t_span), max(repeats, 5))
     return {"t_span": t_span, "err_ivp": err_ivp, "nfev": int(sol.nfev), "t_ivp": t_ivp,
@@ -447,7 +459,7 @@ def main(argv: list[str] | None = None) -> dict:
     iv, nj = {}, {}
     for n, c in cases.items():
         ref = reference(c, t_ivp)
-        iv[n] = bench_solve_ivp(c, t_ivp, repeats=2 if quick else 3, ref=ref)
+        iv[n] = bench_solve_ivp(c, t_ivp, repeats=2 if quick else 5, ref=ref)
         nj[n] = bench_nojit(c, n_nojit, reps)
     res["vs_solve_ivp"] = iv
     res["vs_nojit"] = nj

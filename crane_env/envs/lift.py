@@ -2,7 +2,9 @@ r"""The lifting task: one batched implementation, and the single Gymnasium envir
 
 :class:`LiftTask` holds ``n`` independent lifts as rows of float64 arrays and advances all of
 them with one call of the numba kernel; it computes observations, reward terms, termination and
-``info`` for the whole batch with vectorised numpy. The single environment
+the numeric ``info`` values for the whole batch in the same compiled call
+(:mod:`crane_env.envs.task_kernel`; the numpy implementation is kept as the reference,
+:meth:`LiftTask._step_reference`). The single environment
 (:class:`CraneLiftEnv`, ``n = 1``), the Gymnasium vector environment
 (:mod:`crane_env.envs.vector`) and the SB3 ``VecEnv`` (:mod:`crane_env.envs.sb3`) are thin
 adapters over it, so the three produce identical trajectories for the same seeds.
@@ -21,6 +23,7 @@ from gymnasium import spaces
 
 from crane_env.config import load_config
 from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
+from crane_env.envs import task_kernel as TK
 from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
 from crane_env.errors import ConfigError
 from crane_env.kernel import (
@@ -28,7 +31,6 @@ from crane_env.kernel import (
     batch_advance,
     batch_advance_parallel,
     evaluate,
-    new_work,
 )
 from crane_env.kernel import layout as L
 from crane_env.packing import default_dt, initial_state, pack_params
@@ -106,6 +108,12 @@ INFO_KEYS = (tuple(f"reward_{k}" for k in REWARD_TERMS) + (
     "is_success", "failure", "action_clipped", "obs_clipped", "scenario"))
 
 _CORNERS = np.array(L.CORNER_SIGNS, dtype=np.float64)  # (8, 3)
+# the task kernel's info block holds INFO_KEYS[:N_INFO] (n_wall_contacts and time as floats)
+_INFO_FLOAT_KEYS = INFO_KEYS[:TK.N_INFO - 2]
+_I_NWALL = TK.N_INFO - 2
+assert INFO_KEYS[_I_NWALL:TK.N_INFO] == ("n_wall_contacts", "time")
+assert INFO_KEYS[:7] == tuple(f"reward_{k}" for k in REWARD_TERMS)
+_FAILURES_OBJ = np.array(FAILURES, dtype=object)
 _OPTION_KEYS = ("scenario", "config")
 
 
@@ -247,36 +255,74 @@ class LiftTask:
         self.clear_margin = float(clear_margin)
         self.fidelity = fidelity
         self.parallel = n > PARALLEL_THRESHOLD if parallel is None else bool(parallel)
-        self._kernel = batch_advance_parallel if self.parallel else batch_advance
+        # _kernel: the physics kernel (the numpy reference step uses it); _task_kernel: the
+        # whole-step task kernel (both set by _bind_views)
+        #: True: step with the numpy reference implementation (tests compare the two)
+        self._reference = False
 
         self.ys = np.zeros((n, L.N_STATE))
         self.ps = np.zeros((n, L.N_PARAM))
         self.aux = np.zeros((n, L.N_AUX))
-        self.work = new_work(n)
-        self.status = np.zeros(n, dtype=np.int64)
-        self.t = np.zeros(n)
-        self.steps = np.zeros(n, dtype=np.int64)
-        self._prev_motor = np.zeros(n)
-        self._prev_fric = np.zeros(n)
-        self._prev_height = np.zeros(n)
-        self.action_clipped = np.zeros(n, dtype=np.int64)
-        self.obs_clipped = np.zeros(n, dtype=np.int64)
+        # rows 0-4: RK4 work; 5, 6: the state and outputs before the step (for a rollback)
+        self.work = np.zeros((n, TK.W_ROWS, L.N_STATE))
+        # every other per-env value lives in two packed buffers (few kernel arguments); the
+        # attributes bound by _bind_views are views of their columns
+        self._fs = np.zeros((n, TK.NF))
+        self._is = np.zeros((n, TK.NI), dtype=np.int64)
+        self._bind_views()
+        self._inv_scale[:] = 1.0
         self.scenarios: list[Scenario | None] = [None] * n
         self._scenario_dicts: list[dict] = [{} for _ in range(n)]
-        # per-env constants (set at reset)
-        self._inv_scale = np.ones((n, OBS_DIM))
-        self._local = np.zeros((n, 8, 3))  # corners relative to the CoM, body frame
-        self._wall = np.zeros((n, 2))  # wall distance from the cell centre, X and Y
-        self._com = np.zeros((n, 3))
-        # results of the last step / reset
-        self.terms = {k: np.zeros(n) for k in REWARD_TERMS}
-        self.reward = np.zeros(n)
-        self.success = np.zeros(n, dtype=bool)
-        self.failure = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, OBS_DIM), dtype=np.float32)
-        self._clearance = np.zeros(n)
-        self._height = np.zeros(n)
+        self._diverged = np.zeros(n, dtype=bool)
         self.set_config(config)
+
+    _VIEWS = ("status", "t", "steps", "_prev_motor", "_prev_fric", "_prev_height",
+              "action_clipped", "obs_clipped", "_inv_scale", "_local", "_wall", "_com", "terms",
+              "reward", "failure", "_clearance", "_height", "_kernel", "_task_kernel")
+
+    def _bind_views(self) -> None:
+        """The per-env attributes as views of the packed buffers ``_fs`` and ``_is``."""
+        fs, ist, n = self._fs, self._is, self.n
+        self._kernel = batch_advance_parallel if self.parallel else batch_advance
+        self._task_kernel = TK.task_step_parallel if self.parallel else TK.task_step
+        self.status = ist[:, TK.I_STATUS]
+        self.t = fs[:, TK.F_T]
+        self.steps = ist[:, TK.I_STEPS]
+        self._prev_motor = fs[:, TK.F_PREV_MOTOR]
+        self._prev_fric = fs[:, TK.F_PREV_FRIC]
+        self._prev_height = fs[:, TK.F_PREV_HEIGHT]
+        self.action_clipped = ist[:, TK.I_ACLIP]
+        self.obs_clipped = ist[:, TK.I_OCLIP]
+        # per-env constants (set at reset)
+        self._inv_scale = fs[:, TK.F_INV:TK.F_INV + OBS_DIM]
+        # corners relative to the CoM, body frame
+        self._local = fs[:, TK.F_LOCAL:TK.F_LOCAL + 24].reshape(n, 8, 3)
+        assert np.shares_memory(self._local, fs)
+        self._wall = fs[:, TK.F_WALL:TK.F_WALL + 2]  # wall distance from the cell centre, X, Y
+        self._com = fs[:, TK.F_COM:TK.F_COM + 3]
+        # results of the last step / reset
+        self.terms = {k: fs[:, TK.F_TERMS + j] for j, k in enumerate(REWARD_TERMS)}
+        self.reward = fs[:, TK.F_REWARD]
+        self.failure = ist[:, TK.I_FAILURE]
+        self._clearance = fs[:, TK.F_CLEAR]
+        self._height = fs[:, TK.F_HEIGHT]
+
+    def __getstate__(self) -> dict:
+        # views would be pickled (and deep-copied) as independent arrays: rebind them instead
+        state = self.__dict__.copy()
+        for k in self._VIEWS:
+            state.pop(k, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
+
+    @property
+    def success(self) -> np.ndarray:
+        """Whether each env's last step ended in success (fresh bool array)."""
+        return self._is[:, TK.I_SUCCESS] != 0
 
     # ---------------------------------------------------------------- configuration
     def set_config(self, config: CraneConfig | str | Path) -> None:
@@ -293,6 +339,21 @@ class LiftTask:
         self.rated_weight = mass * GRAVITY  # N
         self.rated_share = self.rated_weight / 4.0  # N per fall
         self.tension_limit = self.overload_factor * self.rated_share  # N
+        self._sync_constants()
+
+    def _sync_constants(self) -> None:
+        """Copy the task's constants (step, limits, reward weights) into the kernel buffer."""
+        fs = self._fs
+        fs[:, TK.F_DT] = self.dt
+        fs[:, TK.F_NSUB] = self.substeps
+        fs[:, TK.F_PERIOD] = self._period
+        fs[:, TK.F_CPERIOD] = self.control_period
+        fs[:, TK.F_RATED_W] = self.rated_weight
+        fs[:, TK.F_TLIM] = self.tension_limit
+        fs[:, TK.F_MAXCF] = self.max_contact_force
+        fs[:, TK.F_CLEARM] = self.clear_margin
+        for j, k in enumerate(REWARD_TERMS):
+            fs[:, TK.F_W + j] = self.reward_weights[k]
 
     # ---------------------------------------------------------------- reset
     def reset(self, rows: Sequence[int] | np.ndarray, scenarios: Sequence[Scenario]) -> None:
@@ -329,6 +390,34 @@ class LiftTask:
             self._local[i] = _CORNERS * half - com
             self._wall[i] = (p[L.P_LX] + p[L.P_GAPX], p[L.P_LY] + p[L.P_GAPY])
         rows = np.asarray(rows, dtype=np.int64)
+        self._sync_constants()
+        if self._reference:
+            self._reset_reference(rows)
+        else:
+            TK.task_reset_rows(rows, self.ys, self.ps, self.aux, self._fs, self._is, self.obs)
+
+    # ---------------------------------------------------------------- step
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """Advance every env by one control period with ``actions`` (float64 ``(n,)`` in
+        [-1, 1]); returns the termination flags and updates :attr:`obs`, :attr:`reward`,
+        :attr:`terms`, :attr:`success` and :attr:`failure`."""
+        if self._reference:
+            return self._step_reference(actions)
+        self._fs[:, TK.F_ACTION] = actions
+        self._task_kernel(self.ys, self.ps, self.aux, self.work, self._fs, self._is, self.obs)
+        return self._is[:, TK.I_DONE] != 0
+
+    def step_one(self, action: float) -> bool:
+        """:meth:`step` for a single env (``n == 1``) and a float action in [-1, 1]; returns
+        whether it terminated."""
+        if self._reference:
+            return bool(self._step_reference(np.array([action]))[0])
+        self._fs[0, TK.F_ACTION] = action
+        return self._task_kernel(self.ys, self.ps, self.aux, self.work, self._fs, self._is,
+                                 self.obs) > 0
+
+    # ---------------------------------------------------------------- numpy reference
+    def _reset_reference(self, rows: np.ndarray) -> None:
         self.t[rows] = 0.0
         self.steps[rows] = 0
         self.action_clipped[rows] = 0
@@ -336,7 +425,8 @@ class LiftTask:
         for k in REWARD_TERMS:
             self.terms[k][rows] = 0.0
         self.reward[rows] = 0.0
-        self.success[rows] = False
+        self._is[rows, TK.I_SUCCESS] = 0
+        self._is[rows, TK.I_DONE] = 0
         self.failure[rows] = F_NONE
         obs, nclip = self._measure()
         self.obs[rows] = obs[rows]
@@ -344,8 +434,22 @@ class LiftTask:
         self._prev_motor[rows] = self.ys[rows, L.S_E_MOTOR]
         self._prev_fric[rows] = self.ys[rows, L.S_D_WALL_FRICTION]
         self._prev_height[rows] = self._height[rows]
+        self._fill_info_reference()
 
-    # ---------------------------------------------------------------- geometry + observation
+    def _fill_info_reference(self) -> None:
+        ys, aux, fs = self.ys, self.aux, self._fs
+        fs[:, TK.F_MOTOR_POWER] = aux[:, L.A_MOTOR_POWER]
+        fs[:, TK.F_FRICTION_POWER] = aux[:, L.A_WALL_FRICTION_POWER]
+        fs[:, TK.F_MOTOR_ENERGY] = ys[:, L.S_E_MOTOR]
+        fs[:, TK.F_WALL_FRICTION_ENERGY] = ys[:, L.S_D_WALL_FRICTION]
+        fs[:, TK.F_WALL_CONTACT_ENERGY] = ys[:, L.S_D_WALL_CONTACT]
+        fs[:, TK.F_FLOOR_FRICTION_ENERGY] = ys[:, L.S_D_FLOOR_FRICTION]
+        fs[:, TK.F_HOIST_HEIGHT] = 0.5 * self.ps[:, L.P_R10] * ys[:, L.S_PHI10]
+        fs[:, TK.F_CONTACT_FORCE] = aux[:, L.A_CORNER_FN:L.A_CORNER_FN + 8].sum(axis=1)
+        fs[:, TK.F_CONTACT_FORCE_MAX] = aux[:, L.A_PEAK_CORNER_FN]
+        fs[:, TK.F_FALL_TENSION_MAX] = aux[:, L.A_PEAK_FALL_T]
+        fs[:, TK.F_N_WALL_CONTACTS] = aux[:, L.A_N_WALL_CONTACTS]
+
     def _measure(self) -> tuple[np.ndarray, np.ndarray]:
         """Observation of every env (clipped float32, fresh) and the number of clipped elements;
         updates the container's clearance above the rim and its height in the hold frame."""
@@ -371,9 +475,9 @@ class LiftTask:
         corners = pos[:, None, :] + self._local @ at  # (n, 8, 3) world
         centre = pos - (self._com[:, None, :] @ at)[:, 0, :]
         ship = aux[:, L.A_SHIP_POS:L.A_SHIP_POS + 3]
-        self._clearance = (corners[:, :4, 2].min(axis=1) - ship[:, 2]
-                           - self.ps[:, L.P_DEPTH])
-        self._height = pos[:, 2] - ship[:, 2]
+        self._clearance[:] = (corners[:, :4, 2].min(axis=1) - ship[:, 2]
+                              - self.ps[:, L.P_DEPTH])
+        self._height[:] = pos[:, 2] - ship[:, 2]
 
         raw = np.empty((n, OBS_DIM))
         half_r = 0.5 * self.ps[:, L.P_R10]
@@ -400,18 +504,17 @@ class LiftTask:
         self._diverged = np.abs(raw).max(axis=1) > DIVERGENCE_LIMIT
         return clipped.astype(np.float32), nclip
 
-    # ---------------------------------------------------------------- step
-    def step(self, actions: np.ndarray) -> np.ndarray:
-        """Advance every env by one control period with ``actions`` (float64 ``(n,)`` in
-        [-1, 1]); returns the termination flags and updates :attr:`obs`, :attr:`reward`,
-        :attr:`terms`, :attr:`success` and :attr:`failure`."""
+    def _step_reference(self, actions: np.ndarray) -> np.ndarray:
+        """:meth:`step` in vectorised numpy (the implementation before the task kernel)."""
         ys_prev = self.ys.copy()
         aux_prev = self.aux.copy()
         w_cmd = actions * self.ps[:, L.P_W0]
-        self._kernel(self.t, self.ys, self.ps, w_cmd, self.dt, self.substeps, self.work,
-                     self.aux, self.status)
+        status = np.zeros(self.n, dtype=np.int64)
+        self._kernel(self.t.copy(), self.ys, self.ps, w_cmd, self.dt, self.substeps,
+                     self.work[:, :5].copy(), self.aux, status)
+        self.status[:] = status
         self.steps += 1
-        self.t = self.steps * self._period
+        self.t[:] = self.steps * self._period
         # a diverged env keeps its state before the step: its observation stays finite
         bad = self.status != STATUS_OK
         if bad.any():
@@ -424,7 +527,7 @@ class LiftTask:
             self.aux[diverged] = aux_prev[diverged]
             obs, nclip = self._measure()
             bad = bad | diverged
-        self.obs = obs
+        self.obs[:] = obs
         self.obs_clipped += nclip
 
         ys, aux, w = self.ys, self.aux, self.reward_weights
@@ -433,9 +536,9 @@ class LiftTask:
         d_motor = np.maximum(e_motor - self._prev_motor, 0.0)
         d_fric = fric - self._prev_fric
         gain = self._height - self._prev_height
-        self._prev_motor = e_motor.copy()
-        self._prev_fric = fric.copy()
-        self._prev_height = self._height.copy()
+        self._prev_motor[:] = e_motor
+        self._prev_fric[:] = fric
+        self._prev_height[:] = self._height
 
         # peaks over every RK4 step of the period (the kernel tracks them): short impacts count
         t_max = aux[:, L.A_PEAK_FALL_T]
@@ -446,58 +549,83 @@ class LiftTask:
         failure[bad] = F_NUMERICAL
         failed = failure != F_NONE
         success = (self._clearance > self.clear_margin) & ~failed
-        self.failure = failure
-        self.success = success
+        self.failure[:] = failure
+        self._is[:, TK.I_SUCCESS] = success
 
         f_sum = aux[:, L.A_CORNER_FN:L.A_CORNER_FN + 8].sum(axis=1)
         terms = self.terms
-        terms["friction"] = -w["friction"] * (d_fric * 1e-3)
-        terms["contact"] = -w["contact"] * (f_sum / self.rated_weight * self.control_period)
-        terms["energy"] = -w["energy"] * (d_motor * 1e-6)
-        terms["progress"] = w["progress"] * gain
-        terms["time"] = np.full(self.n, -w["time"])
-        terms["success"] = w["success"] * success
-        terms["failure"] = -w["failure"] * failed
+        terms["friction"][:] = -w["friction"] * (d_fric * 1e-3)
+        terms["contact"][:] = -w["contact"] * (f_sum / self.rated_weight * self.control_period)
+        terms["energy"][:] = -w["energy"] * (d_motor * 1e-6)
+        terms["progress"][:] = w["progress"] * gain
+        terms["time"][:] = np.full(self.n, -w["time"])
+        terms["success"][:] = w["success"] * success
+        terms["failure"][:] = -w["failure"] * failed
         total = np.zeros(self.n)
         for k in REWARD_TERMS:  # the same order as ``sum(info[f"reward_{k}"] ...)``
             total = total + terms[k]
-        self.reward = total
-        return success | failed
+        self.reward[:] = total
+        self._fill_info_reference()
+        done = success | failed
+        self._is[:, TK.I_DONE] = done
+        return done
 
     # ---------------------------------------------------------------- info
+    # The numeric info values were computed with the step (or reset) into the columns
+    # F_INFO .. F_INFO + N_INFO of the float buffer, in INFO_KEYS order; these only copy them.
     def info_columns(self) -> dict[str, np.ndarray]:
         """``info`` of every env as fresh arrays of shape ``(n,)`` (keys :data:`INFO_KEYS`)."""
-        ys, aux = self.ys, self.aux
-        out: dict[str, np.ndarray] = {f"reward_{k}": self.terms[k].copy() for k in REWARD_TERMS}
-        out["motor_power"] = aux[:, L.A_MOTOR_POWER].copy()
-        out["friction_power"] = aux[:, L.A_WALL_FRICTION_POWER].copy()
-        out["motor_energy"] = ys[:, L.S_E_MOTOR].copy()
-        out["wall_friction_energy"] = ys[:, L.S_D_WALL_FRICTION].copy()
-        out["wall_contact_energy"] = ys[:, L.S_D_WALL_CONTACT].copy()
-        out["floor_friction_energy"] = ys[:, L.S_D_FLOOR_FRICTION].copy()
-        out["hoist_height"] = 0.5 * self.ps[:, L.P_R10] * ys[:, L.S_PHI10]
-        out["clearance"] = self._clearance.copy()
-        out["contact_force"] = aux[:, L.A_CORNER_FN:L.A_CORNER_FN + 8].sum(axis=1)
-        out["contact_force_max"] = aux[:, L.A_PEAK_CORNER_FN].copy()
-        out["fall_tension_max"] = aux[:, L.A_PEAK_FALL_T].copy()
-        out["n_wall_contacts"] = aux[:, L.A_N_WALL_CONTACTS].astype(np.int64)
-        out["time"] = self.t.copy()
-        out["is_success"] = self.success.copy()
-        out["failure"] = np.array(FAILURES, dtype=object)[self.failure]
-        out["action_clipped"] = self.action_clipped.copy()
-        out["obs_clipped"] = self.obs_clipped.copy()
+        fs, ist = self._fs, self._is
+        # one transposed copy; each key gets its own row of it
+        block = fs[:, TK.F_INFO:TK.F_INFO + len(_INFO_FLOAT_KEYS)].T.copy()
+        out: dict[str, np.ndarray] = dict(zip(_INFO_FLOAT_KEYS, block, strict=True))
+        out["n_wall_contacts"] = fs[:, TK.F_N_WALL_CONTACTS].astype(np.int64)
+        out["time"] = fs[:, TK.F_T].copy()
+        out["is_success"] = ist[:, TK.I_SUCCESS] != 0
+        out["failure"] = _FAILURES_OBJ[ist[:, TK.I_FAILURE]]
+        out["action_clipped"] = ist[:, TK.I_ACLIP].copy()
+        out["obs_clipped"] = ist[:, TK.I_OCLIP].copy()
         sc = np.empty(self.n, dtype=object)
         for i, d in enumerate(self._scenario_dicts):
             sc[i] = dict(d)
         out["scenario"] = sc
         return out
 
+    def info_row(self, i: int) -> dict:
+        """``info`` of env ``i`` as a dict of Python scalars (keys :data:`INFO_KEYS`)."""
+        return _info_dict(self._fs[i, _INFO_SLICE].tolist(), self._is[i].tolist(),
+                          self._scenario_dicts[i])
+
     def info_list(self) -> list[dict]:
         """``info`` of every env as a list of dicts of Python scalars."""
-        cols = self.info_columns()
-        keys = list(cols)
-        values = [cols[k].tolist() for k in keys]
-        return [dict(zip(keys, row, strict=True)) for row in zip(*values, strict=True)]
+        return [_info_dict(v, r, d) for v, r, d in zip(self._fs[:, _INFO_SLICE].tolist(),
+                                                       self._is.tolist(), self._scenario_dicts,
+                                                       strict=True)]
+
+
+def _info_dict(v: list, r: list, scenario: dict) -> dict:
+    """One env's ``info`` from its numeric block ``v`` (``fs[F_INFO:F_INFO + N_INFO]`` as a
+    list) and its integer row ``r`` (``ist``). A dict display: twice as fast as
+    ``dict(zip(INFO_KEYS, ...))``; the import-time check below keeps it in step with
+    :data:`INFO_KEYS` and the task kernel's columns."""
+    return {
+        "reward_friction": v[0], "reward_contact": v[1], "reward_energy": v[2],
+        "reward_progress": v[3], "reward_time": v[4], "reward_success": v[5],
+        "reward_failure": v[6], "motor_power": v[7], "friction_power": v[8],
+        "motor_energy": v[9], "wall_friction_energy": v[10], "wall_contact_energy": v[11],
+        "floor_friction_energy": v[12], "hoist_height": v[13], "clearance": v[14],
+        "contact_force": v[15], "contact_force_max": v[16], "fall_tension_max": v[17],
+        "n_wall_contacts": int(v[18]), "time": v[19],
+        "is_success": r[5] != 0, "failure": FAILURES[r[2]], "action_clipped": r[3],
+        "obs_clipped": r[4], "scenario": dict(scenario),
+    }
+
+
+_INFO_SLICE = slice(TK.F_INFO, TK.F_INFO + TK.N_INFO)
+assert (TK.I_SUCCESS, TK.I_FAILURE, TK.I_ACLIP, TK.I_OCLIP) == (5, 2, 3, 4)
+assert tuple(_info_dict(list(range(TK.N_INFO)), [0] * TK.NI, {})) == INFO_KEYS
+assert [TK.F_INFO + j for j in (7, 14, 18, 19)] == [TK.F_MOTOR_POWER, TK.F_CLEAR,
+                                                    TK.F_N_WALL_CONTACTS, TK.F_T]
 
 
 # ------------------------------------------------------------------ the Gymnasium env
@@ -731,15 +859,23 @@ class CraneLiftEnv(gym.Env):
     def step(self, action):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = as_actions(action, 1, ((1,), ()))
-        clipped = np.clip(a, -1.0, 1.0)
-        self.task.action_clipped += clipped != a
-        terminated = self.task.step(clipped)
-        return (self.task.obs[0].copy(), float(self.task.reward[0]), bool(terminated[0]), False,
-                self._info())
+        task = self.task
+        # fast path for the usual float ndarray of shape (1,); anything else is validated
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+            a = float(action[0])
+            if not math.isfinite(a):
+                as_actions(action, 1, ((1,), ()))  # raises the ValueError
+        else:
+            a = float(as_actions(action, 1, ((1,), ()))[0])
+        clipped = -1.0 if a < -1.0 else (1.0 if a > 1.0 else a)
+        if clipped != a:
+            task.action_clipped[0] += 1
+        terminated = task.step_one(clipped)
+        return (task.obs[0].copy(), float(task.reward[0]), bool(terminated), False,
+                task.info_row(0))
 
     def _info(self) -> dict:
-        return self.task.info_list()[0]
+        return self.task.info_row(0)
 
     def render(self):
         return None

@@ -195,10 +195,12 @@ class CraneLiftVectorEnv(VectorEnv):
 
     def _infos(self) -> dict[str, np.ndarray]:
         cols = self.task.info_columns()
+        # the masks: rows of one fresh all-true array (one allocation instead of one per key)
+        masks = np.ones((len(cols), self.num_envs), dtype=bool)
         out: dict[str, np.ndarray] = {}
-        for k, v in cols.items():
+        for j, (k, v) in enumerate(cols.items()):
             out[k] = v
-            out[f"_{k}"] = np.ones(self.num_envs, dtype=bool)
+            out[f"_{k}"] = masks[j]
         return out
 
     # ---------------------------------------------------------------- misc

@@ -19,13 +19,13 @@ from crane_env.kernel.layout import (
     N_DYN,
     N_STATE,
 )
-from crane_env.kernel.physics import rhs
+from crane_env.kernel.physics import rhs, rhs_ship, ship_motion
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk4_step(t, y, p, w_cmd, h, work, aux):
     """One classical RK4 step of size ``h`` (s), in place on ``y``."""
     k1 = work[0]
@@ -38,10 +38,12 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
     hh = 0.5 * h
     for i in range(n):
         yt[i] = y[i] + hh * k1[i]
-    rhs(t + hh, yt, p, w_cmd, k2, aux)
+    # stages 2 and 3 share their time: the hold's motion is evaluated once for both
+    sx, sy, sz, svx, svy, svz = ship_motion(t + hh, p)
+    rhs_ship(yt, p, w_cmd, k2, aux, sx, sy, sz, svx, svy, svz)
     for i in range(n):
         yt[i] = y[i] + hh * k2[i]
-    rhs(t + hh, yt, p, w_cmd, k3, aux)
+    rhs_ship(yt, p, w_cmd, k3, aux, sx, sy, sz, svx, svy, svz)
     for i in range(n):
         yt[i] = y[i] + h * k3[i]
     rhs(t + h, yt, p, w_cmd, k4, aux)
@@ -50,7 +52,7 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
         y[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _peaks(aux, peak_fn, peak_t):
     for k in range(8):
         if aux[A_CORNER_FN + k] > peak_fn:
@@ -61,7 +63,7 @@ def _peaks(aux, peak_fn, peak_t):
     return peak_fn, peak_t
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def advance(t, y, p, w_cmd, h, nsub, work, aux):
     """``nsub`` RK4 steps from ``t``; refreshes ``aux`` at the end. Returns a status code.
 
@@ -87,13 +89,13 @@ def advance(t, y, p, w_cmd, h, nsub, work, aux):
     return STATUS_OK
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def evaluate(t, y, p, w_cmd, dy, aux):
     """Derivatives and outputs at one state (no integration)."""
     rhs(t, y, p, w_cmd, dy, aux)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def batch_advance(t, ys, ps, w_cmd, h, nsub, work, aux, status):
     """Advance ``n`` independent systems (rows of ``ys``) serially; fastest below ~64."""
     for e in range(ys.shape[0]):

@@ -230,7 +230,44 @@ def body_moment(a, rx, ry, rz, fx, fy, fz):
     return ry * bz - rz * by, rz * bx - rx * bz, rx * by - ry * bx
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def ship_motion(t, p):
+    """Hold offset and velocity (eq. 66) at time ``t``: ``(sx, sy, sz, svx, svy, svz)``.
+
+    An axis of zero amplitude is skipped (no sin/cos); it gives 0 exactly as before, up to
+    the sign of a zero.
+    """
+    ax_ = p[P_SHIP_A]
+    ay_ = p[P_SHIP_A + 1]
+    az_ = p[P_SHIP_A + 2]
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    svx = 0.0
+    svy = 0.0
+    svz = 0.0
+    if ax_ != 0.0:
+        wx_ = p[P_SHIP_W]
+        argx = wx_ * t + p[P_SHIP_PH]
+        sx = ax_ * math.sin(argx)
+        svx = ax_ * wx_ * math.cos(argx)
+    if ay_ != 0.0:
+        wy_ = p[P_SHIP_W + 1]
+        argy = wy_ * t + p[P_SHIP_PH + 1]
+        sy = ay_ * math.sin(argy)
+        svy = ay_ * wy_ * math.cos(argy)
+    if az_ != 0.0:
+        wz_ = p[P_SHIP_W + 2]
+        argz = wz_ * t + p[P_SHIP_PH + 2]
+        sz = az_ * math.sin(argz)
+        svz = az_ * wz_ * math.cos(argz)
+    return sx, sy, sz, svx, svy, svz
+
+
+# The kernel's functions allocate nothing, so they are compiled without numba's reference
+# counting (_nrt=False): with it, every call paid atomic increments and decrements of its
+# array arguments (~30 ns per right-hand side).
+@njit(cache=True, _nrt=False)
 def rhs(t, y, p, w_cmd, dy, aux):
     """Time derivative ``dy`` of the state ``y`` at time ``t`` (s); fills ``aux``.
 
@@ -249,6 +286,14 @@ def rhs(t, y, p, w_cmd, dy, aux):
     aux : float64[N_AUX]
         Output: forces, powers and energies at this state (layout.A_*).
     """
+    sx, sy, sz, svx, svy, svz = ship_motion(t, p)
+    rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz)
+
+
+@njit(cache=True, _nrt=False)
+def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
+    """:func:`rhs` with the hold's motion given (:func:`ship_motion` at the time of ``y``):
+    the integrator evaluates it once per distinct stage time."""
     g = p[P_G]
 
     # ------------------------------------------------------------ drive and shafts
@@ -287,19 +332,6 @@ def rhs(t, y, p, w_cmd, dy, aux):
     d_shaft = (p[P_C12] * d12d * d12d + p[P_C910] * d910d * d910d + p[P_C2] * w2 * w2
                + p[P_C10] * w10 * w10)
     u_shaft = 0.5 * p[P_K12] * d12 * d12 + 0.5 * p[P_K910] * d910 * d910
-
-    # ------------------------------------------------------------ ship (eq. 66)
-    ax_, ay_, az_ = p[P_SHIP_A], p[P_SHIP_A + 1], p[P_SHIP_A + 2]
-    wx_, wy_, wz_ = p[P_SHIP_W], p[P_SHIP_W + 1], p[P_SHIP_W + 2]
-    argx = wx_ * t + p[P_SHIP_PH]
-    argy = wy_ * t + p[P_SHIP_PH + 1]
-    argz = wz_ * t + p[P_SHIP_PH + 2]
-    sx = ax_ * math.sin(argx)
-    sy = ay_ * math.sin(argy)
-    sz = az_ * math.sin(argz)
-    svx = ax_ * wx_ * math.cos(argx)
-    svy = ay_ * wy_ * math.cos(argy)
-    svz = az_ * wz_ * math.cos(argz)
 
     # ------------------------------------------------------------ container kinematics
     px, py, pz = y[S_POS], y[S_POS + 1], y[S_POS + 2]
