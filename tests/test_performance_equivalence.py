@@ -129,7 +129,9 @@ def test_rk4_step_bit_identical_to_plain_stages(fast_cfg_and_full, ship_z):
         h = 1e-3 if cfg.model.sheaves == "massless" else 5e-5
         t0 = 0.37
         y1 = y.copy()
-        K.advance(t0, y1, p, p[L.P_W0], h, 40, K.new_work(), np.zeros(L.N_AUX))
+        work, aux = K.new_work(), np.zeros(L.N_AUX)
+        for s in range(40):  # rk4_step itself (advance may subdivide a step in an impact)
+            K.rk4_step(t0 + s * h, y1, p, p[L.P_W0], h, work, aux)
         y2 = _rk4_plain(t0, y.copy(), p, p[L.P_W0], h, 40)
         assert np.array_equal(y1, y2)
 

@@ -807,7 +807,8 @@ class CraneLiftEnv(gym.Env):
 
     Version History
     ---------------
-    * v0: initial version.
+    * v0: initial version (pre-release; the kernel's contact-aware step refinement changed
+      trajectories with fast impacts, and the golden rollout was regenerated with it).
     """
 
     metadata = {"render_modes": [], "render_fps": 10}

@@ -16,13 +16,58 @@ from crane_env.kernel.layout import (
     A_FALL_T,
     A_PEAK_CORNER_FN,
     A_PEAK_FALL_T,
+    CORNER_SIGNS,
     N_DYN,
     N_STATE,
+    P_CHIW,
+    P_COM,
+    P_DEPTH,
+    P_EPS,
+    P_EPSF,
+    P_GAPX,
+    P_GAPY,
+    P_KF,
+    P_KW,
+    P_LX,
+    P_LY,
+    P_LZ,
+    P_MASS,
+    P_MUF,
+    P_MUW0,
+    P_MUW1,
+    P_NW,
+    P_VS,
+    S_ANG,
+    S_ANGD,
+    S_POS,
+    S_VEL,
 )
-from crane_env.kernel.physics import rhs, rhs_ship, ship_motion
+from crane_env.kernel.physics import (
+    body_point,
+    hertz_power,
+    rhs,
+    rhs_ship,
+    rot_matrix,
+    ship_motion,
+    stribeck_ratio,
+)
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
+
+#: contact-aware refinement (see :func:`refinement`): the most a corner may travel towards the
+#: floor or a wall in one RK4 step (m). A Hertz impact (k = 1.5e9 N/m^1.5, n = 1.5) of a
+#: 500 kg box at 1.5 m/s compresses ~4 mm over ~8 ms; 0.1 mm per step resolves it with
+#: ~100 steps (the energy ledger then closes to < 1e-6, against 4e-4 at the plain 1 ms step).
+REFINE_TRAVEL = 1.0e-4
+#: a corner within this distance (m) of the floor or a wall, plus its travel in the step,
+#: counts as approaching it
+REFINE_ZONE = 5.0e-3
+#: the largest product of a contact's rate (Hertz stiffness, its damping, the friction's
+#: slope; 1/s) and the sub-step (RK4's stability limit on the negative real axis is 2.79)
+REFINE_RATE = 0.5
+#: the largest subdivision of one step (the step of a very fast impact is h / REFINE_MAX)
+REFINE_MAX = 64
 
 
 @njit(cache=True, _nrt=False)
@@ -63,10 +108,111 @@ def _peaks(aux, peak_fn, peak_t):
     return peak_fn, peak_t
 
 
+@njit(cache=True, inline="always")
+def _contact_rate(gap, vn, vt, k, n, chi, mu_ratio, m_c, h):
+    """The fastest rate (1/s) of one corner's contact with one surface, in units of the step's
+    allowance: its normal travel (``|vn| / REFINE_TRAVEL``, counted when it is in contact or
+    approaches within the zone plus one step's travel), and, in contact, the Hertz stiffness
+    ``omega = sqrt(n F / (pen m_c))``, the Hunt-Crossley damping ``chi F / m_c`` and the
+    regularised friction's slope ``mu(vt) F_N / (sqrt(vt^2 + eps^2) m_c)`` (``mu_ratio`` times
+    ``F_N``), each divided by :data:`REFINE_RATE`. ``gap`` (m) is negative in contact, ``vn``
+    (m/s) positive towards the surface."""
+    if gap >= 0.0:
+        if vn > 0.0 and gap < REFINE_ZONE + vn * h:
+            return vn / REFINE_TRAVEL
+        return 0.0
+    pen = -gap
+    f_el = k * hertz_power(pen, n)
+    fn = f_el * (1.0 + chi * vn)
+    if fn < 0.0:
+        fn = 0.0
+    r = abs(vn) / REFINE_TRAVEL
+    w = math.sqrt(n * f_el / (pen * m_c)) / REFINE_RATE
+    if w > r:
+        r = w
+    w = chi * f_el / m_c / REFINE_RATE
+    if w > r:
+        r = w
+    w = mu_ratio * fn / m_c / REFINE_RATE
+    if w > r:
+        r = w
+    return r
+
+
+@njit(cache=True, _nrt=False)
+def refinement(t, y, p, h):
+    """Number of equal RK4 sub-steps for the step of size ``h`` from state ``y`` (>= 1).
+
+    A fast impact on the floor or a wall is a stiff event of a few milliseconds: the Hertz
+    spring, its damping and the regularised friction under the impact's force have rates far
+    above the default step's, which then under-resolves the impact (or, for the friction,
+    turns unstable) and the energy ledger stops closing. The step is divided so that no corner
+    that is in contact, or within :data:`REFINE_ZONE` (plus the step's travel) of the floor
+    or of a wall of the cell, travels more than :data:`REFINE_TRAVEL` along the surface's normal
+    per sub-step, and so that every contact rate (see :func:`_contact_rate`) times the sub-step
+    is at most :data:`REFINE_RATE`, with a corner's effective mass taken as a quarter of the
+    container's (a long box's corner: ``1/m_eff = 1/m + r^2/I ~ 4/m``). On the floor at rest,
+    in free flight and in the wall contacts of the reference lifts this returns 1, so the
+    default step (chosen by the step-convergence test) is unchanged there.
+    """
+    sx, sy, sz, svx, svy, svz = ship_motion(t, p)
+    a = rot_matrix(y[S_ANG], y[S_ANG + 1], y[S_ANG + 2])
+    c2, s2 = math.cos(y[S_ANG + 1]), math.sin(y[S_ANG + 1])
+    c3, s3 = math.cos(y[S_ANG + 2]), math.sin(y[S_ANG + 2])
+    td1, td2, td3 = y[S_ANGD], y[S_ANGD + 1], y[S_ANGD + 2]
+    om1 = c2 * c3 * td1 + s3 * td2
+    om2 = -c2 * s3 * td1 + c3 * td2
+    om3 = s2 * td1 + td3
+    lx, ly, lz = p[P_LX], p[P_LY], p[P_LZ]
+    cx, cy, cz = p[P_COM], p[P_COM + 1], p[P_COM + 2]
+    wall_x = lx + p[P_GAPX]
+    wall_y = ly + p[P_GAPY]
+    rim = sz + p[P_DEPTH]
+    m_c = 0.25 * p[P_MASS]
+    kw, nw, chi = p[P_KW], p[P_NW], p[P_CHIW]
+    muw0, muw1, vs, eps = p[P_MUW0], p[P_MUW1], p[P_VS], p[P_EPS]
+    kf, muf, epsf = p[P_KF], p[P_MUF], p[P_EPSF]
+    rate = 0.0
+    for k in range(8):
+        sg = CORNER_SIGNS[k]
+        qx, qy, qz, ux, uy, uz = body_point(a, y[S_POS], y[S_POS + 1], y[S_POS + 2],
+                                            y[S_VEL], y[S_VEL + 1], y[S_VEL + 2],
+                                            om1, om2, om3, sg[0] * lx - cx, sg[1] * ly - cy,
+                                            sg[2] * lz - cz)
+        rvx = ux - svx
+        rvy = uy - svy
+        rvz = uz - svz
+        if k < 4:  # the floor, under the bottom corners
+            vt = math.sqrt(rvx * rvx + rvy * rvy)
+            r = _contact_rate(qz - sz, -rvz, vt, kf, nw, chi,
+                              muf / math.sqrt(vt * vt + epsf * epsf), m_c, h)
+            if r > rate:
+                rate = r
+        if qz < rim:  # the walls of the cell
+            relx = qx - sx
+            vt = math.sqrt(rvy * rvy + rvz * rvz)
+            r = _contact_rate(wall_x - abs(relx), rvx if relx > 0.0 else -rvx, vt, kw, nw,
+                              chi, stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
+            if r > rate:
+                rate = r
+            rely = qy - sy
+            vt = math.sqrt(rvx * rvx + rvz * rvz)
+            r = _contact_rate(wall_y - abs(rely), rvy if rely > 0.0 else -rvy, vt, kw, nw,
+                              chi, stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
+            if r > rate:
+                rate = r
+    if rate * h <= 1.0:
+        return 1
+    m = int(math.ceil(rate * h))
+    return m if m < REFINE_MAX else REFINE_MAX
+
+
 @njit(cache=True, _nrt=False)
 def advance(t, y, p, w_cmd, h, nsub, work, aux):
-    """``nsub`` RK4 steps from ``t``; refreshes ``aux`` at the end. Returns a status code.
+    """``nsub`` steps of size ``h`` from ``t``; refreshes ``aux`` at the end. Returns a status
+    code.
 
+    Each step is one RK4 step, or several equal ones during a fast impact (:func:`refinement`).
     ``aux[A_PEAK_CORNER_FN]`` and ``aux[A_PEAK_FALL_T]`` receive the largest corner wall force
     and fall tension seen at any step of the call (each step's last stage is evaluated at
     ``t + h``), so impacts shorter than the call are not missed.
@@ -74,8 +220,16 @@ def advance(t, y, p, w_cmd, h, nsub, work, aux):
     peak_fn = 0.0
     peak_t = 0.0
     for s in range(nsub):
-        rk4_step(t + s * h, y, p, w_cmd, h, work, aux)
-        peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+        ts = t + s * h
+        m = refinement(ts, y, p, h)
+        if m == 1:
+            rk4_step(ts, y, p, w_cmd, h, work, aux)
+            peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+        else:
+            hm = h / m
+            for j in range(m):
+                rk4_step(ts + j * hm, y, p, w_cmd, hm, work, aux)
+                peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
     for i in range(N_STATE):
         if not math.isfinite(y[i]):
             return STATUS_NONFINITE
@@ -136,5 +290,6 @@ def new_work(n: int | None = None) -> np.ndarray:
     return np.zeros(shape)
 
 
-__all__ = ["N_DYN", "STATUS_NONFINITE", "STATUS_OK", "advance", "batch_advance",
+__all__ = ["N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "STATUS_NONFINITE",
+           "STATUS_OK", "advance", "refinement", "batch_advance",
            "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step"]

@@ -1,0 +1,65 @@
+"""Property-based tests over the documented scenario ranges and random hoist commands.
+
+For any scenario in the ranges of the default distribution (and beyond, to the model's
+validity limits for mass and gap) and any piecewise-constant speed reference: no NaN anywhere,
+rope tension >= 0, the energy ledger closes, and no corner passes through a wall by more than
+the contact law's penetration at the force it carries.
+"""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from crane_env import Scenario, closure_error, simulate
+from crane_env.kernel import layout as L
+
+scenarios = st.builds(
+    Scenario,
+    cargo_mass=st.floats(500.0, 60000.0),
+    gap_x=st.floats(0.001, 0.1),
+    gap_y=st.floats(0.001, 0.1),
+    com_offset=st.tuples(st.floats(-0.15, 0.15), st.floats(-0.05, 0.05), st.floats(-0.3, 0.3)),
+    ship_amplitude=st.tuples(st.floats(0.0, 0.03), st.floats(0.0, 0.03), st.floats(0.0, 0.01)),
+    ship_frequency=st.tuples(st.floats(0.05, 1.0), st.floats(0.05, 1.0), st.floats(0.05, 1.0)),
+    ship_phase=st.tuples(st.floats(-3.2, 3.2), st.floats(-3.2, 3.2), st.floats(-3.2, 3.2)),
+    initial_slack=st.floats(0.0, 0.3),
+)
+commands = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=12)
+
+
+def piecewise(levels, period=1.0):
+    def ref(t):
+        return levels[min(int(t / period), len(levels) - 1)]
+    return ref
+
+
+def wall_penetration(tr):
+    """Largest penetration (m) of each sample's corners into the X and Y walls, for corners
+    below the entry chamfer (where the wall has its full stiffness)."""
+    p = tr.params
+    c = tr.corner_positions()
+    rel = c - tr.ship_position[:, None, :]
+    px = np.abs(rel[..., 0]) - (p[L.P_LX] + p[L.P_GAPX])
+    py = np.abs(rel[..., 1]) - (p[L.P_LY] + p[L.P_GAPY])
+    below = rel[..., 2] < p[L.P_DEPTH] - p[L.P_CHAMFER]
+    return np.where(below, np.maximum(px, py), -np.inf).max(axis=1)
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sc=scenarios, levels=commands)
+def test_random_lifts_stay_physical(fast, sc, levels):
+    tr = simulate(fast, sc, piecewise(levels), t_end=float(len(levels)))
+    assert tr.status == 0
+    assert np.isfinite(tr.states).all() and np.isfinite(tr.aux).all()
+    assert tr.fall_tension.min() >= 0.0
+    assert tr.peak_fall_tension.min() >= 0.0
+    # 1e-6 holds for the reference lifts (test_physics); a 500 kg box snatched from slack
+    # ropes at full speed reaches ~2e-6 at the default step, so the random cases allow 1e-5
+    assert closure_error(tr) < 1e-5
+    pen = wall_penetration(tr)
+    # the contact law's static penetration at the largest corner force of the lift, with
+    # margin for the damping term and sampling
+    k = fast.hold.wall_stiffness
+    allowed = (max(tr.peak_corner_force.max(), 1.0) / k) ** (1 / fast.hold.wall_exponent)
+    assert pen.max() <= 2.0 * allowed + 1e-5
+    assert pen.max() < 0.01  # never anywhere near passing through (m)
