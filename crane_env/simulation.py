@@ -299,9 +299,11 @@ DISSIPATION_TERMS = ("rope_damping", "shaft_damping", "bearing_contact", "bearin
 
 
 def closure_error(traj: Trajectory) -> float:
-    """Largest ledger residual relative to the largest energy flow of the lift (-)."""
+    """Largest ledger residual relative to the largest energy flow of the lift (-): the
+    largest of |motor work|, |work of the moving hold|, |potential energy change| and 1 J."""
     e = traj.energy
-    scale = max(np.abs(e["motor_work"]).max(), np.abs(e["potential"]).max(), 1.0)
+    scale = max(np.abs(e["motor_work"]).max(), np.abs(e["wall_work"]).max(),
+                np.abs(e["potential"]).max(), 1.0)
     return float(np.abs(e["residual"]).max() / scale)
 
 
@@ -375,12 +377,14 @@ def simulate(config: CraneConfig | str = "paper", scenario: Scenario | None = No
         K.evaluate(0.0, y, p, 0.0, dys[0], auxs[0])
         ys[0] = y
         rows = n + 1
+        status = K.STATUS_OK
         for i in range(n):
             ref = _check_ref(speed_reference(measure(p, ys[i], auxs[i], t[i])), t[i])
             refs[i] = ref
             st = K.advance(t[i], y, p, ref * w0, h, nsub, work, aux)
             if st != K.STATUS_OK:
                 rows = i + 1
+                status = st
                 break
             ys[i + 1] = y
             auxs[i + 1] = aux
@@ -391,8 +395,7 @@ def simulate(config: CraneConfig | str = "paper", scenario: Scenario | None = No
             refs = np.array([_check_ref(speed_reference(float(ti)), ti) for ti in t])
         else:
             refs = np.full(n + 1, _check_ref(speed_reference, 0.0))
-        rows = K.record(0.0, y, p, refs[:n] * w0, h, nsub, work, aux, ys, auxs, dys)
-    status = K.STATUS_OK if rows == n + 1 else K.STATUS_NONFINITE
+        rows, status = K.record(0.0, y, p, refs[:n] * w0, h, nsub, work, aux, ys, auxs, dys)
     return Trajectory(config=cfg, scenario=sc, dt=h, control_period=period, t=t[:rows],
                       states=ys[:rows], aux=auxs[:rows], derivatives=dys[:rows],
                       speed_reference=refs[:rows], params=p, status=status)

@@ -108,3 +108,11 @@ def test_groups_are_frozen(paper):
     with pytest.raises(dataclasses.FrozenInstanceError):
         paper.motor.lag_rate = 1.0
     assert set(GROUPS) <= {f.name for f in dataclasses.fields(paper)}
+
+
+def test_env_substeps_above_the_stability_limit_are_rejected():
+    import gymnasium as gym
+
+    with pytest.raises(ConfigError, match=r"substeps.*stability limit.*substeps >= 15"):
+        gym.make("CraneLift-v0", substeps=1)
+    gym.make("CraneLift-v0", substeps=15).close()  # 6.7 ms, below the 7.1 ms limit

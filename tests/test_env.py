@@ -208,9 +208,17 @@ def test_contact_force_failure():
 
 
 def test_numerical_failure_keeps_a_finite_observation():
-    # an RK4 step of 0.1 s diverges on the stiff contacts
-    out = run(gym.make(ENV_ID, substeps=1), seed=0, actions=FULL)
-    assert out["term"][-1] and out["info"][-1]["failure"] == "numerical"
+    # substeps above the stability limit are refused ...
+    with pytest.raises(ConfigError, match="substeps"):
+        gym.make(ENV_ID, substeps=1)
+    # ... so an RK4 step of 0.1 s is injected: it diverges on the stiff contacts, caught by
+    # the energy ledger (or as a non-finite state) before anything non-finite leaves the env
+    env = gym.make(ENV_ID)
+    task = env.unwrapped.task
+    task.substeps, task.dt = 1, task.control_period
+    task._sync_constants()
+    out = run(env, seed=0, actions=FULL)
+    assert out["term"][-1] and out["info"][-1]["failure"] in ("numerical", "energy_ledger")
     assert np.isfinite(out["obs"][-1]).all() and np.isfinite(out["rew"][-1])
     # a non-finite state from the kernel (NaN parameter injected)
     env = CraneLiftEnv()

@@ -22,10 +22,15 @@ from crane_env.packing import initial_state, pack_params
 from crane_env.scenario import Scenario
 
 
-def _pair(n, fidelity, parallel=False, **kw):
+def _pair(n, fidelity, parallel=False, _substeps=None, **kw):
     fast = LiftTask(n, fidelity=fidelity, parallel=parallel, **kw)
     ref = LiftTask(n, fidelity=fidelity, parallel=parallel, **kw)
     ref._reference = True
+    if _substeps is not None:  # a step the constructor refuses (above the stability limit)
+        for task in (fast, ref):
+            task.substeps = _substeps
+            task.dt = task._period = task.control_period / _substeps
+            task._sync_constants()
     return fast, ref
 
 
@@ -76,8 +81,8 @@ def test_task_kernel_matches_numpy_reference(fidelity, steps, parallel):
 
 
 def test_task_kernel_matches_reference_on_failures():
-    # numerical failure (0.1 s RK4 step), contact-force failure, NaN parameter
-    for kw, sc in (({"substeps": 1}, Scenario(cargo_mass=30000.0)),
+    # numerical or ledger failure (0.1 s RK4 step), contact-force failure, NaN parameter
+    for kw, sc in (({"_substeps": 1}, Scenario(cargo_mass=30000.0)),
                    ({"max_contact_force": 1.0},
                     Scenario(cargo_mass=3000.0, com_offset=(0.15, 0.05, 0.0),
                              ship_amplitude=(0.02, 0.02, 0.0)))):
@@ -90,7 +95,8 @@ def test_task_kernel_matches_reference_on_failures():
             assert fast.info_list()[0]["failure"] == ref.info_list()[0]["failure"]
             np.testing.assert_array_max_ulp(fast.obs, ref.obs, maxulp=1)
             if da[0]:
-                assert fast.info_list()[0]["failure"] in ("numerical", "contact_force")
+                assert fast.info_list()[0]["failure"] in ("numerical", "energy_ledger",
+                                                          "contact_force")
                 break
         else:
             pytest.fail("no failure")

@@ -8,9 +8,13 @@ import numpy as np
 import pytest
 
 import crane_env  # noqa: F401
+from crane_env import Scenario
+from crane_env import kernel as K
+from crane_env.envs import task_kernel as TK
 from crane_env.envs.sb3 import CraneLiftSB3VecEnv
 from crane_env.envs.vector import CraneLiftVectorEnv
 from crane_env.kernel import layout as L
+from crane_env.packing import initial_state, pack_params
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -69,6 +73,53 @@ def test_fault_in_one_sub_env_ends_only_that_episode():
     assert np.isfinite(oa).all()
     np.testing.assert_array_equal(oa[[0, 2]], ob[[0, 2]])
     assert np.isfinite(a.task.ys).all()
+
+
+def test_ledger_that_stops_closing_ends_only_that_episode():
+    """Sub-env 1 is forced to a step above its fidelity's RK4 stability limit (1e-2 s against
+    7.1e-3 s; the config check forbids this, so it is injected into the task's buffers). Its
+    integration goes wrong while the state is still finite: the episode ends with failure
+    'energy_ledger' and a finite observation; sub-envs 0 and 2 are untouched."""
+    a = CraneLiftVectorEnv(num_envs=3)
+    b = CraneLiftVectorEnv(num_envs=3)
+    a.reset(seed=11)
+    b.reset(seed=11)
+    act = np.full((3, 1), 0.8, dtype=np.float32)
+    for _ in range(5):
+        a.step(act)
+        b.step(act)
+    a.task._fs[1, TK.F_DT] = 0.01
+    a.task._fs[1, TK.F_NSUB] = 10  # the control period stays 0.1 s
+    for _ in range(10):
+        oa, ra, ta, _, ia = a.step(act)
+        ob, rb, tb, _, ib = b.step(act)
+        assert np.isfinite(oa).all() and np.isfinite(ra).all()
+        np.testing.assert_array_equal(oa[[0, 2]], ob[[0, 2]])
+        np.testing.assert_array_equal(ra[[0, 2]], rb[[0, 2]])
+        if ta[1]:
+            break
+    assert ta[1] and ia["failure"][1] == "energy_ledger"
+    assert not ta[0] and not ta[2]
+    assert np.isfinite(a.task.ys).all()
+
+
+def test_kernel_reports_a_ledger_that_stops_closing(fast):
+    """advance() at the default step: STATUS_OK; above the stability limit: STATUS_LEDGER
+    while the state is finite (before it would become non-finite)."""
+    sc = Scenario(cargo_mass=28000.0, ship_amplitude=(0.01, 0.01, 0.0))
+    p = pack_params(fast, sc)
+    statuses = {}
+    for h, nsub in ((1e-3, 100), (1e-2, 10)):
+        y = initial_state(fast, sc, p)
+        work, aux = K.new_work(), np.zeros(L.N_AUX)
+        for i in range(40):
+            st = K.advance(0.1 * i, y, p, p[L.P_W0], h, nsub, work, aux)
+            if st != K.STATUS_OK:
+                break
+        statuses[h] = st
+        if st == K.STATUS_LEDGER:
+            assert np.isfinite(y).all()
+    assert statuses == {1e-3: K.STATUS_OK, 1e-2: K.STATUS_LEDGER}
 
 
 def test_short_soak_memory_stays_flat():

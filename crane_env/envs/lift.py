@@ -27,12 +27,14 @@ from crane_env.envs import task_kernel as TK
 from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
 from crane_env.errors import ConfigError
 from crane_env.kernel import (
+    STATUS_LEDGER,
     STATUS_OK,
     batch_advance,
     batch_advance_parallel,
     evaluate,
 )
 from crane_env.kernel import layout as L
+from crane_env.numerics import stability_limit
 from crane_env.packing import default_dt, initial_state, pack_params
 from crane_env.params import GRAVITY, CraneConfig
 from crane_env.scenario import Scenario
@@ -98,8 +100,8 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
 }
 
 #: ``info["failure"]`` values; index = internal failure code
-FAILURES = ("", "numerical", "rope_overload", "contact_force")
-F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT = 0, 1, 2, 3
+FAILURES = ("", "numerical", "rope_overload", "contact_force", "energy_ledger")
+F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER = 0, 1, 2, 3, 4
 
 INFO_KEYS = (tuple(f"reward_{k}" for k in REWARD_TERMS) + (
     "motor_power", "friction_power", "motor_energy", "wall_friction_energy",
@@ -333,6 +335,15 @@ class LiftTask:
             self.substeps = max(1, math.ceil(self.control_period / default_dt(cfg) - 1e-9))
         else:
             self.substeps = self._substeps_arg
+            limit = stability_limit(cfg)
+            if self.control_period / self.substeps > limit:
+                raise ConfigError(
+                    "substeps", f"{self.substeps} gives an RK4 step of "
+                    f"{self.control_period / self.substeps:g} s (control_period "
+                    f"{self.control_period:g} s / substeps), above the stability limit "
+                    f"{limit:.3g} s of this fidelity (drum_support={cfg.model.drum_support}, "
+                    f"sheaves={cfg.model.sheaves}); allowed: substeps >= "
+                    f"{math.ceil(self.control_period / limit - 1e-9)}")
         self.dt = self.control_period / self.substeps
         self._period = self.dt * self.substeps
         mass = self.rated_load + cfg.container.spreader_mass
@@ -547,6 +558,7 @@ class LiftTask:
         failure[f_max > self.max_contact_force] = F_CONTACT
         failure[t_max > self.tension_limit] = F_OVERLOAD
         failure[bad] = F_NUMERICAL
+        failure[self.status == STATUS_LEDGER] = F_LEDGER
         failed = failure != F_NONE
         success = (self._clearance > self.clear_margin) & ~failed
         self.failure[:] = failure
@@ -760,6 +772,12 @@ class CraneLiftEnv(gym.Env):
       state, or an observed quantity exceeds 1000 x its divisor (:data:`DIVERGENCE_LIMIT`,
       e.g. a fall tension of 1000 rated shares); the state before the step is kept, so the
       final observation is finite and the step's physical reward terms are 0.
+    * failure ``"energy_ledger"``: the state stayed finite but the energy ledger stopped
+      closing: over the control period, the work done on the system differs from its change
+      of stored energy plus its dissipation by more than 1 % of the period's energy flow plus
+      1 J (:data:`crane_env.kernel.integrator.LEDGER_REL_TOL`, ``LEDGER_ABS_TOL``; a healthy
+      integration stays below 1e-4 of the flow even in a full-speed drop on the floor). The
+      state before the step is kept, as for ``"numerical"``.
 
     ``info["failure"]`` is the failure's name, ``""`` when there is none. Truncation: after
     ``max_episode_steps`` (400 steps = 40 s) by Gymnasium's ``TimeLimit`` wrapper that
@@ -783,7 +801,8 @@ class CraneLiftEnv(gym.Env):
     control_period      0.1          s per step (the action is held over it)
     substeps            None         RK4 steps per control period; None:
                                      ``ceil(control_period / default_dt(config))``; the RK4
-                                     step is control_period / substeps
+                                     step is control_period / substeps and may not exceed
+                                     the fidelity's stability limit (``ConfigError``)
     time_limit          None         s, the divisor of ``time_fraction``; None:
                                      400 x control_period
     distribution        None         :class:`ScenarioDistribution` of the reset scenarios

@@ -32,7 +32,7 @@ import numba
 from numba import njit, prange
 
 from crane_env import kernel as _kernel_pkg
-from crane_env.kernel.integrator import STATUS_OK, advance
+from crane_env.kernel.integrator import STATUS_LEDGER, STATUS_OK, advance
 from crane_env.kernel.layout import (
     A_CORNER_FN,
     A_FALL_T,
@@ -70,7 +70,7 @@ _HIGH = (2.0, 2.0, 3.0, 3.0, 3.0, 3.0, 2.0, 1.5, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2
          2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 1.0)
 
 # failure codes (lift.F_*)
-F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT = 0, 1, 2, 3
+F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER = 0, 1, 2, 3, 4
 
 # ---------------------------------------------------------------- fs columns (float64)
 F_PREV_MOTOR = 0  # ledger motor work at the end of the previous step (J)
@@ -328,7 +328,7 @@ try:
         if ax[A_PEAK_FALL_T] > f[F_TLIM]:
             failure = F_OVERLOAD
         if bad:
-            failure = F_NUMERICAL
+            failure = F_LEDGER if st == STATUS_LEDGER else F_NUMERICAL
         failed = failure != F_NONE
         success = f[F_CLEAR] > f[F_CLEARM] and not failed
         ist[e, I_FAILURE] = failure

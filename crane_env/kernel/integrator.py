@@ -14,8 +14,13 @@ from numba import njit, prange
 from crane_env.kernel.layout import (
     A_CORNER_FN,
     A_FALL_T,
+    A_KINETIC,
     A_PEAK_CORNER_FN,
     A_PEAK_FALL_T,
+    A_POTENTIAL,
+    A_U_CONTACT,
+    A_U_ROPE,
+    A_U_SHAFT,
     CORNER_SIGNS,
     N_DYN,
     N_STATE,
@@ -39,6 +44,12 @@ from crane_env.kernel.layout import (
     P_VS,
     S_ANG,
     S_ANGD,
+    S_D_RIM,
+    S_D_ROPE,
+    S_D_SHAFT,
+    S_E_MOTOR,
+    S_E_ROPE_PAID,
+    S_E_WALL,
     S_POS,
     S_VEL,
 )
@@ -54,11 +65,19 @@ from crane_env.kernel.physics import (
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
+#: the energy ledger stopped closing over one advance() call (the state is finite)
+STATUS_LEDGER = 2
+#: advance() reports STATUS_LEDGER when the call's ledger residual exceeds
+#: LEDGER_REL_TOL x (the call's gross energy flow) + LEDGER_ABS_TOL. A healthy integration
+#: stays orders of magnitude below: ~1e-4 of the flow in a full-speed drop on the floor
+#: (tests/test_refinement.py), < 1e-8 in a lift.
+LEDGER_REL_TOL = 1.0e-2
+LEDGER_ABS_TOL = 1.0  # J
 
 #: contact-aware refinement (see :func:`refinement`): the most a corner may travel towards the
 #: floor or a wall in one RK4 step (m). A Hertz impact (k = 1.5e9 N/m^1.5, n = 1.5) of a
-#: 500 kg box at 1.5 m/s compresses ~4 mm over ~8 ms; 0.1 mm per step resolves it with
-#: ~100 steps (the energy ledger then closes to < 1e-6, against 4e-4 at the plain 1 ms step).
+#: 500 kg box at 0.7 m/s lasts ~8 ms; with this and REFINE_RATE the energy ledger of such a
+#: drop closes to 3e-7 (2e-5 at the plain 1 ms step; tests/test_refinement.py).
 REFINE_TRAVEL = 1.0e-4
 #: a corner within this distance (m) of the floor or a wall, plus its travel in the step,
 #: counts as approaching it
@@ -73,13 +92,19 @@ REFINE_MAX = 64
 @njit(cache=True, _nrt=False)
 def rk4_step(t, y, p, w_cmd, h, work, aux):
     """One classical RK4 step of size ``h`` (s), in place on ``y``."""
+    rhs(t, y, p, w_cmd, work[0], aux)
+    _rk4_after_k1(t, y, p, w_cmd, h, work, aux)
+
+
+@njit(cache=True, _nrt=False)
+def _rk4_after_k1(t, y, p, w_cmd, h, work, aux):
+    """Stages 2-4 and the update of an RK4 step whose ``k1 = rhs(t, y)`` is in ``work[0]``."""
     k1 = work[0]
     k2 = work[1]
     k3 = work[2]
     k4 = work[3]
     yt = work[4]
     n = y.shape[0]
-    rhs(t, y, p, w_cmd, k1, aux)
     hh = 0.5 * h
     for i in range(n):
         yt[i] = y[i] + hh * k1[i]
@@ -95,6 +120,18 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
     h6 = h / 6.0
     for i in range(n):
         y[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, inline="always")
+def _ledger_terms(y, aux):
+    """The energy ledger at one state (J): (motor work, hold work, stored, dissipated); stored
+    is kinetic + potential + every spring + the strain energy paid onto the drum."""
+    stored = (aux[A_KINETIC] + aux[A_POTENTIAL] + aux[A_U_ROPE] + aux[A_U_CONTACT]
+              + aux[A_U_SHAFT] + y[S_E_ROPE_PAID])
+    diss = y[S_D_ROPE]
+    for i in range(S_D_SHAFT, S_D_RIM + 1):
+        diss += y[i]
+    return y[S_E_MOTOR], y[S_E_WALL], stored, diss
 
 
 @njit(cache=True, _nrt=False)
@@ -213,21 +250,31 @@ def advance(t, y, p, w_cmd, h, nsub, work, aux):
     code.
 
     Each step is one RK4 step, or several equal ones during a fast impact (:func:`refinement`).
+    Status: :data:`STATUS_NONFINITE` when the state or outputs are not finite at the end,
+    :data:`STATUS_LEDGER` when the energy ledger's residual over the call exceeds
+    :data:`LEDGER_REL_TOL` of the call's gross energy flow plus :data:`LEDGER_ABS_TOL` (an
+    integration that went wrong while staying finite), else :data:`STATUS_OK`.
     ``aux[A_PEAK_CORNER_FN]`` and ``aux[A_PEAK_FALL_T]`` receive the largest corner wall force
     and fall tension seen at any step of the call (each step's last stage is evaluated at
     ``t + h``), so impacts shorter than the call are not missed.
     """
     peak_fn = 0.0
     peak_t = 0.0
+    rhs(t, y, p, w_cmd, work[0], aux)  # k1 of the first step, and the ledger at the start
+    m0, e0, s0, d0 = _ledger_terms(y, aux)
     for s in range(nsub):
         ts = t + s * h
+        if s > 0:
+            rhs(ts, y, p, w_cmd, work[0], aux)
         m = refinement(ts, y, p, h)
         if m == 1:
-            rk4_step(ts, y, p, w_cmd, h, work, aux)
+            _rk4_after_k1(ts, y, p, w_cmd, h, work, aux)
             peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
         else:
             hm = h / m
-            for j in range(m):
+            _rk4_after_k1(ts, y, p, w_cmd, hm, work, aux)  # k1 does not depend on the step
+            peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+            for j in range(1, m):
                 rk4_step(ts + j * hm, y, p, w_cmd, hm, work, aux)
                 peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
     for i in range(N_STATE):
@@ -240,6 +287,14 @@ def advance(t, y, p, w_cmd, h, nsub, work, aux):
     for i in range(aux.shape[0]):
         if not math.isfinite(aux[i]):
             return STATUS_NONFINITE
+    m1, e1, s1, d1 = _ledger_terms(y, aux)
+    dm = m1 - m0
+    de = e1 - e0
+    ds = s1 - s0
+    dd = d1 - d0
+    flow = abs(dm) + abs(de) + abs(ds) + abs(dd)
+    if abs(dm + de - ds - dd) > LEDGER_REL_TOL * flow + LEDGER_ABS_TOL:
+        return STATUS_LEDGER
     return STATUS_OK
 
 
@@ -268,8 +323,9 @@ def record(t0, y, p, w_cmds, h, nsub, work, aux, ys_out, aux_out, dys_out):
     """Integrate a whole lift with a piecewise-constant command; store every control period.
 
     ``w_cmds[i]`` (rad/s) is held over control period ``i`` (``nsub`` steps of ``h``). Row 0 of
-    the outputs is the initial state. Returns the number of rows written (stops early on a
-    non-finite state).
+    the outputs is the initial state. Returns ``(rows written, status)``; it stops at the
+    first period whose :func:`advance` status is not :data:`STATUS_OK` (that period's row is
+    not written).
     """
     n = w_cmds.shape[0]
     rhs(t0, y, p, w_cmds[0] if n > 0 else 0.0, dys_out[0], aux_out[0])
@@ -277,11 +333,11 @@ def record(t0, y, p, w_cmds, h, nsub, work, aux, ys_out, aux_out, dys_out):
     for i in range(n):
         st = advance(t0 + i * nsub * h, y, p, w_cmds[i], h, nsub, work, aux)
         if st != STATUS_OK:
-            return i + 1
+            return i + 1, st
         ys_out[i + 1, :] = y
         aux_out[i + 1, :] = aux
         dys_out[i + 1, :] = work[0]
-    return n + 1
+    return n + 1, STATUS_OK
 
 
 def new_work(n: int | None = None) -> np.ndarray:
@@ -290,6 +346,6 @@ def new_work(n: int | None = None) -> np.ndarray:
     return np.zeros(shape)
 
 
-__all__ = ["N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "STATUS_NONFINITE",
+__all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "STATUS_LEDGER", "STATUS_NONFINITE",
            "STATUS_OK", "advance", "refinement", "batch_advance",
            "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step"]
