@@ -1,0 +1,54 @@
+"""The agents' section of ``crane-env demo``: the committed agents next to the full-speed
+baseline (and the tuned baseline, when ``baselines`` has one) on a few held-out lifts."""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+from pathlib import Path
+
+from agents import ALGOS, TRAINED_DIR
+
+DEMO_SCENARIOS = 16
+
+
+def committed_agents() -> list[Path]:
+    """Run directories of the committed agents (``agents/trained/<algo>/model.zip``)."""
+    return [TRAINED_DIR / a for a in ALGOS if (TRAINED_DIR / a / "model.zip").exists()]
+
+
+def demo_section(out: Path) -> None:
+    print("Trained agents (Stable-Baselines3) on held-out lifts")
+    runs = committed_agents()
+    if not runs:
+        print("  no committed agents in agents/trained/ (train: crane-env train --algo ppo)\n")
+        return
+    if importlib.util.find_spec("stable_baselines3") is None:
+        print("  stable-baselines3 is not installed (pip install -e '.[rl]')\n")
+        return
+    from agents.evaluate import FullSpeed, evaluate_policies, format_table
+    from agents.policy import SB3Policy
+
+    t0 = time.time()
+    policies: list = [FullSpeed()]
+    try:
+        from baselines.profiles import make_baseline
+
+        policies.append(make_baseline("tuned"))
+    except Exception:  # no baselines package or no tuned.json yet
+        pass
+    for run in runs:
+        pol = SB3Policy(run)
+        pol.name = f"{pol.algo} agent"
+        policies.append(pol)
+    res = evaluate_policies(policies, n=DEMO_SCENARIOS)
+    for line in format_table(res, reference="full_speed").splitlines():
+        print("  " + line)
+    print(f"  ({DEMO_SCENARIOS} held-out lifts per policy, {time.time() - t0:.1f} s wall; "
+          "the full table: docs/agents.md)\n")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "agents.md").write_text(format_table(res, reference="full_speed") + "\n")
+
+
+__all__ = ["committed_agents", "demo_section"]

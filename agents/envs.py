@@ -1,0 +1,190 @@
+"""Environment construction for training and evaluating agents: env arguments from plain YAML
+values, the held-out and evaluation scenario sets, and a VecEnv that replays a fixed set of
+scenarios at every reset."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+
+from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
+from crane_env.errors import ConfigError
+from crane_env.scenario import Scenario
+
+#: held-out scenario ``i`` is the first draw of the default distribution with seed ``10_000 + i``
+#: (never used in training: training sub-environments are seeded from 1_000_000 on)
+HELDOUT_SEED = 10_000
+#: the EvalCallback's scenario set during training (disjoint from training and held-out seeds)
+EVAL_SEED = 900_000
+#: training sub-environment ``i`` of a run with seed ``s`` starts from seed ``TRAIN_SEED + 1000 s + i``
+TRAIN_SEED = 1_000_000
+
+#: CraneLiftSB3VecEnv arguments that a YAML config may set (all plain values)
+ENV_KEYS = ("num_envs", "config", "fidelity", "control_period", "substeps", "time_limit",
+            "max_episode_steps", "reward_weights", "rated_load", "overload_factor",
+            "max_contact_force", "clear_margin", "parallel", "distribution")
+#: arguments that change the physics or the episode (kept when evaluating; the reward weights
+#: and the batch size are not)
+PHYSICS_KEYS = ("config", "fidelity", "control_period", "substeps", "time_limit",
+                "max_episode_steps", "rated_load", "overload_factor", "max_contact_force",
+                "clear_margin", "distribution")
+
+
+def scenario_set(n: int, seed: int = HELDOUT_SEED,
+                 distribution: ScenarioDistribution | None = None) -> list[Scenario]:
+    """``n`` scenarios: scenario ``i`` is the first draw of ``distribution`` (default: the
+    paper's) from a generator seeded with ``seed + i``."""
+    dist = DEFAULT_DISTRIBUTION if distribution is None else distribution
+    return [dist.sample(seeding.np_random(seed + i)[0]) for i in range(int(n))]
+
+
+def heldout_scenarios(n: int = 64) -> list[Scenario]:
+    """The held-out evaluation set (seeds 10 000 + i of the default distribution)."""
+    return scenario_set(n, HELDOUT_SEED)
+
+
+def _distribution(value: Any) -> ScenarioDistribution | None:
+    if value is None or isinstance(value, ScenarioDistribution):
+        return value
+    if isinstance(value, Mapping):
+        fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in value.items()}
+        try:
+            return ScenarioDistribution(**fields)
+        except TypeError as exc:
+            raise ConfigError("env.distribution", str(exc)) from None
+    raise ConfigError("env.distribution", f"expected a mapping of ScenarioDistribution fields, "
+                                          f"got {value!r}")
+
+
+def env_kwargs(env_cfg: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Validated ``CraneLiftSB3VecEnv`` keyword arguments from the ``env`` section of a config
+    (``num_envs`` included)."""
+    env_cfg = dict(env_cfg or {})
+    for key in env_cfg:
+        if key not in ENV_KEYS:
+            raise ConfigError(f"env.{key}", f"unknown env argument; allowed: {', '.join(ENV_KEYS)}")
+    kwargs = dict(env_cfg)
+    if "distribution" in kwargs:
+        kwargs["distribution"] = _distribution(kwargs["distribution"])
+    if kwargs.get("reward_weights") is not None:
+        kwargs["reward_weights"] = {k: float(v) for k, v in kwargs["reward_weights"].items()}
+    return kwargs
+
+
+def physics_kwargs(env_cfg: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The env arguments that matter for evaluation (no reward weights, no batch size)."""
+    kw = env_kwargs(env_cfg)
+    return {k: v for k, v in kw.items() if k in PHYSICS_KEYS}
+
+
+def make_vec_env(num_envs: int = 1, seed: int | None = None, **kwargs):
+    """A :class:`~crane_env.envs.sb3.CraneLiftSB3VecEnv` (SB3 imported here, lazily)."""
+    from crane_env.envs.sb3 import CraneLiftSB3VecEnv
+
+    kwargs = dict(kwargs)
+    kwargs.pop("num_envs", None)
+    return CraneLiftSB3VecEnv(num_envs=int(num_envs), seed=seed, **kwargs)
+
+
+def make_fixed_vec_env(scenarios: Sequence[Scenario], seed: int = 0, **kwargs):
+    """An SB3 VecEnv with one sub-environment per scenario that starts every :meth:`reset`
+    from exactly these scenarios (auto-resets after an episode draw from the distribution, as
+    usual; an evaluation counts one episode per sub-environment)."""
+    from crane_env.envs.sb3 import CraneLiftSB3VecEnv
+
+    class FixedScenarioVecEnv(CraneLiftSB3VecEnv):
+        def __init__(self, scenarios, **kw):
+            self.fixed_scenarios = list(scenarios)
+            self._fixed_seed = seed
+            super().__init__(num_envs=len(self.fixed_scenarios), **kw)
+
+        def reset(self):
+            self.seed(self._fixed_seed)
+            for i, sc in enumerate(self.fixed_scenarios):
+                self._options[i] = {"scenario": sc}
+            return super().reset()
+
+    kwargs = dict(kwargs)
+    kwargs.pop("num_envs", None)
+    return FixedScenarioVecEnv(scenarios, **kwargs)
+
+
+def episode_metrics(infos: Sequence[Mapping[str, Any]]) -> dict[str, float]:
+    """Means over final ``info`` dicts of episodes (one per episode)."""
+    if not infos:
+        return {}
+    succ = np.array([bool(i["is_success"]) for i in infos])
+    t = np.array([float(i["time"]) for i in infos])
+    fric = np.array([float(i["wall_friction_energy"]) for i in infos])
+    cont = np.array([float(i["wall_contact_energy"]) for i in infos])
+    motor = np.array([float(i["motor_energy"]) for i in infos])
+    return {"success_rate": float(succ.mean()), "lift_time": float(t.mean()),
+            "friction_energy": float(fric.mean()), "contact_energy": float(cont.mean()),
+            "friction_plus_contact": float((fric + cont).mean()),
+            "motor_energy": float(motor.mean())}
+
+
+__all__ = ["EVAL_SEED", "HELDOUT_SEED", "TRAIN_SEED", "env_kwargs", "episode_metrics",
+           "heldout_scenarios", "make_fixed_vec_env", "make_vec_env", "physics_kwargs",
+           "scenario_set"]
+
+
+# ------------------------------------------------------------------ residual agents
+def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
+    """The baseline under a residual agent and its parameters: ``spec`` is the config's
+    ``residual`` section, ``{baseline: NAME, params: {...} or absent, scale: S}``; without
+    ``params`` the baseline's defaults (for ``tuned``: ``baselines/tuned.json`` as it is now).
+    The parameters are returned so that the run records them: the agent is tied to the base it
+    was trained on, not to a later retuning."""
+    import json
+
+    from baselines.profiles import PROFILE_CLASSES, TUNED_PATH
+
+    name = spec.get("baseline", "tuned")
+    if name not in PROFILE_CLASSES:
+        raise ConfigError("residual.baseline", f"expected one of {', '.join(PROFILE_CLASSES)}, "
+                                               f"got {name!r}")
+    params = spec.get("params")
+    if params is None:
+        params = json.loads(TUNED_PATH.read_text())["params"] if name == "tuned" else {}
+    params = {k: float(v) for k, v in params.items()}
+    return PROFILE_CLASSES[name](**params), params
+
+
+def wrap_residual(venv, spec: Mapping[str, Any] | None):
+    """``venv`` with the residual action wrapper when ``spec`` is set (else ``venv``)."""
+    if not spec:
+        return venv
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class ResidualVecEnv(VecEnvWrapper):
+        """The applied speed reference is ``clip(base(obs) + scale * action, -1, 1)``: the
+        agent learns a correction to a baseline profile (residual RL)."""
+
+        def __init__(self, venv, base, scale: float):
+            super().__init__(venv)
+            self.base = base
+            self.scale = float(scale)
+            self._obs = None
+
+        def reset(self):
+            obs = self.venv.reset()
+            self.base.reset(self.num_envs)
+            self._obs = obs
+            return obs
+
+        def step_async(self, actions):
+            base = np.asarray(self.base.act(self._obs), dtype=np.float64).reshape(-1, 1)
+            a = np.asarray(actions, dtype=np.float64).reshape(-1, 1)
+            self.venv.step_async(np.clip(base + self.scale * a, -1.0, 1.0))
+
+        def step_wait(self):
+            obs, rew, done, infos = self.venv.step_wait()
+            self._obs = obs
+            return obs, rew, done, infos
+
+    base, _ = make_base_policy(spec)
+    return ResidualVecEnv(venv, base, float(spec.get("scale", 0.5)))

@@ -1,0 +1,145 @@
+"""A saved SB3 agent as a hoist policy (the ``HoistPolicy`` interface of ``baselines``:
+``reset(num_envs)``, ``act(obs) -> actions``), duck-typed so that this module does not import
+``baselines``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.train import ALGO_CLASSES
+
+
+def resolve_run(path: str | Path) -> tuple[Path, Path, dict]:
+    """(model zip, VecNormalize pkl, run record) of a run directory, a model zip or an
+    algorithm name of a committed agent (``"ppo"``: ``agents/trained/ppo``)."""
+    from agents import TRAINED_DIR
+
+    p = Path(path)
+    if not p.exists() and str(path).lower() in ALGO_CLASSES and (TRAINED_DIR / str(path).lower()).is_dir():
+        p = TRAINED_DIR / str(path).lower()
+    if p.is_dir():
+        model = p / "model.zip"
+        for cand in (p / "best_model.zip", p / "best" / "best_model.zip"):
+            if not model.exists() and cand.exists():
+                model = cand
+    else:
+        model = p if p.suffix == ".zip" or not p.with_suffix(".zip").exists() else p.with_suffix(".zip")
+    if not model.exists():
+        raise FileNotFoundError(f"no SB3 model at {path} (expected a run directory with "
+                                "model.zip or a .zip file)")
+    stem = model.stem
+    if stem.endswith("_steps"):
+        prefix, steps, _ = stem.rsplit("_", 2)
+        vn = model.with_name(f"{prefix}_vecnormalize_{steps}_steps.pkl")
+    else:
+        vn = model.with_name("vecnormalize.pkl")
+    record: dict = {}
+    for cand in (model.parent / "config.yaml", model.parent.parent / "config.yaml"):
+        if cand.exists():
+            record = yaml.safe_load(cand.read_text()) or {}
+            break
+    return model, vn, record
+
+
+class SB3Policy:
+    """A trained agent: observations are normalised with the run's saved VecNormalize
+    statistics, actions are the model's deterministic prediction, clipped to [-1, 1].
+
+    Parameters
+    ----------
+    path : str or Path
+        A run directory (``model.zip`` + ``vecnormalize.pkl`` + ``config.yaml``), a model zip
+        (its VecNormalize pkl beside it, as CheckpointCallback names it) or the name of a
+        committed agent (``"ppo"``, ``"sac"``, ``"td3"``).
+    algo : str, optional
+        ``"ppo"``, ``"sac"``, ``"td3"``...; default: from the run's ``config.yaml``.
+    deterministic : bool
+        Use the policy's mean action (default) rather than a sample.
+    """
+
+    def __init__(self, path: str | Path, algo: str | None = None, deterministic: bool = True):
+        import torch
+
+        from agents.train import algo_class
+
+        torch.set_num_threads(1)
+        self.model_path, self.vecnormalize_path, self.record = resolve_run(path)
+        algo = algo or self.record.get("algo")
+        if algo is None:
+            raise ValueError(f"cannot tell the algorithm of {path}: no config.yaml beside it; "
+                             "pass algo=")
+        self.algo = str(algo).lower()
+        self.model = algo_class(self.algo).load(str(self.model_path), device="cpu")
+        self.deterministic = bool(deterministic)
+        self.obs_mean: np.ndarray | None = None
+        self.obs_var: np.ndarray | None = None
+        self.clip_obs = 10.0
+        self.epsilon = 1e-8
+        if self.vecnormalize_path.exists():
+            import pickle
+
+            with open(self.vecnormalize_path, "rb") as fh:
+                vn = pickle.load(fh)
+            if getattr(vn, "norm_obs", True):
+                self.obs_mean = np.asarray(vn.obs_rms.mean, dtype=np.float64)
+                self.obs_var = np.asarray(vn.obs_rms.var, dtype=np.float64)
+                self.obs_count = float(vn.obs_rms.count)
+            self.clip_obs = float(vn.clip_obs)
+            self.epsilon = float(getattr(vn, "epsilon", 1e-8))
+        # a residual agent: its action corrects the baseline it was trained on
+        self.base = None
+        self.residual_scale = 0.0
+        spec = (self.record.get("config") or {}).get("residual")
+        if spec:
+            from agents.envs import make_base_policy
+
+            self.base, _ = make_base_policy(spec)
+            self.residual_scale = float(spec.get("scale", 0.5))
+        name = Path(self.model_path).parent.name
+        self.name = f"{self.algo}" if name in ("", ".") else f"{self.algo}:{name}"
+
+    # the HoistPolicy interface
+    def reset(self, num_envs: int) -> None:
+        self.num_envs = int(num_envs)
+        if self.base is not None:
+            self.base.reset(self.num_envs)
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        """Observations as the model saw them in training (VecNormalize.normalize_obs)."""
+        obs = np.asarray(obs, dtype=np.float32)
+        if self.obs_mean is None:
+            return obs
+        out = np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon),
+                      -self.clip_obs, self.clip_obs)
+        return out.astype(np.float32)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32)
+        single = obs.ndim == 1
+        if single:
+            obs = obs[None, :]
+        actions, _ = self.model.predict(self.normalize(obs), deterministic=self.deterministic)
+        actions = np.asarray(actions, dtype=np.float64).reshape(len(obs), -1)
+        if self.base is not None:
+            base = np.asarray(self.base.act(obs), dtype=np.float64).reshape(len(obs), -1)
+            actions = base + self.residual_scale * np.clip(actions, -1.0, 1.0)
+        actions = np.clip(actions, -1.0, 1.0).astype(np.float32)
+        return actions[0] if single else actions
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.act(obs)
+
+    def describe(self) -> dict[str, Any]:
+        return {"algo": self.algo, "model": str(self.model_path),
+                "num_timesteps": int(self.model.num_timesteps),
+                "seed": self.record.get("seed"), "git_revision": self.record.get("git_revision")}
+
+    def __repr__(self) -> str:
+        return f"SB3Policy({str(self.model_path)!r}, algo={self.algo!r})"
+
+
+__all__ = ["SB3Policy", "resolve_run"]

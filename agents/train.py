@@ -1,0 +1,602 @@
+"""Train a Stable-Baselines3 agent (PPO, SAC or TD3) on the native SB3 VecEnv of
+``CraneLift-v0``.
+
+A run directory holds::
+
+    config.yaml            the exact config, env arguments, seeds, git revision, versions
+    model.zip              the final model
+    vecnormalize.pkl       its VecNormalize statistics (observation and reward)
+    best/                  best_model.zip + vecnormalize.pkl (best mean evaluation reward)
+    checkpoints/           rl_model_<N>_steps.zip + rl_model_vecnormalize_<N>_steps.pkl
+                           (+ rl_model_replay_buffer_<N>_steps.pkl for off-policy algorithms)
+    monitor*.csv           training episodes (VecMonitor, with energies and success)
+    eval/evaluations.npz   EvalCallback log + energy figures of every evaluation
+    tb/                    TensorBoard logs (when tensorboard is installed)
+    learning_curve.png     training and evaluation curves
+
+Configs are plain YAML (see ``configs/agents/*.yaml``): no strings are evaluated; the
+activation function is a name looked up in :data:`ACTIVATIONS`, a linear learning-rate
+schedule is ``{schedule: linear, initial: 3e-4, final: 0.0}``, action noise is
+``{type: normal, sigma: 0.1}``.
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime as _dt
+import importlib.util
+import inspect
+import os
+import subprocess
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.envs import (
+    EVAL_SEED,
+    TRAIN_SEED,
+    env_kwargs,
+    episode_metrics,
+    make_base_policy,
+    make_fixed_vec_env,
+    make_vec_env,
+    scenario_set,
+    wrap_residual,
+)
+from crane_env.errors import ConfigError
+
+ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
+               "gelu": "GELU", "silu": "SiLU"}
+ALGO_CLASSES = {"ppo": "PPO", "sac": "SAC", "td3": "TD3", "a2c": "A2C", "ddpg": "DDPG"}
+MONITOR_KEYS = ("is_success", "time", "wall_friction_energy", "wall_contact_energy",
+                "motor_energy")
+
+DEFAULTS: dict[str, Any] = {
+    "algo": None,
+    "policy": "MlpPolicy",
+    "total_timesteps": 100_000,
+    "torch_threads": 1,
+    "env": {"num_envs": 16},
+    "normalize": {"norm_obs": True, "norm_reward": True, "clip_obs": 10.0, "clip_reward": 10.0},
+    "eval": {"num_scenarios": 32, "seed": EVAL_SEED, "freq": 50_000},
+    "checkpoint": {"freq": 100_000, "save_replay_buffer": False},
+    "hyperparams": {},
+    "initial_action": None,
+    "prefill": None,
+    "residual": None,
+    "tensorboard": True,
+    "progress_bar": True,
+}
+
+
+# ------------------------------------------------------------------ config
+class LinearSchedule:
+    """Learning rate falling linearly from ``initial`` to ``final`` (picklable)."""
+
+    def __init__(self, initial: float, final: float = 0.0):
+        self.initial = float(initial)
+        self.final = float(final)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.final + (self.initial - self.final) * progress_remaining
+
+    def __repr__(self) -> str:
+        return f"LinearSchedule({self.initial}, {self.final})"
+
+
+def _merge(base: dict, over: Mapping) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), dict) and k != "hyperparams":
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def load_train_config(path: str | Path | None = None, algo: str | None = None,
+                      overrides: Mapping | None = None) -> dict:
+    """The training config: :data:`DEFAULTS`, updated by the YAML file at ``path``, then by
+    ``overrides``; ``algo`` (if given) must agree with the file's."""
+    cfg = copy.deepcopy(DEFAULTS)
+    if path is not None:
+        with open(path, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh) or {}
+        if not isinstance(data, Mapping):
+            raise ConfigError(str(path), "a training config must be a YAML mapping")
+        unknown = set(data) - set(DEFAULTS)
+        if unknown:
+            raise ConfigError(f"{path}: {sorted(unknown)[0]}",
+                              f"unknown key; allowed: {', '.join(DEFAULTS)}")
+        cfg = _merge(cfg, data)
+    if overrides:
+        cfg = _merge(cfg, overrides)
+    if algo is not None:
+        if cfg.get("algo") not in (None, algo):
+            raise ConfigError("algo", f"--algo {algo} but the config is for {cfg['algo']}")
+        cfg["algo"] = algo
+    if cfg.get("algo") not in ALGO_CLASSES:
+        raise ConfigError("algo", f"expected one of {', '.join(ALGO_CLASSES)}, got "
+                                  f"{cfg.get('algo')!r}")
+    env_kwargs(cfg["env"])  # validates
+    return cfg
+
+
+def algo_class(algo: str):
+    import stable_baselines3
+
+    return getattr(stable_baselines3, ALGO_CLASSES[algo])
+
+
+def build_hyperparams(algo: str, hp: Mapping[str, Any], n_actions: int = 1) -> dict[str, Any]:
+    """SB3 keyword arguments from the plain-YAML ``hyperparams`` section."""
+    import torch.nn as nn
+
+    cls = algo_class(algo)
+    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env",
+                                                                   "seed", "tensorboard_log"}
+    out: dict[str, Any] = {}
+    for key, value in (hp or {}).items():
+        if key not in allowed:
+            raise ConfigError(f"hyperparams.{key}", f"not an argument of {cls.__name__}; "
+                                                    f"allowed: {', '.join(sorted(allowed))}")
+        value = copy.deepcopy(value)
+        if key == "policy_kwargs":
+            value = dict(value or {})
+            act = value.get("activation_fn")
+            if act is not None:
+                if act not in ACTIVATIONS:
+                    raise ConfigError("hyperparams.policy_kwargs.activation_fn",
+                                      f"expected one of {', '.join(ACTIVATIONS)}, got {act!r}")
+                value["activation_fn"] = getattr(nn, ACTIVATIONS[act])
+        elif key in ("learning_rate", "clip_range") and isinstance(value, Mapping):
+            if value.get("schedule") != "linear":
+                raise ConfigError(f"hyperparams.{key}", "a schedule must be "
+                                  "{schedule: linear, initial: X, final: Y}")
+            value = LinearSchedule(value["initial"], value.get("final", 0.0))
+        elif key == "action_noise" and value is not None:
+            from stable_baselines3.common.noise import (
+                NormalActionNoise,
+                OrnsteinUhlenbeckActionNoise,
+            )
+
+            kind = value.get("type", "normal")
+            sigma = float(value.get("sigma", 0.1)) * np.ones(n_actions)
+            mean = np.zeros(n_actions)
+            if kind == "normal":
+                value = NormalActionNoise(mean, sigma)
+            elif kind == "ou":
+                value = OrnsteinUhlenbeckActionNoise(mean, sigma)
+            else:
+                raise ConfigError("hyperparams.action_noise.type",
+                                  f"expected 'normal' or 'ou', got {kind!r}")
+        elif key == "train_freq" and isinstance(value, list):
+            value = (int(value[0]), str(value[1]))
+        out[key] = value
+    return out
+
+
+def git_revision(cwd: Path | None = None) -> str:
+    """``git rev-parse HEAD`` of the source tree, or ``"unknown"``."""
+    try:
+        res = subprocess.run(["git", "rev-parse", "HEAD"], cwd=cwd or Path(__file__).parent,
+                             capture_output=True, text=True, timeout=10, check=True)
+        return res.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _versions() -> dict[str, str]:
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    return {"stable_baselines3": str(stable_baselines3.__version__),
+            "torch": str(torch.__version__),
+            "gymnasium": str(gymnasium.__version__), "numpy": str(np.__version__)}
+
+
+def set_initial_action(model, action: float) -> None:
+    """Bias the fresh policy's output layer so that its deterministic action is ``action``
+    (in (-1, 1)) for every observation that the first layers map near zero: PPO's Gaussian
+    mean directly, SAC's and TD3's pre-tanh output through atanh. A prior for exploration (a
+    lift needs a sustained positive speed reference before the box leaves the floor)."""
+    import torch
+
+    a = float(np.clip(action, -0.999, 0.999))
+    algo = type(model).__name__
+    with torch.no_grad():
+        if algo in ("PPO", "A2C"):
+            model.policy.action_net.bias.fill_(a)
+        elif algo == "SAC":
+            model.policy.actor.mu.bias.fill_(float(np.arctanh(a)))
+        elif algo in ("TD3", "DDPG"):
+            for actor in (model.policy.actor, model.policy.actor_target):
+                linears = [m for m in actor.mu if isinstance(m, torch.nn.Linear)]
+                linears[-1].bias.fill_(float(np.arctanh(a)))
+        else:
+            raise ConfigError("initial_action", f"not supported for {algo}")
+
+
+def prefill_replay_buffer(model, env, steps: int, action: float = 0.9, sigma: float = 0.3,
+                          seed: int = 0) -> int:
+    """Fill an off-policy model's replay buffer with ``steps`` transitions of a noisy prior
+    policy (``clip(action + sigma N(0, 1), -1, 1)``) before learning, instead of SB3's uniform
+    random warm-up: uniformly random speed references almost never lift the box off the floor,
+    and a critic that has only seen stalled lifts drives the actor to lowering. The transitions
+    are stored as SB3 stores its own (original observations and rewards; the VecNormalize
+    statistics update); they do not count in ``num_timesteps``. Returns the number stored."""
+    rng = np.random.default_rng(seed)
+    n = env.num_envs
+    env.reset()
+    obs = env.get_original_obs().copy()
+    stored = 0
+    while stored < steps:
+        a = np.clip(action + sigma * rng.standard_normal((n, 1)), -1.0, 1.0).astype(np.float32)
+        _, _, dones, infos = env.step(a)
+        new_obs = env.get_original_obs().copy()
+        rewards = env.get_original_reward().copy()
+        next_obs = new_obs.copy()
+        for i in np.flatnonzero(dones):
+            term = infos[i].get("terminal_observation")
+            if term is not None:
+                next_obs[i] = env.unnormalize_obs(term) if env.norm_obs else term
+        model.replay_buffer.add(obs, next_obs, a, rewards, dones, infos)
+        obs = new_obs
+        stored += n
+    return stored
+
+
+# ------------------------------------------------------------------ callbacks
+def _callbacks_module():
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+    class SaveVecNormalizeCallback(BaseCallback):
+        """Saves the training VecNormalize next to the best model (called on a new best)."""
+
+        def __init__(self, path: Path):
+            super().__init__()
+            self.path = Path(path)
+
+        def _on_step(self) -> bool:
+            venv = self.model.get_vec_normalize_env()
+            if venv is not None:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                venv.save(str(self.path))
+            return True
+
+    class EnergyEvalCallback(EvalCallback):
+        """EvalCallback that also records the final energies, lift time and success of each
+        evaluation episode (logged as ``eval/...`` and saved to ``eval/energies.npz``)."""
+
+        def __init__(self, *args, energy_path: Path | None = None, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.energy_path = energy_path
+            self._final_infos: list[dict] = []
+            self.history: dict[str, list] = {"timesteps": []}
+
+        def _log_success_callback(self, locals_, globals_) -> None:
+            super()._log_success_callback(locals_, globals_)
+            if locals_["done"]:
+                self._final_infos.append(dict(locals_["info"]))
+
+        def _on_step(self) -> bool:
+            evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            if evaluating:
+                self._final_infos = []
+            cont = super()._on_step()
+            if evaluating and self._final_infos:
+                m = episode_metrics(self._final_infos)
+                self.history["timesteps"].append(self.num_timesteps)
+                for k, v in m.items():
+                    self.history.setdefault(k, []).append(v)
+                    self.logger.record(f"eval/{k}", v)
+                self.history.setdefault("mean_reward", []).append(self.last_mean_reward)
+                if self.energy_path is not None:
+                    np.savez(self.energy_path, **{k: np.asarray(v)
+                                                  for k, v in self.history.items()})
+                if self.verbose >= 1:
+                    print(f"  eval: success {m['success_rate']:.2f}, lift {m['lift_time']:.2f} s, "
+                          f"friction {m['friction_energy']:.0f} J, contact "
+                          f"{m['contact_energy']:.0f} J")
+            return cont
+
+    return SaveVecNormalizeCallback, EnergyEvalCallback
+
+
+# ------------------------------------------------------------------ checkpoints
+def checkpoint_files(checkpoint: str | Path) -> tuple[Path, Path, Path | None]:
+    """(model zip, VecNormalize pkl, replay buffer pkl or None) of a checkpoint: a
+    ``<prefix>_<N>_steps.zip`` file of CheckpointCallback, a run's ``model.zip`` or a run
+    directory."""
+    p = Path(checkpoint)
+    if p.is_dir():
+        p = p / "model.zip"
+    if not p.exists() and p.with_suffix(".zip").exists():
+        p = p.with_suffix(".zip")
+    if not p.exists():
+        raise ConfigError("--resume", f"no checkpoint at {checkpoint}")
+    stem = p.stem
+    if stem.endswith("_steps"):
+        prefix, steps, _ = stem.rsplit("_", 2)
+        vn = p.with_name(f"{prefix}_vecnormalize_{steps}_steps.pkl")
+        rb = p.with_name(f"{prefix}_replay_buffer_{steps}_steps.pkl")
+    else:
+        vn = p.with_name("vecnormalize.pkl")
+        rb = p.with_name("replay_buffer.pkl")
+    if not vn.exists():
+        raise ConfigError("--resume", f"the checkpoint's VecNormalize statistics {vn} are "
+                                      "missing")
+    return p, vn, (rb if rb.exists() else None)
+
+
+def run_dir_of(checkpoint: Path) -> Path:
+    """The run directory a checkpoint belongs to."""
+    p = Path(checkpoint).resolve()
+    if p.is_dir():
+        return p
+    return p.parent.parent if p.parent.name in ("checkpoints", "best") else p.parent
+
+
+# ------------------------------------------------------------------ training
+def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agent",
+          total_timesteps: int | None = None, resume: str | Path | None = None,
+          config_path: str | Path | None = None, verbose: int = 1) -> Path:
+    """Train (or resume) one run; returns the run directory.
+
+    ``resume``: a checkpoint (see :func:`checkpoint_files`); the step count continues
+    (``reset_num_timesteps=False``) up to ``total_timesteps`` in all, and the saved VecNormalize
+    statistics are loaded and keep updating.
+    """
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    cfg = copy.deepcopy(dict(config))
+    algo = cfg["algo"]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    total = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
+    cfg["total_timesteps"] = total
+    torch.set_num_threads(int(cfg.get("torch_threads") or 1))
+
+    env_cfg = dict(cfg["env"])
+    kwargs = env_kwargs(env_cfg)
+    num_envs = int(kwargs.pop("num_envs", 16))
+    train_seed = TRAIN_SEED + 1000 * int(seed)
+    cls = algo_class(algo)
+    hp = build_hyperparams(algo, cfg.get("hyperparams") or {})
+    norm = dict(cfg["normalize"])
+    gamma = float(hp.get("gamma", inspect.signature(cls.__init__).parameters["gamma"].default))
+
+    if cfg.get("residual"):
+        # record the base's parameters in the run (a later retuning does not change the agent)
+        _, params = make_base_policy(cfg["residual"])
+        cfg["residual"] = {**dict(cfg["residual"]), "params": params}
+    start_steps = 0
+    monitor_name = "monitor"
+    venv = wrap_residual(make_vec_env(num_envs, **kwargs), cfg.get("residual"))
+    if resume is not None:
+        model_path, vn_path, rb_path = checkpoint_files(resume)
+        model = cls.load(str(model_path), device="cpu")
+        start_steps = int(model.num_timesteps)
+        # the monitor file name carries the step count the resumed part starts at
+        monitor_name = f"monitor_from_{start_steps}"
+        venv_m = VecMonitor(venv, str(out / monitor_name), info_keywords=MONITOR_KEYS)
+        train_env = VecNormalize.load(str(vn_path), venv_m)
+        train_env.training = True
+        model.set_env(train_env)
+        if rb_path is not None and hasattr(model, "load_replay_buffer"):
+            model.load_replay_buffer(str(rb_path))
+    else:
+        venv_m = VecMonitor(venv, str(out / monitor_name), info_keywords=MONITOR_KEYS)
+        train_env = VecNormalize(venv_m, norm_obs=bool(norm.get("norm_obs", True)),
+                                 norm_reward=bool(norm.get("norm_reward", True)),
+                                 clip_obs=float(norm.get("clip_obs", 10.0)),
+                                 clip_reward=float(norm.get("clip_reward", 10.0)), gamma=gamma)
+        tb = None
+        if cfg.get("tensorboard", True) and importlib.util.find_spec("tensorboard") is not None:
+            tb = str(out / "tb")
+        elif cfg.get("tensorboard", True) and verbose:
+            print("tensorboard is not installed: no TensorBoard logs (pip install tensorboard)")
+        model = cls(cfg.get("policy", "MlpPolicy"), train_env, seed=int(seed),
+                    tensorboard_log=tb, verbose=0, device="cpu", **hp)
+        if cfg.get("initial_action") is not None:
+            set_initial_action(model, float(cfg["initial_action"]))
+        pre = cfg.get("prefill")
+        if pre and getattr(model, "replay_buffer", None) is not None:
+            train_env.seed(train_seed - 500)
+            prefill_replay_buffer(model, train_env, int(pre.get("steps", 10_000)),
+                                  float(pre.get("action", 0.9)), float(pre.get("sigma", 0.3)),
+                                  seed=int(seed))
+    # SB3 seeds the env with the model seed; the training scenarios come from their own seeds
+    train_env.seed(train_seed + start_steps)
+
+    ev = dict(cfg["eval"])
+    eval_scen = scenario_set(int(ev.get("num_scenarios", 32)), int(ev.get("seed", EVAL_SEED)),
+                             kwargs.get("distribution"))
+    eval_venv = VecMonitor(wrap_residual(make_fixed_vec_env(eval_scen, **kwargs),
+                                         cfg.get("residual")))
+    eval_env = VecNormalize(eval_venv, training=False, norm_obs=train_env.norm_obs,
+                            norm_reward=False, clip_obs=train_env.clip_obs, gamma=gamma)
+    SaveVN, EnergyEval = _callbacks_module()
+    (out / "eval").mkdir(exist_ok=True)
+    eval_cb = EnergyEval(eval_env, n_eval_episodes=len(eval_scen),
+                         eval_freq=max(1, int(ev.get("freq", 50_000)) // num_envs),
+                         log_path=str(out / "eval"), best_model_save_path=str(out / "best"),
+                         deterministic=True, verbose=verbose,
+                         callback_on_new_best=SaveVN(out / "best" / "vecnormalize.pkl"),
+                         energy_path=out / "eval" / "energies.npz")
+    if resume is not None:
+        prev = out / "eval" / "energies.npz"
+        if prev.exists():
+            with np.load(prev) as d:
+                eval_cb.history = {k: list(d[k]) for k in d.files}
+            if "mean_reward" in eval_cb.history and eval_cb.history["mean_reward"]:
+                eval_cb.best_mean_reward = float(max(eval_cb.history["mean_reward"]))
+    ck = dict(cfg["checkpoint"])
+    ckpt_cb = CheckpointCallback(save_freq=max(1, int(ck.get("freq", 100_000)) // num_envs),
+                                 save_path=str(out / "checkpoints"), name_prefix="rl_model",
+                                 save_replay_buffer=bool(ck.get("save_replay_buffer", False)),
+                                 save_vecnormalize=True)
+
+    record = {
+        "algo": algo, "seed": int(seed), "train_env_seed": train_seed,
+        "config_path": None if config_path is None else str(config_path),
+        "config": cfg, "env_kwargs": {"num_envs": num_envs, **dict(env_cfg)},
+        "eval_scenarios": {"num": len(eval_scen), "seed": int(ev.get("seed", EVAL_SEED))},
+        "git_revision": git_revision(), "versions": _versions(),
+        "started": _dt.datetime.now().isoformat(timespec="seconds"),
+        "resumed_from": None if resume is None else str(resume),
+        "resumed_at_timesteps": start_steps if resume is not None else None,
+    }
+    if resume is not None and (out / "config.yaml").exists():
+        prev = yaml.safe_load((out / "config.yaml").read_text()) or {}
+        record["started"] = prev.get("started", record["started"])
+    (out / "config.yaml").write_text(yaml.safe_dump(record, sort_keys=False))
+
+    remaining = max(0, total - start_steps)
+    t0 = time.time()
+    model.learn(total_timesteps=remaining, callback=CallbackList([ckpt_cb, eval_cb]),
+                progress_bar=bool(cfg.get("progress_bar", True)) and _has_progress_deps(),
+                reset_num_timesteps=resume is None, tb_log_name=algo)
+    wall = time.time() - t0
+    model.save(str(out / "model.zip"))
+    train_env.save(str(out / "vecnormalize.pkl"))
+    record.update({"num_timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1),
+                   "finished": _dt.datetime.now().isoformat(timespec="seconds"),
+                   "steps_per_s": round(remaining / wall, 1) if wall > 0 else None})
+    (out / "config.yaml").write_text(yaml.safe_dump(record, sort_keys=False))
+    try:
+        plot_learning_curve(out)
+    except Exception as exc:  # a plot is not worth failing a finished run for
+        print(f"learning curve not written: {exc}")
+    train_env.close()
+    eval_env.close()
+    return out
+
+
+def _has_progress_deps() -> bool:
+    return all(importlib.util.find_spec(m) is not None for m in ("tqdm", "rich"))
+
+
+# ------------------------------------------------------------------ learning curve
+def read_monitor(run_dir: str | Path) -> dict[str, np.ndarray]:
+    """Training episodes of a run (all monitor files, in step order): ``timesteps`` (the
+    cumulative episode length at each episode's end, offset by a resume's starting step),
+    ``r``, ``l`` and the :data:`MONITOR_KEYS` columns."""
+    import csv
+
+    run_dir = Path(run_dir)
+    files = sorted(run_dir.glob("monitor*.monitor.csv"),
+                   key=lambda f: int(f.name.split("_from_")[1].split(".")[0])
+                   if "_from_" in f.name else 0)
+    cols: dict[str, list] = {}
+    for f in files:
+        start = int(f.name.split("_from_")[1].split(".")[0]) if "_from_" in f.name else 0
+        with open(f, encoding="utf-8") as fh:
+            fh.readline()  # JSON header
+            rows = list(csv.DictReader(fh))
+        if not rows:
+            continue
+        lengths = np.array([float(r["l"]) for r in rows])
+        ts = start + np.cumsum(lengths)
+        cols.setdefault("timesteps", []).extend(ts.tolist())
+        for key in ("r", "l", *MONITOR_KEYS):
+            vals = []
+            for r in rows:
+                v = r.get(key, "nan")
+                vals.append(1.0 if v == "True" else 0.0 if v == "False" else float(v or "nan"))
+            cols.setdefault(key, []).extend(vals)
+    return {k: np.asarray(v) for k, v in cols.items()}
+
+
+def plot_learning_curve(run_dir: str | Path, path: str | Path | None = None) -> Path:
+    """``learning_curve.png``: training return, evaluation return, friction + contact energy
+    and lift time against the step count."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    run_dir = Path(run_dir)
+    path = Path(path) if path is not None else run_dir / "learning_curve.png"
+    mon = read_monitor(run_dir)
+    ev = {}
+    if (run_dir / "eval" / "energies.npz").exists():
+        with np.load(run_dir / "eval" / "energies.npz") as d:
+            ev = {k: d[k] for k in d.files}
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+
+    def smooth(y, w=200):
+        if len(y) < 2:
+            return y
+        w = max(1, min(w, len(y) // 5 or 1))
+        c = np.cumsum(np.insert(np.nan_to_num(y), 0, 0.0))
+        out = (c[w:] - c[:-w]) / w
+        return np.concatenate([np.full(w - 1, np.nan), out])
+
+    ax = axes[0]
+    if mon.get("timesteps") is not None and len(mon["timesteps"]):
+        ax.plot(mon["timesteps"], smooth(mon["r"]), label="training (moving mean)", lw=1)
+    if ev.get("timesteps") is not None and len(ev["timesteps"]):
+        ax.plot(ev["timesteps"], ev["mean_reward"], "o-", ms=3, label="evaluation")
+    ax.set(xlabel="steps", ylabel="episode return", title="return")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    if mon.get("timesteps") is not None and len(mon["timesteps"]):
+        ax.plot(mon["timesteps"], smooth(mon["wall_friction_energy"] + mon["wall_contact_energy"]),
+                lw=1, label="training")
+    if ev.get("timesteps") is not None and len(ev["timesteps"]):
+        ax.plot(ev["timesteps"], ev["friction_plus_contact"], "o-", ms=3, label="evaluation")
+    ax.set(xlabel="steps", ylabel="J", title="wall friction + contact energy per lift")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    if mon.get("timesteps") is not None and len(mon["timesteps"]):
+        ax.plot(mon["timesteps"], smooth(mon["time"]), lw=1, label="training lift time")
+        ax.plot(mon["timesteps"], 40 * smooth(mon["is_success"]), lw=1,
+                label="training success x 40")
+    if ev.get("timesteps") is not None and len(ev["timesteps"]):
+        ax.plot(ev["timesteps"], ev["lift_time"], "o-", ms=3, label="evaluation lift time")
+    ax.set(xlabel="steps", ylabel="s", title="episode time")
+    ax.legend(fontsize=8)
+    cfg = {}
+    if (run_dir / "config.yaml").exists():
+        cfg = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
+    fig.suptitle(f"{str(cfg.get('algo', '')).upper()} on CraneLift-v0 (seed {cfg.get('seed')})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def export_run(run_dir: str | Path, dest: str | Path, which: str = "best") -> Path:
+    """Copy the small files of a run (the chosen model as ``model.zip`` with its
+    ``vecnormalize.pkl``, ``config.yaml``, ``learning_curve.png``) to ``dest``."""
+    import shutil
+
+    run_dir, dest = Path(run_dir), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    if which == "best" and (run_dir / "best" / "best_model.zip").exists():
+        shutil.copy2(run_dir / "best" / "best_model.zip", dest / "model.zip")
+        shutil.copy2(run_dir / "best" / "vecnormalize.pkl", dest / "vecnormalize.pkl")
+    else:
+        shutil.copy2(run_dir / "model.zip", dest / "model.zip")
+        shutil.copy2(run_dir / "vecnormalize.pkl", dest / "vecnormalize.pkl")
+    rec = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
+    rec["exported"] = which
+    (dest / "config.yaml").write_text(yaml.safe_dump(rec, sort_keys=False))
+    if (run_dir / "learning_curve.png").exists():
+        shutil.copy2(run_dir / "learning_curve.png", dest / "learning_curve.png")
+    return dest
+
+
+__all__ = ["ACTIVATIONS", "DEFAULTS", "LinearSchedule", "build_hyperparams", "checkpoint_files",
+           "export_run", "git_revision", "load_train_config", "plot_learning_curve",
+           "read_monitor", "train"]
+
+os.environ.setdefault("KMP_WARNINGS", "0")
