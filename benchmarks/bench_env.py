@@ -177,7 +177,7 @@ def bench_vector_threads(steps: int, repeats: int, kwargs: dict,
 def _default_parallel(n: int) -> bool:
     from crane_env.envs.lift import PARALLEL_THRESHOLD
 
-    return n > PARALLEL_THRESHOLD
+    return n >= PARALLEL_THRESHOLD
 
 
 def bench_sb3(num_envs: int, steps: int, repeats: int, kwargs: dict) -> float:

@@ -27,7 +27,8 @@ def test_make_vec_64():
     assert isinstance(u, CraneLiftVectorEnv)
     assert u.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
     assert u.max_episode_steps == gym.spec(ENV_ID).max_episode_steps
-    assert u.task._kernel is batch_advance  # serial up to 64 envs
+    assert u.task._kernel is batch_advance_parallel  # threads from PARALLEL_THRESHOLD (4) on
+    assert CraneLiftVectorEnv(num_envs=3).task._kernel is batch_advance
     assert envs.single_observation_space.shape == (25,)
     assert envs.single_action_space.shape == (1,)
     assert envs.observation_space.shape == (64, 25)

@@ -40,8 +40,8 @@ from crane_env.params import GRAVITY, CraneConfig
 from crane_env.scenario import Scenario
 
 DEFAULT_CONTROL_PERIOD = 0.1  # s
-#: number of envs above which the batch uses the multi-threaded kernel
-PARALLEL_THRESHOLD = 64
+#: number of envs from which on the batch uses the multi-threaded kernel
+PARALLEL_THRESHOLD = 4
 #: an observed quantity beyond this many times its divisor means the integration diverged
 DIVERGENCE_LIMIT = 1.0e3
 
@@ -204,7 +204,8 @@ class LiftTask:
     All arrays have the batch as their first axis; physics in float64. One :meth:`step` is one
     control period: the actions (fractions of the synchronous speed, already clipped) are held
     for ``substeps`` RK4 steps of ``dt`` by one call of ``batch_advance`` (or
-    ``batch_advance_parallel`` above :data:`PARALLEL_THRESHOLD` envs).
+    ``batch_advance_parallel`` from :data:`PARALLEL_THRESHOLD` envs on: on 2 cores it gives
+    1.7-2x the serial kernel's sub-env steps/s from N = 4, BENCHMARKS.md).
 
     See :class:`CraneLiftEnv` for the meaning of the arguments.
     """
@@ -256,7 +257,7 @@ class LiftTask:
         self.max_contact_force = float(max_contact_force)
         self.clear_margin = float(clear_margin)
         self.fidelity = fidelity
-        self.parallel = n > PARALLEL_THRESHOLD if parallel is None else bool(parallel)
+        self.parallel = n >= PARALLEL_THRESHOLD if parallel is None else bool(parallel)
         # _kernel: the physics kernel (the numpy reference step uses it); _task_kernel: the
         # whole-step task kernel (both set by _bind_views)
         #: True: step with the numpy reference implementation (tests compare the two)

@@ -1,7 +1,7 @@
 """A natively batched Gymnasium ``VectorEnv`` of ``CraneLift-v0``.
 
 All sub-environments are rows of one :class:`~crane_env.envs.lift.LiftTask` and advance in one
-call of the numba kernel per step (``batch_advance``; ``batch_advance_parallel`` above 64 envs).
+call of the numba kernel per step (``batch_advance``; ``batch_advance_parallel`` from 4 envs on).
 Sub-environment ``i`` behaves exactly like a :class:`~crane_env.envs.lift.CraneLiftEnv` that
 was reset with ``seed + i`` and wrapped in ``TimeLimit(max_episode_steps)``.
 

@@ -14,6 +14,7 @@ from numba import njit, prange
 from crane_env.kernel.layout import (
     A_CORNER_FN,
     A_FALL_T,
+    A_FLOOR_FN,
     A_KINETIC,
     A_PEAK_CORNER_FN,
     A_PEAK_FALL_T,
@@ -177,7 +178,26 @@ def _contact_rate(gap, vn, vt, k, n, chi, mu_ratio, m_c, h):
 
 
 @njit(cache=True, _nrt=False)
-def refinement(t, y, p, h):
+def corner_radius(p):
+    """Largest distance (m) of a container corner from its centre of mass."""
+    return math.sqrt((p[P_LX] + abs(p[P_COM])) ** 2 + (p[P_LY] + abs(p[P_COM + 1])) ** 2
+                     + (p[P_LZ] + abs(p[P_COM + 2])) ** 2)
+
+
+@njit(cache=True, _nrt=False)
+def _touching(aux):
+    """Whether the last right-hand side saw any wall or floor contact force."""
+    for k in range(8):
+        if aux[A_CORNER_FN + k] > 0.0:
+            return True
+    for k in range(4):
+        if aux[A_FLOOR_FN + k] > 0.0:
+            return True
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def refinement(t, y, p, h, radius=-1.0, in_contact=True):
     """Number of equal RK4 sub-steps for the step of size ``h`` from state ``y`` (>= 1).
 
     A fast impact on the floor or a wall is a stiff event of a few milliseconds: the Hertz
@@ -191,8 +211,24 @@ def refinement(t, y, p, h):
     container's (a long box's corner: ``1/m_eff = 1/m + r^2/I ~ 4/m``). On the floor at rest,
     in free flight and in the wall contacts of the reference lifts this returns 1, so the
     default step (chosen by the step-convergence test) is unchanged there.
+
+    ``radius`` (:func:`corner_radius`) and ``in_contact=False`` (no contact force in the last
+    right-hand side, :func:`_touching`) enable a cheap exit when no corner can be near a stiff
+    event; :func:`advance` passes them. The defaults always run the full check.
     """
     sx, sy, sz, svx, svy, svz = ship_motion(t, p)
+    if not in_contact:
+        # cheap exit: no contact force in the last evaluation, and no corner can travel more
+        # than REFINE_TRAVEL towards a wall, or towards the floor while near it, in this step
+        # (a corner's speed is at most the centre's plus |omega| radius, and
+        # |omega| <= sqrt(3) sum |theta_dot| since the entries of G2 are at most 1)
+        spin = 1.7320508075688772 * radius * (abs(y[S_ANGD]) + abs(y[S_ANGD + 1])
+                                              + abs(y[S_ANGD + 2]))
+        lateral = max(abs(y[S_VEL] - svx), abs(y[S_VEL + 1] - svy)) + spin
+        down = svz - y[S_VEL + 2] + spin
+        far = y[S_POS + 2] - sz - radius > REFINE_ZONE + max(down, 0.0) * h
+        if lateral * h <= REFINE_TRAVEL and (far or down * h <= REFINE_TRAVEL):
+            return 1
     a = rot_matrix(y[S_ANG], y[S_ANG + 1], y[S_ANG + 2])
     c2, s2 = math.cos(y[S_ANG + 1]), math.sin(y[S_ANG + 1])
     c3, s3 = math.cos(y[S_ANG + 2]), math.sin(y[S_ANG + 2])
@@ -262,11 +298,12 @@ def advance(t, y, p, w_cmd, h, nsub, work, aux):
     peak_t = 0.0
     rhs(t, y, p, w_cmd, work[0], aux)  # k1 of the first step, and the ledger at the start
     m0, e0, s0, d0 = _ledger_terms(y, aux)
+    radius = corner_radius(p)
     for s in range(nsub):
         ts = t + s * h
         if s > 0:
             rhs(ts, y, p, w_cmd, work[0], aux)
-        m = refinement(ts, y, p, h)
+        m = refinement(ts, y, p, h, radius, _touching(aux))
         if m == 1:
             _rk4_after_k1(ts, y, p, w_cmd, h, work, aux)
             peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
