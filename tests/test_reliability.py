@@ -48,9 +48,8 @@ def test_out_of_range_actions_are_clipped_and_counted_in_every_env():
     assert info["action_clipped"] == 1
 
 
-def test_fault_in_one_sub_env_ends_only_that_episode():
-    """A NaN injected into sub-env 1's state ends its episode ('numerical') with a finite
-    observation; sub-envs 0 and 2 continue exactly as in an unfaulted twin."""
+def _twins():
+    """Two identical 3-env vector envs after 5 steps at 0.8, and that action."""
     a = CraneLiftVectorEnv(num_envs=3)
     b = CraneLiftVectorEnv(num_envs=3)
     a.reset(seed=11)
@@ -59,6 +58,13 @@ def test_fault_in_one_sub_env_ends_only_that_episode():
     for _ in range(5):
         a.step(act)
         b.step(act)
+    return a, b, act
+
+
+def test_fault_in_one_sub_env_ends_only_that_episode():
+    """A NaN injected into sub-env 1's state ends its episode ('numerical') with a finite
+    observation; sub-envs 0 and 2 continue exactly as in an unfaulted twin."""
+    a, b, act = _twins()
     a.task.ys[1, L.S_VEL] = np.nan
     oa, ra, ta, tra, ia = a.step(act)
     ob, rb, tb, trb, ib = b.step(act)
@@ -80,14 +86,7 @@ def test_ledger_that_stops_closing_ends_only_that_episode():
     7.1e-3 s; the config check forbids this, so it is injected into the task's buffers). Its
     integration goes wrong while the state is still finite: the episode ends with failure
     'energy_ledger' and a finite observation; sub-envs 0 and 2 are untouched."""
-    a = CraneLiftVectorEnv(num_envs=3)
-    b = CraneLiftVectorEnv(num_envs=3)
-    a.reset(seed=11)
-    b.reset(seed=11)
-    act = np.full((3, 1), 0.8, dtype=np.float32)
-    for _ in range(5):
-        a.step(act)
-        b.step(act)
+    a, b, act = _twins()
     a.task._fs[1, TK.F_DT] = 0.01
     a.task._fs[1, TK.F_NSUB] = 10  # the control period stays 0.1 s
     for _ in range(10):
