@@ -1,9 +1,10 @@
 # SAC on CraneLift-v0 (native SB3 VecEnv, VecNormalize on observations and rewards).
 # Throughput: 16 envs, one vector step (16 transitions) per 2 gradient steps (~130-300
-# steps/s on 1-2 shared CPU cores: 150k steps in 10-20 min).
+# steps/s on 1-2 shared CPU cores: 300k steps in 8-13 min).
 algo: sac
 policy: MlpPolicy
-total_timesteps: 300000
+# the committed agent: 300000 steps, then `--resume ... --total-timesteps 800000` (docs/agents.md)
+total_timesteps: 800000
 torch_threads: 1
 env:
   num_envs: 16
