@@ -44,11 +44,41 @@ def demo_section(out: Path) -> None:
     res = evaluate_policies(policies, n=DEMO_SCENARIOS)
     for line in format_table(res, reference="full_speed").splitlines():
         print("  " + line)
-    print(f"  ({DEMO_SCENARIOS} held-out lifts per policy, {time.time() - t0:.1f} s wall; "
-          "the full table: docs/agents.md)\n")
+    print(f"  ({DEMO_SCENARIOS} held-out lifts per policy, {time.time() - t0:.1f} s wall; on so few "
+          "lifts the differences are within the per-lift scatter: the 64-lift table and its "
+          "analysis are in docs/agents.md)")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "agents.md").write_text(format_table(res, reference="full_speed") + "\n")
+    try:
+        path = record_comparison(policies[1:], out / "agents.rrd")
+    except ImportError as exc:  # rerun-sdk not installed
+        print(f"  recording skipped: {exc}\n")
+        return
+    print(f"  rerun recording of {', '.join(p.name for p in policies[1:])} on held-out lift 0: "
+          f"{path}\n  open it with: crane-env view {path}\n")
 
 
-__all__ = ["committed_agents", "demo_section"]
+def record_comparison(policies: list, path: Path) -> Path:
+    """One env episode per policy on the first held-out lift, all in one rerun recording
+    (one entity tree per policy)."""
+    import numpy as np
+
+    from agents.envs import heldout_scenarios
+    from crane_env.recording import make_env, record_trajectories, run_env_episode
+
+    sc = heldout_scenarios(1)[0]
+    episodes = {}
+    for pol in policies:
+        pol.reset(1)
+        env = make_env("CraneLift-v0")
+        try:
+            episodes[str(pol.name).replace(" ", "_")] = run_env_episode(
+                env, lambda o, p=pol: np.asarray(p.act(o[None, :]), dtype=np.float32).reshape(1),
+                seed=0, options={"scenario": sc})
+        finally:
+            env.close()
+    return record_trajectories(episodes, path)
+
+
+__all__ = ["committed_agents", "demo_section", "record_comparison"]

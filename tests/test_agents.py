@@ -133,3 +133,16 @@ def test_committed_agent_reaches_documented_figures(algo):
     assert ref["lift_time"] == pytest.approx(expected["full_speed"]["lift_time"], rel=0.03)
     ratio = got["friction_plus_contact"] / ref["friction_plus_contact"]
     assert ratio == pytest.approx(expected["ratio_friction_plus_contact"], abs=0.05)
+
+
+def test_demo_section_shows_the_committed_agents_and_records_them(tmp_path, capsys):
+    from agents.demo import committed_agents, demo_section
+
+    if not committed_agents():
+        pytest.skip("no committed agents")
+    demo_section(tmp_path)
+    out = capsys.readouterr().out
+    assert "tuned" in out and "sac agent" in out and "ppo agent" in out
+    assert (tmp_path / "agents.md").read_text().count("\n") >= 4
+    rrd = tmp_path / "agents.rrd"
+    assert rrd.is_file() and rrd.stat().st_size > 10_000
