@@ -30,7 +30,6 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -215,13 +214,12 @@ print(time.perf_counter() - t0)
 
 
 def _run_startup(cache_dir: str | None) -> float:
-    env = dict(os.environ)
-    if cache_dir is not None:
-        env["NUMBA_CACHE_DIR"] = cache_dir
-    env.pop("NUMBA_DISABLE_JIT", None)
-    out = subprocess.run([sys.executable, "-c", _STARTUP], env=env, capture_output=True,
-                         text=True, check=True, cwd=ROOT)
-    return float(out.stdout.strip().splitlines()[-1])
+    """Seconds of this benchmark's start-up snippet in a fresh interpreter (bench_kernel's
+    runner)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_kernel import _run_startup as run_snippet
+
+    return run_snippet(cache_dir, _STARTUP)
 
 
 def bench_startup(repeats: int = 3, cold: bool = True) -> dict:

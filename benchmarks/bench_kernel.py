@@ -211,15 +211,16 @@ print(time.perf_counter() - t0)
 """
 
 
-def _run_startup(cache_dir: str | None) -> float:
-    """Seconds of the start-up snippet in a fresh interpreter; ``cache_dir`` None: the user's
-    numba cache (whatever NUMBA_CACHE_DIR says now)."""
+def _run_startup(cache_dir: str | None, snippet: str | None = None) -> float:
+    """Seconds of the start-up ``snippet`` (default: this benchmark's) in a fresh interpreter;
+    ``cache_dir`` None: the user's numba cache (whatever NUMBA_CACHE_DIR says now). The
+    snippet prints the seconds as its last line."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
     env.pop("NUMBA_DISABLE_JIT", None)
-    out = subprocess.run([sys.executable, "-c", _STARTUP], env=env, capture_output=True,
-                         text=True, check=True, cwd=ROOT)
+    out = subprocess.run([sys.executable, "-c", snippet or _STARTUP], env=env,
+                         capture_output=True, text=True, check=True, cwd=ROOT)
     return float(out.stdout.strip().splitlines()[-1])
 
 
