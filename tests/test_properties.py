@@ -46,7 +46,8 @@ def wall_penetration(tr):
     return np.where(below, np.maximum(px, py), -np.inf).max(axis=1)
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# 300 examples take ~3 s; a one-off run of 5000 examples (2026-12-15) found no failure
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sc=scenarios, levels=commands)
 def test_random_lifts_stay_physical(fast, sc, levels):
     tr = simulate(fast, sc, piecewise(levels), t_end=float(len(levels)))
