@@ -13,16 +13,17 @@ from crane_env.kernel import layout as L
 from crane_env.params import GRAVITY, CraneConfig
 from crane_env.scenario import Scenario
 
-# Default RK4 step per fidelity (s). Stability limits measured from the eigenvalues of the
-# linearised model (crane_env.numerics, docs/numerics.md): 9.4e-5 s with sheave inertia
-# (overdamped sheave modes at -2.97e4 1/s), 3.3e-3 s with the drum bearing, 7.1e-3 s without.
-# Within those, the steps are chosen so that lift power, friction energy and the peak contact
-# force of a short impact (~25 ms for a 4 t box) agree within 1 % with a 10x finer step
-# (tests/test_convergence.py).
+# Default step per fidelity (s). Stability limits measured from the linearised model
+# (crane_env.numerics, docs/numerics.md): 3.3e-3 s with the drum bearing, 7.1e-3 s without;
+# with sheave inertia the stiff inter-sheave damping (overdamped modes at -1e4 and -2.97e4 1/s,
+# which cap classical RK4 at 9.4e-5 s) is integrated exponentially, which leaves the limit at
+# the bearing's 3.3e-3 s. Within those, the steps are chosen so that lift power, friction
+# energy and the peak contact force of a short impact (~25 ms for a 4 t box) agree within 1 %
+# with a 10x finer step (tests/test_convergence.py).
 DEFAULT_DT = {
-    ("bearing", "inertial"): 5.0e-5,
+    ("bearing", "inertial"): 1.0e-3,
     ("bearing", "massless"): 1.0e-3,
-    ("rigid", "inertial"): 5.0e-5,
+    ("rigid", "inertial"): 1.0e-3,
     ("rigid", "massless"): 1.0e-3,
 }
 

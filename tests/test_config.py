@@ -53,11 +53,13 @@ def test_bad_values_name_key_unit_and_range(tmp_path, text, key, words):
 
 def test_timestep_above_stability_limit_is_rejected(tmp_path):
     path = tmp_path / "dt.yaml"
-    path.write_text("numerics:\n  dt: 0.0005\n")  # full model: limit ~9.4e-5 s
-    with pytest.raises(ConfigError, match=r"numerics\.dt.*stability limit"):
+    path.write_text("numerics:\n  dt: 0.005\n")  # full model: the drum bearing's ~3.3e-3 s
+    with pytest.raises(ConfigError, match=r"numerics\.dt.*stability limit.*0\.00334"):
         load_config(path)
-    path.write_text("numerics:\n  dt: 0.0005\nmodel:\n  sheaves: massless\n")
-    assert load_config(path).numerics.dt == 0.0005
+    # the sheaves' stiff damping is integrated exponentially: a rigid drum support (limit
+    # 7.2e-3 s) takes 5 ms with sheave inertia, 50 times classical RK4's 9.4e-5 s limit
+    path.write_text("numerics:\n  dt: 0.005\nmodel:\n  drum_support: rigid\n")
+    assert load_config(path).numerics.dt == 0.005
 
 
 def test_unparsable_file_gives_path_and_line(tmp_path):

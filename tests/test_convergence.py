@@ -38,7 +38,7 @@ def test_default_step_within_one_percent_of_ten_times_finer(paper, model, mass):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model", ["fast", "bearing"])
+@pytest.mark.parametrize("model", MODELS)
 def test_phase_averaged_friction_power_converges(paper, model):
     """Over 8 ship phases, the mean wall friction power in the hold agrees within 5 %."""
     cfg = paper.replace(model=MODELS[model])

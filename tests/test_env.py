@@ -100,7 +100,8 @@ def test_default_config_is_fast_paper_profile():
     full = CraneLiftEnv(fidelity="full")
     assert full.config.model.sheaves == "inertial"
     assert full.config.model.drum_support == "bearing"
-    assert full.task.dt <= default_dt(full.config) < fast_dt
+    assert full.task.dt <= default_dt(full.config)
+    assert full.task.substeps == math.ceil(0.1 / default_dt(full.config) - 1e-9)
     env2 = CraneLiftEnv(control_period=0.05, substeps=10)
     assert env2.task.dt == pytest.approx(5e-3)
 

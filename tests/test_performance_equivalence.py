@@ -128,18 +128,74 @@ def _rk4_plain(t, y, p, w, h, n):
 
 @pytest.mark.parametrize("ship_z", [0.0, 0.01])
 def test_rk4_step_bit_identical_to_plain_stages(fast_cfg_and_full, ship_z):
-    for cfg in fast_cfg_and_full:
-        sc = Scenario(cargo_mass=25000.0, ship_amplitude=(0.02, 0.01, ship_z))
-        p = pack_params(cfg, sc)
-        y = initial_state(cfg, sc, p)
-        h = 1e-3 if cfg.model.sheaves == "massless" else 5e-5
-        t0 = 0.37
-        y1 = y.copy()
-        work, aux = K.new_work(), np.zeros(L.N_AUX)
-        for s in range(40):  # rk4_step itself (advance may subdivide a step in an impact)
-            K.rk4_step(t0 + s * h, y1, p, p[L.P_W0], h, work, aux)
-        y2 = _rk4_plain(t0, y.copy(), p, p[L.P_W0], h, 40)
-        assert np.array_equal(y1, y2)
+    """Without sheave inertia the step is classical RK4, bit for bit."""
+    cfg = fast_cfg_and_full[0]
+    sc = Scenario(cargo_mass=25000.0, ship_amplitude=(0.02, 0.01, ship_z))
+    p = pack_params(cfg, sc)
+    y = initial_state(cfg, sc, p)
+    h = 1e-3
+    t0 = 0.37
+    y1 = y.copy()
+    work, aux = K.new_work(), np.zeros(L.N_AUX)
+    for s in range(40):  # rk4_step itself (advance may subdivide a step in an impact)
+        K.rk4_step(t0 + s * h, y1, p, p[L.P_W0], h, work, aux)
+    y2 = _rk4_plain(t0, y.copy(), p, p[L.P_W0], h, 40)
+    assert np.array_equal(y1, y2)
+
+
+def _etd_plain(t, y, p, w, h, n):
+    """ETDRK4 (Cox & Matthews) with dense matrix functions of L from numpy's eigh: an
+    independent implementation of the kernel's step with sheave inertia."""
+    from crane_env.numerics import _matfun, _phi, stiff_part
+
+    def nl(tt, x, lm):
+        out = np.zeros(L.N_STATE)
+        K.evaluate(tt, x, p, w, out, np.zeros(L.N_AUX))
+        return out - lm @ x
+
+    for s in range(n):
+        ts = t + s * h
+        lm = np.zeros((L.N_STATE, L.N_STATE))
+        lm[:L.N_DYN, :L.N_DYN] = stiff_part(y, p)
+        lam, vec = np.linalg.eigh(lm)
+        e2 = _matfun(lam, vec, lambda x: np.exp(0.5 * h * x))
+        q2 = _matfun(lam, vec, lambda x: 0.5 * h * _phi(1, 0.5 * h * x))
+        f1 = _matfun(lam, vec, lambda x: h * (_phi(1, h * x) - 3 * _phi(2, h * x)
+                                              + 4 * _phi(3, h * x)))
+        f2 = _matfun(lam, vec, lambda x: 2 * h * (_phi(2, h * x) - 2 * _phi(3, h * x)))
+        f3 = _matfun(lam, vec, lambda x: h * (4 * _phi(3, h * x) - _phi(2, h * x)))
+        e = e2 @ e2
+        nu = nl(ts, y, lm)
+        a = e2 @ y + q2 @ nu
+        na = nl(ts + 0.5 * h, a, lm)
+        b = e2 @ y + q2 @ na
+        nb = nl(ts + 0.5 * h, b, lm)
+        c = e2 @ a + q2 @ (2 * nb - nu)
+        nc = nl(ts + h, c, lm)
+        y = e @ y + f1 @ nu + f2 @ (na + nb) + f3 @ nc
+    return y
+
+
+@pytest.mark.parametrize("ship_z", [0.0, 0.01])
+def test_exponential_step_matches_a_dense_etdrk4(fast_cfg_and_full, ship_z):
+    """With sheave inertia, rk4_step is ETDRK4 on the inter-sheave damping: the kernel's
+    closed-form spectral weights agree with dense matrix functions, and the split is the one
+    numerics.stiff_part describes (taut segments, two overdamped modes per rope)."""
+    from crane_env.numerics import hoisting_state, stiff_part
+
+    cfg = fast_cfg_and_full[1]
+    sc = Scenario(cargo_mass=25000.0, ship_amplitude=(0.02, 0.01, ship_z))
+    y, p, t0 = hoisting_state(cfg, sc, t_probe=0.8)
+    lam = np.linalg.eigvalsh(stiff_part(y, p))
+    assert (lam < -5e3).sum() == 4  # -1e4 and -3e4 1/s on each rope: every segment taut
+    h = 1e-3  # ~30 times classical RK4's limit on those modes
+    y1 = y.copy()
+    work, aux = K.new_work(), np.zeros(L.N_AUX)
+    for s in range(20):
+        K.rk4_step(t0 + s * h, y1, p, p[L.P_W0], h, work, aux)
+    y2 = _etd_plain(t0, y.copy(), p, p[L.P_W0], h, 20)
+    scale = np.maximum(np.abs(y2), 1e-3)
+    np.testing.assert_array_less(np.abs(y1 - y2) / scale, 1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -52,6 +52,7 @@ try:
         new_work,
         record,
         rk4_step,
+        sheave_damping,
     )
     from crane_env.kernel.physics import rhs  # noqa: E402
 finally:
@@ -59,4 +60,4 @@ finally:
 
 __all__ = ["CACHE_DIR", "KERNEL_HASH", "STATUS_LEDGER", "STATUS_NONFINITE", "STATUS_OK", "advance",
            "batch_advance", "batch_advance_parallel", "evaluate", "layout", "new_work", "record",
-           "rhs", "rk4_step"]
+           "rhs", "rk4_step", "sheave_damping"]

@@ -27,21 +27,29 @@ from crane_env.kernel.layout import (
     N_STATE,
     P_CHIW,
     P_COM,
+    P_CS,
     P_DEPTH,
+    P_EA,
     P_EPS,
     P_EPSF,
+    P_EQUALISED,
     P_GAPX,
     P_GAPY,
+    P_IS,
     P_KF,
     P_KW,
+    P_LSEG,
     P_LX,
     P_LY,
     P_LZ,
     P_MASS,
+    P_MASSLESS,
     P_MUF,
     P_MUW0,
     P_MUW1,
     P_NW,
+    P_RS,
+    P_TAU_ROPE,
     P_VS,
     S_ANG,
     S_ANGD,
@@ -52,6 +60,8 @@ from crane_env.kernel.layout import (
     S_E_ROPE_PAID,
     S_E_WALL,
     S_POS,
+    S_SHEAVE_PHI,
+    S_SHEAVE_W,
     S_VEL,
 )
 from crane_env.kernel.physics import (
@@ -99,7 +109,17 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
 
 @njit(cache=True, _nrt=False)
 def _rk4_after_k1(t, y, p, w_cmd, h, work, aux):
-    """Stages 2-4 and the update of an RK4 step whose ``k1 = rhs(t, y)`` is in ``work[0]``."""
+    """Stages 2-4 and the update of a step whose ``k1 = rhs(t, y)`` is in ``work[0]``: classical
+    RK4, or its exponential form (:func:`_etd_after_k1`) when the sheaves have inertia."""
+    if p[P_MASSLESS] > 0.5 or p[P_EQUALISED] > 0.5:
+        _classic_after_k1(t, y, p, w_cmd, h, work, aux)
+    else:
+        _etd_after_k1(t, y, p, w_cmd, h, work, aux)
+
+
+@njit(cache=True, _nrt=False)
+def _classic_after_k1(t, y, p, w_cmd, h, work, aux):
+    """Classical RK4: stages 2-4 and the update."""
     k1 = work[0]
     k2 = work[1]
     k3 = work[2]
@@ -121,6 +141,211 @@ def _rk4_after_k1(t, y, p, w_cmd, h, work, aux):
     h6 = h / 6.0
     for i in range(n):
         y[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+# ---------------------------------------------------------------- exponential RK4 (sheaves)
+#
+# With sheave inertia, the damping of the short rope segments between neighbouring sheaves
+# (c = EA tau / l_seg ~ 8e5 N s/m on an effective mass I_s / r_s^2 ~ 84 kg) gives two
+# overdamped modes per rope at about -1e4 and -3e4 1/s, which cap classical RK4 at ~9e-5 s
+# while every other mode of the model allows ~3e-3 s. That damping is linear in the sheave
+# speeds: d(w_s)/dt = L w_s + (the rest), with L = -(c_L Lap(k1, k2) + c_s / I_s) per rope,
+# Lap the weighted Laplacian of the sheave chain, c_L = r_s^2 tau / I_s and k_j = EA / l_j of
+# each taut inter-sheave segment. The step integrates that part exactly (Cox & Matthews' ETDRK4,
+# J. Comput. Phys. 176 (2002) 430), with L frozen at the step's start and the rest, N = f - L w,
+# as in RK4. Where L = 0 (every state but the six sheave speeds) the scheme is classical RK4,
+# so it is fourth-order and reduces to the classical step for the other states.
+
+
+@njit(cache=True, inline="always")
+def _phi123(z, ez):
+    """phi_1, phi_2, phi_3 of a real ``z`` (``ez = exp(z)``): phi_k = sum_j z^j / (j + k)!."""
+    if abs(z) < 0.5:
+        p1 = 0.0
+        p2 = 0.0
+        p3 = 0.0
+        t1 = 1.0
+        t2 = 0.5
+        t3 = 1.0 / 6.0
+        for j in range(15):
+            p1 += t1
+            p2 += t2
+            p3 += t3
+            t1 *= z / (j + 2)
+            t2 *= z / (j + 3)
+            t3 *= z / (j + 4)
+        return p1, p2, p3
+    p1 = (ez - 1.0) / z
+    p2 = (p1 - 1.0) / z
+    p3 = (p2 - 0.5) / z
+    return p1, p2, p3
+
+
+@njit(cache=True, inline="always")
+def _etd_weights(mu, h):
+    """ETDRK4 weights of one eigenvalue ``mu`` (1/s) of L for the step ``h`` (s):
+    ``(E2, Q2, E, C, F1, F2, F3)`` with E2 = e^(z/2), Q2 = h/2 phi_1(z/2), E = e^z,
+    C = (E2 - 1) Q2, F1 = h (phi_1 - 3 phi_2 + 4 phi_3), F2 = 2 h (phi_2 - 2 phi_3),
+    F3 = h (4 phi_3 - phi_2), z = h mu."""
+    if mu == 0.0:
+        return 1.0, 0.5 * h, 1.0, 0.0, h / 6.0, h / 3.0, h / 6.0
+    z = h * mu
+    e2 = math.exp(0.5 * z)
+    q1, _, _ = _phi123(0.5 * z, e2)
+    q2 = 0.5 * h * q1
+    e = e2 * e2
+    p1, p2, p3 = _phi123(z, e)
+    return (e2, q2, e, (e2 - 1.0) * q2, h * (p1 - 3.0 * p2 + 4.0 * p3),
+            2.0 * h * (p2 - 2.0 * p3), h * (4.0 * p3 - p2))
+
+
+@njit(cache=True, _nrt=False)
+def sheave_damping(y, p, r):
+    """The linear stiff part L of rope ``r``'s sheave speeds at state ``y``:
+    ``(mu0, w1, w2)`` with ``L = mu0 I - Lap(w1, w2)`` (1/s), ``w_j = c_L k_j`` for a taut
+    segment ``j`` (as :func:`crane_env.kernel.physics.rope_segment` decides it), else 0."""
+    rs = p[P_RS]
+    tau = p[P_TAU_ROPE]
+    lseg = p[P_LSEG]
+    c = rs * rs * tau * p[P_EA] / p[P_IS]
+    base = S_SHEAVE_PHI + 3 * r
+    wbase = S_SHEAVE_W + 3 * r
+    w1 = 0.0
+    w2 = 0.0
+    for j in range(2):
+        l_j = lseg - rs * y[base + j] + rs * y[base + j + 1]
+        e = lseg - l_j
+        if e > 0.0 and e + tau * rs * (y[wbase + j] - y[wbase + j + 1]) > 0.0:
+            if j == 0:
+                w1 = c / l_j
+            else:
+                w2 = c / l_j
+    return -p[P_CS] / p[P_IS], w1, w2
+
+
+@njit(cache=True, inline="always")
+def _spectral(g0, g1, g2, w1, w2):
+    """The weights ``(a0, alpha, beta)`` of ``g(L) v = a0 P0 v + alpha Lap v + beta (v - P0 v)``
+    from ``g`` at L's eigenvalues: mu0 on ``P0`` = the mean over the three sheaves (Lap's null
+    space), and mu0 - sigma_1,2 on its complement, sigma_1,2 = w1 + w2 +- d."""
+    if w1 + w2 == 0.0:
+        return g0, 0.0, g0
+    d2 = 2.0 * math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
+    s1 = w1 + w2 + 0.5 * d2
+    s2 = w1 + w2 - 0.5 * d2
+    return g0, (g1 - g2) / d2, (g2 * s1 - g1 * s2) / d2
+
+
+@njit(cache=True, inline="always")
+def _apply(c, w1, w2, v0, v1, v2):
+    """``g(L) v`` for the weights ``c = (a0, alpha, beta)`` of :func:`_spectral`."""
+    m = (v0 + v1 + v2) / 3.0
+    l0 = w1 * (v0 - v1)
+    l1 = w1 * (v1 - v0) + w2 * (v1 - v2)
+    l2 = w2 * (v2 - v1)
+    a0, al, be = c
+    return (a0 * m + al * l0 + be * (v0 - m), a0 * m + al * l1 + be * (v1 - m),
+            a0 * m + al * l2 + be * (v2 - m))
+
+
+@njit(cache=True, inline="always")
+def _rope_weights(mu0, w1, w2, h):
+    """The seven spectral weight triples of one rope's L for the step ``h``."""
+    g0 = _etd_weights(mu0, h)
+    if w1 + w2 == 0.0:
+        g1 = g0
+        g2 = g0
+    else:
+        d = math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
+        g1 = _etd_weights(mu0 - (w1 + w2 + d), h)
+        g2 = _etd_weights(mu0 - (w1 + w2 - d), h)
+    return (_spectral(g0[0], g1[0], g2[0], w1, w2), _spectral(g0[1], g1[1], g2[1], w1, w2),
+            _spectral(g0[2], g1[2], g2[2], w1, w2), _spectral(g0[3], g1[3], g2[3], w1, w2),
+            _spectral(g0[4], g1[4], g2[4], w1, w2), _spectral(g0[5], g1[5], g2[5], w1, w2),
+            _spectral(g0[6], g1[6], g2[6], w1, w2))
+
+
+@njit(cache=True, inline="always")
+def _remove_linear(k, x, r, mu0, w1, w2):
+    """``k <- k - L x`` on rope ``r``'s sheave speeds: the derivative becomes the rest N."""
+    b = S_SHEAVE_W + 3 * r
+    v0, v1, v2 = x[b], x[b + 1], x[b + 2]
+    k[b] -= mu0 * v0 - w1 * (v0 - v1)
+    k[b + 1] -= mu0 * v1 - w1 * (v1 - v0) - w2 * (v1 - v2)
+    k[b + 2] -= mu0 * v2 - w2 * (v2 - v1)
+
+
+@njit(cache=True, inline="always")
+def _combine(out, r, w1, w2, ca, u, cb, n1, cc, n2, cd, n3, f2):
+    """``out <- g_a(L) u + g_b(L) n1 + g_c(L) n2 + g_d(L) n3`` on rope ``r``'s sheave speeds
+    (``n3`` is added ``f2``-weighted; the weight triples come from :func:`_rope_weights`)."""
+    b = S_SHEAVE_W + 3 * r
+    a0, a1, a2 = _apply(ca, w1, w2, u[b], u[b + 1], u[b + 2])
+    b0, b1, b2 = _apply(cb, w1, w2, n1[b], n1[b + 1], n1[b + 2])
+    c0, c1, c2 = _apply(cc, w1, w2, n2[b], n2[b + 1], n2[b + 2])
+    d0, d1, d2 = _apply(cd, w1, w2, n3[b], n3[b + 1], n3[b + 2])
+    out[b] = a0 + b0 + c0 + f2 * d0
+    out[b + 1] = a1 + b1 + c1 + f2 * d1
+    out[b + 2] = a2 + b2 + c2 + f2 * d2
+
+
+@njit(cache=True, _nrt=False)
+def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
+    """ETDRK4 on the sheave speeds, RK4 elsewhere: stages 2-4 and the update.
+
+    Stages (u the state at the step's start, N the rest of the derivative at each stage):
+    ``a = E2 u + Q2 N_u``, ``b = E2 u + Q2 N_a``, ``c = E u + C N_u + 2 Q2 N_b`` and
+    ``u+ = E u + F1 N_u + F2 (N_a + N_b) + F3 N_c`` (:func:`_etd_weights`).
+    """
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    yt = work[4]
+    n = y.shape[0]
+    hh = 0.5 * h
+    m0, a1, a2 = sheave_damping(y, p, 0)
+    n0, b1, b2 = sheave_damping(y, p, 1)
+    wa = _rope_weights(m0, a1, a2, h)
+    wb = _rope_weights(n0, b1, b2, h)
+    zero = (0.0, 0.0, 0.0)
+    _remove_linear(k1, y, 0, m0, a1, a2)
+    _remove_linear(k1, y, 1, n0, b1, b2)
+    # stage a
+    for i in range(n):
+        yt[i] = y[i] + hh * k1[i]
+    _combine(yt, 0, a1, a2, wa[0], y, wa[1], k1, zero, k1, zero, k1, 0.0)
+    _combine(yt, 1, b1, b2, wb[0], y, wb[1], k1, zero, k1, zero, k1, 0.0)
+    sx, sy, sz, svx, svy, svz = ship_motion(t + hh, p)
+    rhs_ship(yt, p, w_cmd, k2, aux, sx, sy, sz, svx, svy, svz)
+    _remove_linear(k2, yt, 0, m0, a1, a2)
+    _remove_linear(k2, yt, 1, n0, b1, b2)
+    # stage b
+    for i in range(n):
+        yt[i] = y[i] + hh * k2[i]
+    _combine(yt, 0, a1, a2, wa[0], y, wa[1], k2, zero, k1, zero, k1, 0.0)
+    _combine(yt, 1, b1, b2, wb[0], y, wb[1], k2, zero, k1, zero, k1, 0.0)
+    rhs_ship(yt, p, w_cmd, k3, aux, sx, sy, sz, svx, svy, svz)
+    _remove_linear(k3, yt, 0, m0, a1, a2)
+    _remove_linear(k3, yt, 1, n0, b1, b2)
+    # stage c
+    for i in range(n):
+        yt[i] = y[i] + h * k3[i]
+    _combine(yt, 0, a1, a2, wa[2], y, wa[3], k1, zero, k1, wa[1], k3, 2.0)  # E u + C N_u + 2 Q2 N_b
+    _combine(yt, 1, b1, b2, wb[2], y, wb[3], k1, zero, k1, wb[1], k3, 2.0)
+    rhs(t + h, yt, p, w_cmd, k4, aux)
+    _remove_linear(k4, yt, 0, m0, a1, a2)
+    _remove_linear(k4, yt, 1, n0, b1, b2)
+    # the update: the sheave speeds first (they read u), into yt
+    for i in range(n):
+        k2[i] += k3[i]  # N_a + N_b
+    _combine(yt, 0, a1, a2, wa[2], y, wa[4], k1, wa[5], k2, wa[6], k4, 1.0)
+    _combine(yt, 1, b1, b2, wb[2], y, wb[4], k1, wb[5], k2, wb[6], k4, 1.0)
+    h6 = h / 6.0
+    for i in range(n):
+        y[i] += h6 * (k1[i] + 2.0 * k2[i] + k4[i])
+    for i in range(6):
+        y[S_SHEAVE_W + i] = yt[S_SHEAVE_W + i]
 
 
 @njit(cache=True, inline="always")
@@ -280,6 +505,45 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
     return m if m < REFINE_MAX else REFINE_MAX
 
 
+#: the sub-step (s) of a step in which an inter-sheave segment may change between slack and
+#: taut: its stiff damping is then outside the exponential split for part of the step, and the
+#: step is divided so that the classical scheme is stable on it (the old default step, about
+#: half of classical RK4's limit of 9.4e-5 s on that mode)
+SHEAVE_TRANSITION_STEP = 5.0e-5
+
+
+@njit(cache=True, _nrt=False)
+def sheave_refinement(y, dy, p, h):
+    """Number of equal sub-steps for the step ``h`` from ``y`` because of the sheaves (>= 1).
+
+    The exponential split (:func:`sheave_damping`) holds an inter-sheave segment's damping only
+    while the segment is taut at the step's start. Where a segment may go slack or taut within
+    the step, for example while the ropes take up the load at the start of a lift, the step is
+    divided into sub-steps of at most :data:`SHEAVE_TRANSITION_STEP`. "May" is judged from the
+    segment's stretch ``e`` and damped stretch ``e + tau e_dot`` extrapolated over two steps
+    with their rates and accelerations at the step's start (``dy = rhs(t, y)``).
+    """
+    if p[P_MASSLESS] > 0.5 or p[P_EQUALISED] > 0.5:
+        return 1
+    rs = p[P_RS]
+    tau = p[P_TAU_ROPE]
+    hh = 2.0 * h
+    for r in range(2):
+        base = S_SHEAVE_PHI + 3 * r
+        wbase = S_SHEAVE_W + 3 * r
+        for j in range(2):
+            e = rs * (y[base + j] - y[base + j + 1])
+            ed = rs * (y[wbase + j] - y[wbase + j + 1])
+            edd = rs * (dy[wbase + j] - dy[wbase + j + 1])
+            s = e + tau * ed
+            e2 = e + hh * (ed + 0.5 * hh * edd)
+            s2 = s + hh * (ed + tau * edd)
+            if (e > 0.0 and s > 0.0) != (e2 > 0.0 and s2 > 0.0):
+                m = int(math.ceil(h / SHEAVE_TRANSITION_STEP - 1e-9))
+                return m if m < REFINE_MAX else REFINE_MAX
+    return 1
+
+
 @njit(cache=True, _nrt=False)
 def advance(t, y, p, w_cmd, h, nsub, work, aux):
     """``nsub`` steps of size ``h`` from ``t``; refreshes ``aux`` at the end. Returns a status
@@ -304,6 +568,9 @@ def advance(t, y, p, w_cmd, h, nsub, work, aux):
         if s > 0:
             rhs(ts, y, p, w_cmd, work[0], aux)
         m = refinement(ts, y, p, h, radius, _touching(aux))
+        ms = sheave_refinement(y, work[0], p, h)
+        if ms > m:
+            m = ms
         if m == 1:
             _rk4_after_k1(ts, y, p, w_cmd, h, work, aux)
             peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
@@ -383,6 +650,7 @@ def new_work(n: int | None = None) -> np.ndarray:
     return np.zeros(shape)
 
 
-__all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "STATUS_LEDGER", "STATUS_NONFINITE",
+__all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSITION_STEP", "STATUS_LEDGER", "STATUS_NONFINITE",
            "STATUS_OK", "advance", "refinement", "batch_advance",
-           "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step"]
+           "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step", "sheave_damping",
+           "sheave_refinement"]
