@@ -15,13 +15,15 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     import crane_env
+    from crane_env.packing import default_dt
     from crane_env.reproduction import headline, summary_lines
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cfg = crane_env.load_config("paper")
     print("crane_env demo: the seed paper's reference crane (full model: drum in its bearing,")
-    print("inertial sheaves, RK4 at 5e-5 s), full-speed lift out of a 10 m cell guide\n")
+    print(f"inertial sheaves, {default_dt(cfg) * 1e3:g} ms steps), full-speed lift out of a "
+          "10 m cell guide\n")
     t0 = time.time()
     h = headline(cfg)
     for line in summary_lines(h):

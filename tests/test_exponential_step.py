@@ -1,6 +1,6 @@
 """The exponential step for the sheaves (crane_env.kernel.integrator, ETDRK4 on the stiff
-inter-sheave damping) and the sub-steps it takes while a segment changes between slack and
-taut."""
+inter-sheave damping) and the classical sub-steps that replace it where a segment changes
+between slack and taut within a step."""
 
 import numpy as np
 import pytest
@@ -8,9 +8,8 @@ import pytest
 from crane_env import Scenario, closure_error, simulate
 from crane_env import kernel as K
 from crane_env.kernel import layout as L
-from crane_env.kernel.integrator import SHEAVE_TRANSITION_STEP, sheave_refinement
 from crane_env.numerics import etd_limit, linearised, rk4_limit, stability_limit
-from crane_env.packing import default_dt, initial_state, pack_params
+from crane_env.packing import default_dt
 
 
 def test_the_split_takes_the_sheave_modes_out_of_the_stability_limit(paper):
@@ -30,26 +29,32 @@ def test_the_split_takes_the_sheave_modes_out_of_the_stability_limit(paper):
     assert default_dt(paper) < 0.5 * stability_limit(paper)
 
 
-def test_sub_steps_only_while_a_segment_changes_between_slack_and_taut(paper):
-    sc = Scenario(cargo_mass=20000.0)
-    p = pack_params(paper, sc)
-    y = initial_state(paper, sc, p)
-    h = default_dt(paper)
-    work, aux = K.new_work(), np.zeros(L.N_AUX)
-    counts = []
-    t = 0.0
-    for _ in range(1500):  # 1.5 s from rest: the ropes take up the load, then steady hoisting
-        K.evaluate(t, y, p, p[L.P_W0], work[0], aux)
-        counts.append(sheave_refinement(y, work[0], p, h))
-        assert K.advance(t, y, p, p[L.P_W0], h, 1, work, aux) == K.STATUS_OK
-        t += h
-    counts = np.array(counts)
-    assert counts.max() == round(h / SHEAVE_TRANSITION_STEP)  # the take-up is sub-stepped
-    assert (counts > 1).sum() < 100  # ... and it is brief
-    assert (counts[-500:] == 1).all()  # hoisting: every segment taut, one step
-    massless = paper.replace(model={"sheaves": "massless"})
-    pm = pack_params(massless, sc)
-    assert sheave_refinement(initial_state(massless, sc, pm), work[0], pm, h) == 1
+def test_rope_take_up_is_resolved(paper):
+    """A 2 t box hanging on 0.2 m of slack rope, hoisted at full speed from 2 s: the ropes snatch
+    taut at ~2.6 s, the segments between the sheaves go from slack to taut within a step,
+    and such steps are redone as classical RK4 sub-steps of 1e-5 s. Without that, the ledger
+    missed 36 J of the snatch (closure 8e-4) at the default step."""
+    sc = Scenario(cargo_mass=2000.0, gap_y=0.0023, initial_slack=0.2,
+                  ship_amplitude=(0.0, 0.0, 0.0))
+    levels = (0.0, 0.0, 1.0)
+
+    def lift(dt=None):
+        return simulate(paper, sc, lambda t: levels[min(int(t), 2)], t_end=3.0, dt=dt)
+
+    tr = lift()
+    assert tr.status == K.STATUS_OK
+    late = tr.t > 2.7
+    assert tr.fall_tension[late].min() > 0.0  # taut after the snatch
+    # 8.6e-6 (classical RK4 at its old default step of 5e-5 s: 1.0e-5; at 1e-5 s: 1.6e-7)
+    assert closure_error(tr) < 2e-5
+    fine = lift(2e-5)
+    assert closure_error(fine) < 1e-6
+    assert abs(tr.position[-1, 2] - fine.position[-1, 2]) < 1e-4  # height after the snatch
+    # the snatch rings the falls at the sheave modes (130-230 Hz): the peak tension of the
+    # state is resolved at 0.25 ms; the 1 ms step's samples (step ends) miss part of the ring
+    peak = fine.peak_fall_tension.max()
+    assert lift(2.5e-4).peak_fall_tension.max() == pytest.approx(peak, rel=0.01)
+    assert 0.85 * peak < tr.peak_fall_tension.max() < 1.01 * peak
 
 
 @pytest.mark.parametrize("mass", [4000.0, 32000.0])
@@ -68,3 +73,29 @@ def test_full_model_lift_at_its_default_step_closes_the_ledger(paper, mass):
         np.testing.assert_allclose(seg[2 * r:2 * r + 2], rope, rtol=0.01)
     # the CoM offset loads the ropes unequally, and the sheaves do not hide it
     assert abs(falls[0] + falls[1] - falls[2] - falls[3]) > 0.05 * falls.sum()
+
+
+def test_slack_rope_snatch_from_the_floor_keeps_the_ledger(paper):
+    """A 56 t box with 0.2 m of slack, lowered onto the floor and hoisted again, back and forth
+    (a case found by a random search): a fall snatching taut kicks the sheaves into a free
+    transient of their stiff modes that decays in ~0.1 ms. The split integrates the state
+    exactly, but RK4's quadrature of the damping's dissipation rate over a 1 ms step would
+    count 4 J too much; such steps are redone as classical sub-steps."""
+    sc = Scenario(cargo_mass=56227.846695400105, gap_x=0.08298573069446843,
+                  gap_y=0.019184001971269682,
+                  com_offset=(-0.11722842035739661, 0.038326903005950985, 0.25459149355930494),
+                  ship_amplitude=(0.016570060675638047, 0.011007321613068263,
+                                  0.007534295148363235),
+                  ship_frequency=(0.7520876220555058, 0.8862217066058444, 0.9591771594618529),
+                  ship_phase=(1.2759653550418282, 0.1238940514394451, -0.7348976633398365),
+                  initial_slack=0.20226175035387478)
+    levels = (-0.07, -0.738, 0.899, -0.995, 0.958, 0.934, 0.221)
+
+    def lift(dt=None):
+        return simulate(paper, sc, lambda t: levels[min(int(t), 6)], t_end=7.0, dt=dt)
+
+    tr, fine = lift(), lift(1e-5)
+    assert tr.fall_tension.min() == 0.0  # the ropes do go slack
+    assert closure_error(tr) < 1e-5  # 4.7e-5 without the transient check
+    assert abs(tr.energy["rope_damping"][-1] - fine.energy["rope_damping"][-1]) < 0.5
+    assert np.abs(tr.position[-1] - fine.position[-1]).max() < 1e-6

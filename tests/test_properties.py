@@ -50,6 +50,20 @@ def wall_penetration(tr):
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sc=scenarios, levels=commands)
 def test_random_lifts_stay_physical(fast, sc, levels):
+    check_lift(fast, sc, levels)
+
+
+# the full model: sheave inertia (its stiff damping integrated exponentially; slack-taut
+# changes and strong transients redone as classical sub-steps) and the drum in its bearing;
+# 150 examples take ~3 s, a one-off run of 1000 (2026-12-16) found no failure (worst closure
+# of 600 random lifts: 1.9e-5)
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sc=scenarios, levels=commands)
+def test_random_lifts_of_the_full_model_stay_physical(paper, sc, levels):
+    check_lift(paper, sc, levels)
+
+
+def check_lift(fast, sc, levels):
     tr = simulate(fast, sc, piecewise(levels), t_end=float(len(levels)))
     assert tr.status == 0
     assert np.isfinite(tr.states).all() and np.isfinite(tr.aux).all()

@@ -793,8 +793,8 @@ class CraneLiftEnv(gym.Env):
     ==================  ===========  =========================================================
     config              None         CraneConfig, profile name (``"paper"``, ``"sts"``) or
                                      YAML path; None: the paper profile
-    fidelity            None         ``"fast"``: massless sheaves + rigid drum support (a
-                                     ~20x larger RK4 step, see
+    fidelity            None         ``"fast"``: massless sheaves + rigid drum support
+                                     (the same 1 ms step, ~30 % cheaper, see
                                      :func:`crane_env.packing.default_dt`); ``"full"``:
                                      inertial sheaves + drum in its bearing; None: the
                                      config's own switches, or ``"fast"`` when ``config`` is

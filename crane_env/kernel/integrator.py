@@ -19,6 +19,7 @@ from crane_env.kernel.layout import (
     A_PEAK_CORNER_FN,
     A_PEAK_FALL_T,
     A_POTENTIAL,
+    A_SEG_T,
     A_U_CONTACT,
     A_U_ROPE,
     A_U_SHAFT,
@@ -98,6 +99,16 @@ REFINE_ZONE = 5.0e-3
 REFINE_RATE = 0.5
 #: the largest subdivision of one step (the step of a very fast impact is h / REFINE_MAX)
 REFINE_MAX = 64
+#: the sub-step (s) of a step with sheave inertia in which a segment or a fall changes between
+#: slack and taut (the ropes' take-up, a slack rope snatching): classical RK4, a ninth of its
+#: stability limit of 9.4e-5 s on the segments' damping
+SHEAVE_TRANSITION_STEP = 1.0e-5
+#: the largest kinetic energy (J) of the sheaves' free transient in the stiff modes at a step's
+#: start (:func:`_sheave_transient`). The split integrates that transient exactly, but it decays
+#: in ~0.1 ms, far inside the step, and RK4's quadrature of the damping's dissipation rate then
+#: misses up to ~h |lambda| / 3 times its energy (about 10x at 1 ms); above this the step is
+#: redone as classical sub-steps of SHEAVE_TRANSITION_STEP
+SHEAVE_TRANSIENT_ENERGY = 1.0e-4
 
 
 @njit(cache=True, _nrt=False)
@@ -110,11 +121,20 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
 @njit(cache=True, _nrt=False)
 def _rk4_after_k1(t, y, p, w_cmd, h, work, aux):
     """Stages 2-4 and the update of a step whose ``k1 = rhs(t, y)`` is in ``work[0]``: classical
-    RK4, or its exponential form (:func:`_etd_after_k1`) when the sheaves have inertia."""
+    RK4, or its exponential form (:func:`_etd_after_k1`) when the sheaves have inertia.
+    ``work[0]`` is overwritten."""
     if p[P_MASSLESS] > 0.5 or p[P_EQUALISED] > 0.5:
         _classic_after_k1(t, y, p, w_cmd, h, work, aux)
-    else:
-        _etd_after_k1(t, y, p, w_cmd, h, work, aux)
+    elif not _etd_after_k1(t, y, p, w_cmd, h, work, aux):
+        # a segment or a fall changed between slack and taut within the step: a segment's
+        # stiff damping was outside the split for part of it, or a fall kinked the sheaves'
+        # forcing. Redo the step (y is untouched) as classical RK4 sub-steps, which are stable
+        # on that damping and resolve the kink.
+        m = int(math.ceil(h / SHEAVE_TRANSITION_STEP - 1e-9))
+        hm = h / m
+        for j in range(m):
+            rhs(t + j * hm, y, p, w_cmd, work[0], aux)
+            _classic_after_k1(t + j * hm, y, p, w_cmd, hm, work, aux)
 
 
 @njit(cache=True, _nrt=False)
@@ -289,9 +309,59 @@ def _combine(out, r, w1, w2, ca, u, cb, n1, cc, n2, cd, n3, f2):
     out[b + 2] = a2 + b2 + c2 + f2 * d2
 
 
+@njit(cache=True, inline="always")
+def _falls_taut(aux):
+    """Bit mask of the falls that carry tension in the last right-hand side (``aux``)."""
+    m = 0
+    for k in range(4):
+        if aux[A_FALL_T + k] > 0.0:
+            m |= 1 << k
+    return m
+
+
+@njit(cache=True, inline="always")
+def _split_changed(aux, a1, a2, b1, b2, falls):
+    """Whether, in the last right-hand side (``aux``), an inter-sheave segment is taut where the
+    split's weights are zero or slack where they are not, or a fall's slack or taut state
+    differs from the mask ``falls`` of the step's start (a fall that snatches taut or goes
+    slack kicks the sheaves, ~84 kg of effective mass each, within the step)."""
+    return ((aux[A_SEG_T] > 0.0) != (a1 != 0.0) or (aux[A_SEG_T + 1] > 0.0) != (a2 != 0.0)
+            or (aux[A_SEG_T + 2] > 0.0) != (b1 != 0.0)
+            or (aux[A_SEG_T + 3] > 0.0) != (b2 != 0.0) or _falls_taut(aux) != falls)
+
+
+@njit(cache=True, inline="always")
+def _sheave_transient(y, k, p, r, mu0, w1, w2, h):
+    """Kinetic energy (J) of rope ``r``'s sheaves in the free transient of L's stiff modes
+    (``h mu < -1``): ``w + L^-1 N`` projected on them (``k`` holds N), the part of the sheave
+    speeds that is not the modes' quasi-static response to the rest of the forcing."""
+    if w1 + w2 == 0.0:
+        return 0.0
+    d = math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
+    mu1 = mu0 - (w1 + w2 + d)
+    mu2 = mu0 - (w1 + w2 - d)
+    s1 = 1.0 if h * mu1 < -1.0 else 0.0
+    s2 = 1.0 if h * mu2 < -1.0 else 0.0
+    if s1 + s2 == 0.0:
+        return 0.0
+    proj = _spectral(0.0, s1, s2, w1, w2)
+    inv = _spectral(0.0, 1.0 / mu1 if s1 > 0.0 else 0.0, 1.0 / mu2 if s2 > 0.0 else 0.0, w1, w2)
+    b = S_SHEAVE_W + 3 * r
+    t0, t1, t2 = _apply(proj, w1, w2, y[b], y[b + 1], y[b + 2])
+    q0, q1, q2 = _apply(inv, w1, w2, k[b], k[b + 1], k[b + 2])
+    t0 += q0
+    t1 += q1
+    t2 += q2
+    return 0.5 * p[P_IS] * (t0 * t0 + t1 * t1 + t2 * t2)
+
+
 @njit(cache=True, _nrt=False)
 def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
-    """ETDRK4 on the sheave speeds, RK4 elsewhere: stages 2-4 and the update.
+    """ETDRK4 on the sheave speeds, RK4 elsewhere: stages 2-4 and the update. ``aux`` holds the
+    outputs of k1's evaluation. Returns False, with ``y`` unchanged, if the slack or taut state
+    of a segment or a fall at a stage differs from the step's start (:func:`_split_changed`),
+    or if the sheaves start in a strong free transient (:func:`_sheave_transient`); True once
+    ``y`` is advanced.
 
     Stages (u the state at the step's start, N the rest of the derivative at each stage):
     ``a = E2 u + Q2 N_u``, ``b = E2 u + Q2 N_a``, ``c = E u + C N_u + 2 Q2 N_b`` and
@@ -304,6 +374,7 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     yt = work[4]
     n = y.shape[0]
     hh = 0.5 * h
+    falls = _falls_taut(aux)  # aux holds the outputs of k1's evaluation
     m0, a1, a2 = sheave_damping(y, p, 0)
     n0, b1, b2 = sheave_damping(y, p, 1)
     wa = _rope_weights(m0, a1, a2, h)
@@ -311,6 +382,9 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     zero = (0.0, 0.0, 0.0)
     _remove_linear(k1, y, 0, m0, a1, a2)
     _remove_linear(k1, y, 1, n0, b1, b2)
+    if (_sheave_transient(y, k1, p, 0, m0, a1, a2, h)
+            + _sheave_transient(y, k1, p, 1, n0, b1, b2, h) > SHEAVE_TRANSIENT_ENERGY):
+        return False
     # stage a
     for i in range(n):
         yt[i] = y[i] + hh * k1[i]
@@ -318,6 +392,8 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     _combine(yt, 1, b1, b2, wb[0], y, wb[1], k1, zero, k1, zero, k1, 0.0)
     sx, sy, sz, svx, svy, svz = ship_motion(t + hh, p)
     rhs_ship(yt, p, w_cmd, k2, aux, sx, sy, sz, svx, svy, svz)
+    if _split_changed(aux, a1, a2, b1, b2, falls):
+        return False
     _remove_linear(k2, yt, 0, m0, a1, a2)
     _remove_linear(k2, yt, 1, n0, b1, b2)
     # stage b
@@ -326,6 +402,8 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     _combine(yt, 0, a1, a2, wa[0], y, wa[1], k2, zero, k1, zero, k1, 0.0)
     _combine(yt, 1, b1, b2, wb[0], y, wb[1], k2, zero, k1, zero, k1, 0.0)
     rhs_ship(yt, p, w_cmd, k3, aux, sx, sy, sz, svx, svy, svz)
+    if _split_changed(aux, a1, a2, b1, b2, falls):
+        return False
     _remove_linear(k3, yt, 0, m0, a1, a2)
     _remove_linear(k3, yt, 1, n0, b1, b2)
     # stage c
@@ -334,6 +412,8 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     _combine(yt, 0, a1, a2, wa[2], y, wa[3], k1, zero, k1, wa[1], k3, 2.0)  # E u + C N_u + 2 Q2 N_b
     _combine(yt, 1, b1, b2, wb[2], y, wb[3], k1, zero, k1, wb[1], k3, 2.0)
     rhs(t + h, yt, p, w_cmd, k4, aux)
+    if _split_changed(aux, a1, a2, b1, b2, falls):
+        return False
     _remove_linear(k4, yt, 0, m0, a1, a2)
     _remove_linear(k4, yt, 1, n0, b1, b2)
     # the update: the sheave speeds first (they read u), into yt
@@ -346,6 +426,7 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
         y[i] += h6 * (k1[i] + 2.0 * k2[i] + k4[i])
     for i in range(6):
         y[S_SHEAVE_W + i] = yt[S_SHEAVE_W + i]
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -505,45 +586,6 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
     return m if m < REFINE_MAX else REFINE_MAX
 
 
-#: the sub-step (s) of a step in which an inter-sheave segment may change between slack and
-#: taut: its stiff damping is then outside the exponential split for part of the step, and the
-#: step is divided so that the classical scheme is stable on it (the old default step, about
-#: half of classical RK4's limit of 9.4e-5 s on that mode)
-SHEAVE_TRANSITION_STEP = 5.0e-5
-
-
-@njit(cache=True, _nrt=False)
-def sheave_refinement(y, dy, p, h):
-    """Number of equal sub-steps for the step ``h`` from ``y`` because of the sheaves (>= 1).
-
-    The exponential split (:func:`sheave_damping`) holds an inter-sheave segment's damping only
-    while the segment is taut at the step's start. Where a segment may go slack or taut within
-    the step, for example while the ropes take up the load at the start of a lift, the step is
-    divided into sub-steps of at most :data:`SHEAVE_TRANSITION_STEP`. "May" is judged from the
-    segment's stretch ``e`` and damped stretch ``e + tau e_dot`` extrapolated over two steps
-    with their rates and accelerations at the step's start (``dy = rhs(t, y)``).
-    """
-    if p[P_MASSLESS] > 0.5 or p[P_EQUALISED] > 0.5:
-        return 1
-    rs = p[P_RS]
-    tau = p[P_TAU_ROPE]
-    hh = 2.0 * h
-    for r in range(2):
-        base = S_SHEAVE_PHI + 3 * r
-        wbase = S_SHEAVE_W + 3 * r
-        for j in range(2):
-            e = rs * (y[base + j] - y[base + j + 1])
-            ed = rs * (y[wbase + j] - y[wbase + j + 1])
-            edd = rs * (dy[wbase + j] - dy[wbase + j + 1])
-            s = e + tau * ed
-            e2 = e + hh * (ed + 0.5 * hh * edd)
-            s2 = s + hh * (ed + tau * edd)
-            if (e > 0.0 and s > 0.0) != (e2 > 0.0 and s2 > 0.0):
-                m = int(math.ceil(h / SHEAVE_TRANSITION_STEP - 1e-9))
-                return m if m < REFINE_MAX else REFINE_MAX
-    return 1
-
-
 @njit(cache=True, _nrt=False)
 def advance(t, y, p, w_cmd, h, nsub, work, aux):
     """``nsub`` steps of size ``h`` from ``t``; refreshes ``aux`` at the end. Returns a status
@@ -568,9 +610,6 @@ def advance(t, y, p, w_cmd, h, nsub, work, aux):
         if s > 0:
             rhs(ts, y, p, w_cmd, work[0], aux)
         m = refinement(ts, y, p, h, radius, _touching(aux))
-        ms = sheave_refinement(y, work[0], p, h)
-        if ms > m:
-            m = ms
         if m == 1:
             _rk4_after_k1(ts, y, p, w_cmd, h, work, aux)
             peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
@@ -650,7 +689,7 @@ def new_work(n: int | None = None) -> np.ndarray:
     return np.zeros(shape)
 
 
-__all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSITION_STEP", "STATUS_LEDGER", "STATUS_NONFINITE",
+__all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
+           "STATUS_LEDGER", "STATUS_NONFINITE",
            "STATUS_OK", "advance", "refinement", "batch_advance",
-           "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step", "sheave_damping",
-           "sheave_refinement"]
+           "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step", "sheave_damping"]
