@@ -201,7 +201,7 @@ def _phi123(z, ez):
     return p1, p2, p3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _etd_weights(mu, h):
     """ETDRK4 weights of one eigenvalue ``mu`` (1/s) of L for the step ``h`` (s):
     ``(E2, Q2, E, C, F1, F2, F3)`` with E2 = e^(z/2), Q2 = h/2 phi_1(z/2), E = e^z,
@@ -268,7 +268,7 @@ def _apply(c, w1, w2, v0, v1, v2):
             a0 * m + al * l2 + be * (v2 - m))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _rope_weights(mu0, w1, w2, h):
     """The seven spectral weight triples of one rope's L for the step ``h``."""
     g0 = _etd_weights(mu0, h)
@@ -285,7 +285,7 @@ def _rope_weights(mu0, w1, w2, h):
             _spectral(g0[6], g1[6], g2[6], w1, w2))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _remove_linear(k, x, r, mu0, w1, w2):
     """``k <- k - L x`` on rope ``r``'s sheave speeds: the derivative becomes the rest N."""
     b = S_SHEAVE_W + 3 * r
@@ -295,7 +295,7 @@ def _remove_linear(k, x, r, mu0, w1, w2):
     k[b + 2] -= mu0 * v2 - w2 * (v2 - v1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _combine(out, r, w1, w2, ca, u, cb, n1, cc, n2, cd, n3, f2):
     """``out <- g_a(L) u + g_b(L) n1 + g_c(L) n2 + g_d(L) n3`` on rope ``r``'s sheave speeds
     (``n3`` is added ``f2``-weighted; the weight triples come from :func:`_rope_weights`)."""
@@ -319,7 +319,7 @@ def _falls_taut(aux):
     return m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _split_changed(aux, a1, a2, b1, b2, falls):
     """Whether, in the last right-hand side (``aux``), an inter-sheave segment is taut where the
     split's weights are zero or slack where they are not, or a fall's slack or taut state
@@ -330,7 +330,7 @@ def _split_changed(aux, a1, a2, b1, b2, falls):
             or (aux[A_SEG_T + 3] > 0.0) != (b2 != 0.0) or _falls_taut(aux) != falls)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _sheave_transient(y, k, p, r, mu0, w1, w2, h):
     """Kinetic energy (J) of rope ``r``'s sheaves in the free transient of L's stiff modes
     (``h mu < -1``): ``w + L^-1 N`` projected on them (``k`` holds N), the part of the sheave
@@ -367,6 +367,9 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     ``a = E2 u + Q2 N_u``, ``b = E2 u + Q2 N_a``, ``c = E u + C N_u + 2 Q2 N_b`` and
     ``u+ = E u + F1 N_u + F2 (N_a + N_b) + F3 N_c`` (:func:`_etd_weights`).
     """
+    # rope indices typed int64, not as literals: one compiled overload per helper
+    r0 = np.int64(0)
+    r1 = np.int64(1)
     k1 = work[0]
     k2 = work[1]
     k3 = work[2]
@@ -375,52 +378,52 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     n = y.shape[0]
     hh = 0.5 * h
     falls = _falls_taut(aux)  # aux holds the outputs of k1's evaluation
-    m0, a1, a2 = sheave_damping(y, p, 0)
-    n0, b1, b2 = sheave_damping(y, p, 1)
+    m0, a1, a2 = sheave_damping(y, p, r0)
+    n0, b1, b2 = sheave_damping(y, p, r1)
     wa = _rope_weights(m0, a1, a2, h)
     wb = _rope_weights(n0, b1, b2, h)
     zero = (0.0, 0.0, 0.0)
-    _remove_linear(k1, y, 0, m0, a1, a2)
-    _remove_linear(k1, y, 1, n0, b1, b2)
-    if (_sheave_transient(y, k1, p, 0, m0, a1, a2, h)
-            + _sheave_transient(y, k1, p, 1, n0, b1, b2, h) > SHEAVE_TRANSIENT_ENERGY):
+    _remove_linear(k1, y, r0, m0, a1, a2)
+    _remove_linear(k1, y, r1, n0, b1, b2)
+    if (_sheave_transient(y, k1, p, r0, m0, a1, a2, h)
+            + _sheave_transient(y, k1, p, r1, n0, b1, b2, h) > SHEAVE_TRANSIENT_ENERGY):
         return False
     # stage a
     for i in range(n):
         yt[i] = y[i] + hh * k1[i]
-    _combine(yt, 0, a1, a2, wa[0], y, wa[1], k1, zero, k1, zero, k1, 0.0)
-    _combine(yt, 1, b1, b2, wb[0], y, wb[1], k1, zero, k1, zero, k1, 0.0)
+    _combine(yt, r0, a1, a2, wa[0], y, wa[1], k1, zero, k1, zero, k1, 0.0)
+    _combine(yt, r1, b1, b2, wb[0], y, wb[1], k1, zero, k1, zero, k1, 0.0)
     sx, sy, sz, svx, svy, svz = ship_motion(t + hh, p)
     rhs_ship(yt, p, w_cmd, k2, aux, sx, sy, sz, svx, svy, svz)
     if _split_changed(aux, a1, a2, b1, b2, falls):
         return False
-    _remove_linear(k2, yt, 0, m0, a1, a2)
-    _remove_linear(k2, yt, 1, n0, b1, b2)
+    _remove_linear(k2, yt, r0, m0, a1, a2)
+    _remove_linear(k2, yt, r1, n0, b1, b2)
     # stage b
     for i in range(n):
         yt[i] = y[i] + hh * k2[i]
-    _combine(yt, 0, a1, a2, wa[0], y, wa[1], k2, zero, k1, zero, k1, 0.0)
-    _combine(yt, 1, b1, b2, wb[0], y, wb[1], k2, zero, k1, zero, k1, 0.0)
+    _combine(yt, r0, a1, a2, wa[0], y, wa[1], k2, zero, k1, zero, k1, 0.0)
+    _combine(yt, r1, b1, b2, wb[0], y, wb[1], k2, zero, k1, zero, k1, 0.0)
     rhs_ship(yt, p, w_cmd, k3, aux, sx, sy, sz, svx, svy, svz)
     if _split_changed(aux, a1, a2, b1, b2, falls):
         return False
-    _remove_linear(k3, yt, 0, m0, a1, a2)
-    _remove_linear(k3, yt, 1, n0, b1, b2)
+    _remove_linear(k3, yt, r0, m0, a1, a2)
+    _remove_linear(k3, yt, r1, n0, b1, b2)
     # stage c
     for i in range(n):
         yt[i] = y[i] + h * k3[i]
-    _combine(yt, 0, a1, a2, wa[2], y, wa[3], k1, zero, k1, wa[1], k3, 2.0)  # E u + C N_u + 2 Q2 N_b
-    _combine(yt, 1, b1, b2, wb[2], y, wb[3], k1, zero, k1, wb[1], k3, 2.0)
+    _combine(yt, r0, a1, a2, wa[2], y, wa[3], k1, zero, k1, wa[1], k3, 2.0)  # E u + C N_u + 2 Q2 N_b
+    _combine(yt, r1, b1, b2, wb[2], y, wb[3], k1, zero, k1, wb[1], k3, 2.0)
     rhs(t + h, yt, p, w_cmd, k4, aux)
     if _split_changed(aux, a1, a2, b1, b2, falls):
         return False
-    _remove_linear(k4, yt, 0, m0, a1, a2)
-    _remove_linear(k4, yt, 1, n0, b1, b2)
+    _remove_linear(k4, yt, r0, m0, a1, a2)
+    _remove_linear(k4, yt, r1, n0, b1, b2)
     # the update: the sheave speeds first (they read u), into yt
     for i in range(n):
         k2[i] += k3[i]  # N_a + N_b
-    _combine(yt, 0, a1, a2, wa[2], y, wa[4], k1, wa[5], k2, wa[6], k4, 1.0)
-    _combine(yt, 1, b1, b2, wb[2], y, wb[4], k1, wb[5], k2, wb[6], k4, 1.0)
+    _combine(yt, r0, a1, a2, wa[2], y, wa[4], k1, wa[5], k2, wa[6], k4, 1.0)
+    _combine(yt, r1, b1, b2, wb[2], y, wb[4], k1, wb[5], k2, wb[6], k4, 1.0)
     h6 = h / 6.0
     for i in range(n):
         y[i] += h6 * (k1[i] + 2.0 * k2[i] + k4[i])
