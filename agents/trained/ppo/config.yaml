@@ -1,11 +1,11 @@
 algo: ppo
 seed: 0
 train_env_seed: 1000000
-config_path: /work/main/configs/agents/ppo.yaml
+config_path: configs/agents/ppo_large_batch.yaml
 config:
   algo: ppo
   policy: MlpPolicy
-  total_timesteps: 3000000
+  total_timesteps: 8000000
   torch_threads: 1
   env:
     num_envs: 32
@@ -23,16 +23,16 @@ config:
     clip_obs: 10.0
     clip_reward: 10.0
   eval:
-    num_scenarios: 32
+    num_scenarios: 64
     seed: 900000
-    freq: 100000
-  checkpoint:
     freq: 250000
+  checkpoint:
+    freq: 1000000
     save_replay_buffer: false
   hyperparams:
-    n_steps: 256
-    batch_size: 1024
-    n_epochs: 5
+    n_steps: 1024
+    batch_size: 4096
+    n_epochs: 10
     learning_rate:
       schedule: linear
       initial: 0.0001
@@ -72,19 +72,19 @@ env_kwargs:
   num_envs: 32
   reward_weights: *id001
 eval_scenarios:
-  num: 32
+  num: 64
   seed: 900000
-git_revision: 1f787d8d6115e08c2932e1a380d6d7f1e13f8e72
+git_revision: 5bee62eadd22b984993bf892fdc616285a791371
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
   gymnasium: 1.4.0
   numpy: 2.4.6
-started: '2026-12-15T21:46:36'
+started: '2026-12-16T04:30:56'
 resumed_from: null
 resumed_at_timesteps: null
-num_timesteps: 3006464
-wall_time_s: 726.1
-finished: '2026-12-15T21:58:42'
-steps_per_s: 4131.9
+num_timesteps: 8028160
+wall_time_s: 1744.2
+finished: '2026-12-16T05:00:01'
+steps_per_s: 4586.7
 exported: best
