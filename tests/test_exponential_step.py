@@ -99,3 +99,34 @@ def test_slack_rope_snatch_from_the_floor_keeps_the_ledger(paper):
     assert closure_error(tr) < 1e-5  # 4.7e-5 without the transient check
     assert abs(tr.energy["rope_damping"][-1] - fine.energy["rope_damping"][-1]) < 0.5
     assert np.abs(tr.position[-1] - fine.position[-1]).max() < 1e-6
+
+
+@pytest.mark.parametrize("model", ["full", "fast"])
+def test_step_error_falls_with_the_step(paper, model):
+    """0.2 s of smooth hoisting (no contact), container state against a 1e-5 s reference.
+    Classical RK4 (fast) is fourth order: ~16x per halving. The exponential step is fourth
+    order in the limit but, with the stiff part frozen over each step, loses order where
+    h |lambda| >> 1 (3-7x per halving between 2 and 0.25 ms, as expected of ETDRK4 on a stiff
+    problem); at the default step its error is 1.4e-7 (m, rad, m/s, rad/s)."""
+    from crane_env.numerics import hoisting_state
+
+    cfg = paper if model == "full" else paper.replace(
+        model={"sheaves": "massless", "drum_support": "rigid"})
+    sc = Scenario(cargo_mass=25000.0, gap_x=0.05, gap_y=0.05, ship_amplitude=(0.0, 0.0, 0.0))
+    y0, p, t0 = hoisting_state(cfg, sc, t_probe=1.0)
+
+    def run(h, t_span=0.2):
+        y, work, aux = y0.copy(), K.new_work(), np.zeros(L.N_AUX)
+        for s in range(int(round(t_span / h))):
+            K.rk4_step(t0 + s * h, y, p, p[L.P_W0], h, work, aux)
+        return y[L.S_POS:L.N_DYN]
+
+    ref = run(1e-5)
+    err = [np.abs(run(h) - ref).max() for h in (2e-3, 1e-3, 5e-4, 2.5e-4)]
+    ratios = [err[i] / err[i + 1] for i in range(3)]
+    if model == "fast":
+        assert min(ratios) > 12.0
+        assert err[1] < 1e-9
+    else:
+        assert min(ratios) > 2.5 and ratios[-1] > 6.0  # recovering order as h |lambda| falls
+        assert err[1] < 5e-7
