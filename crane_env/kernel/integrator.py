@@ -1,5 +1,8 @@
 """Fixed-step RK4 over the model's right-hand side, single and batched, allocation-free.
 
+With sheave inertia the step is RK4's exponential form (ETDRK4) on the stiff inter-sheave
+damping and classical RK4 on everything else (see ``_etd_after_k1``); without, classical RK4.
+
 Work buffers are passed in: ``work`` has shape (5, N_STATE) per system (k1..k4 and the stage
 state). ``aux`` receives the outputs at the final state of each call.
 """
@@ -113,7 +116,8 @@ SHEAVE_TRANSIENT_ENERGY = 1.0e-4
 
 @njit(cache=True, _nrt=False)
 def rk4_step(t, y, p, w_cmd, h, work, aux):
-    """One classical RK4 step of size ``h`` (s), in place on ``y``."""
+    """One step of size ``h`` (s), in place on ``y``: classical RK4, or with sheave inertia its
+    exponential form (:func:`_etd_after_k1`, redone as classical sub-steps where needed)."""
     rhs(t, y, p, w_cmd, work[0], aux)
     _rk4_after_k1(t, y, p, w_cmd, h, work, aux)
 
@@ -126,10 +130,11 @@ def _rk4_after_k1(t, y, p, w_cmd, h, work, aux):
     if p[P_MASSLESS] > 0.5 or p[P_EQUALISED] > 0.5:
         _classic_after_k1(t, y, p, w_cmd, h, work, aux)
     elif not _etd_after_k1(t, y, p, w_cmd, h, work, aux):
-        # a segment or a fall changed between slack and taut within the step: a segment's
+        # a segment or a fall changed between slack and taut within the step (a segment's
         # stiff damping was outside the split for part of it, or a fall kinked the sheaves'
-        # forcing. Redo the step (y is untouched) as classical RK4 sub-steps, which are stable
-        # on that damping and resolve the kink.
+        # forcing), or the sheaves started in a strong free transient. Redo the step (y is
+        # untouched) as classical RK4 sub-steps, which are stable on that damping, resolve
+        # the kink and integrate the transient's dissipation.
         m = int(math.ceil(h / SHEAVE_TRANSITION_STEP - 1e-9))
         hm = h / m
         for j in range(m):
