@@ -37,6 +37,19 @@ def test_default_step_within_one_percent_of_ten_times_finer(paper, model, mass):
     np.testing.assert_allclose(coarse, fine, rtol=0.01)
 
 
+@pytest.mark.parametrize("mass", [4000, 28000])
+def test_sts_profile_default_step_within_one_percent_of_ten_times_finer(mass):
+    """The second profile (~10 t spreader, full model) at its default step."""
+    from crane_env import load_config
+
+    cfg = load_config("sts")
+    assert cfg.model.sheaves == "inertial" and cfg.model.drum_support == "bearing"
+    sc = Scenario(cargo_mass=mass)
+    coarse, fine = figures(cfg, sc, default_dt(cfg)), figures(cfg, sc, None, reference=True)
+    assert fine[1] > 0 and fine[2] > 0
+    np.testing.assert_allclose(coarse, fine, rtol=0.01)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("model", MODELS)
 def test_phase_averaged_friction_power_converges(paper, model):
