@@ -168,3 +168,34 @@ def test_gymnasium_vector_wrappers():
     assert list(infos["episode"]["l"]) == [4, 4]
     total = infos["episode"]["r"]
     assert total == pytest.approx([-0.04, -0.04], abs=0.05)
+
+
+def test_full_fidelity_vector_env_lifts_every_box():
+    """The full model (inertial sheaves: the exponential step, its classical redo steps) in the
+    threaded batch kernel: eight full-speed lifts from the default distribution all succeed,
+    none fails, every observation is finite, and the threaded and serial kernels agree bit for
+    bit."""
+    def episode(parallel):
+        envs = CraneLiftVectorEnv(num_envs=8, fidelity="full")
+        envs.task._kernel = batch_advance_parallel if parallel else batch_advance
+        obs, _ = envs.reset(seed=3)
+        done = np.zeros(8, bool)
+        success = np.zeros(8, bool)
+        trace = [obs]
+        for _ in range(300):
+            obs, _, term, trunc, infos = envs.step(np.ones((8, 1), np.float32))
+            assert np.isfinite(obs).all()
+            new = (term | trunc) & ~done
+            success |= new & infos["is_success"]
+            assert not (new & (infos["failure"] != "")).any(), infos["failure"][new]
+            done |= new
+            trace.append(obs)
+            if done.all():
+                break
+        envs.close()
+        return done, success, np.array(trace)
+
+    done, success, par = episode(True)
+    assert done.all() and success.all()
+    _, _, ser = episode(False)
+    assert np.array_equal(par, ser)
