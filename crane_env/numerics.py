@@ -191,7 +191,7 @@ def stability_limit(cfg: CraneConfig) -> float:
 
 
 def check_dt(cfg: CraneConfig, dt: float) -> None:
-    """Raise :class:`ConfigError` if ``dt`` exceeds the RK4 stability limit of ``cfg``."""
+    """Raise :class:`ConfigError` if ``dt`` exceeds the stability limit of ``cfg``'s step."""
     limit = stability_limit(cfg)
     if dt > limit:
         raise ConfigError("numerics.dt", f"{dt:g} s exceeds the stability limit of the step at this "

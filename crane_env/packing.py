@@ -14,7 +14,7 @@ from crane_env.params import GRAVITY, CraneConfig
 from crane_env.scenario import Scenario
 
 # Default step per fidelity (s). Stability limits measured from the linearised model
-# (crane_env.numerics, docs/numerics.md): 3.3e-3 s with the drum bearing, 7.1e-3 s without;
+# (crane_env.numerics, docs/model.md "Numerics"): 3.3e-3 s with the drum bearing, 7.1e-3 s without;
 # with sheave inertia the stiff inter-sheave damping (overdamped modes at -1e4 and -2.97e4 1/s,
 # which cap classical RK4 at 9.4e-5 s) is integrated exponentially, which leaves the limit at
 # the bearing's 3.3e-3 s. Within those, the steps are chosen so that lift power, friction

@@ -32,8 +32,8 @@ def test_the_split_takes_the_sheave_modes_out_of_the_stability_limit(paper):
 def test_rope_take_up_is_resolved(paper):
     """A 2 t box hanging on 0.2 m of slack rope, hoisted at full speed from 2 s: the ropes snatch
     taut at ~2.6 s, the segments between the sheaves go from slack to taut within a step,
-    and such steps are redone as classical RK4 sub-steps of 1e-5 s. Without that, the ledger
-    missed 36 J of the snatch (closure 8e-4) at the default step."""
+    and such steps are redone as classical RK4 sub-steps of 1e-5 s. An earlier version that only
+    predicted such changes from the step's start missed 36 J of the snatch (closure 8e-4)."""
     sc = Scenario(cargo_mass=2000.0, gap_y=0.0023, initial_slack=0.2,
                   ship_amplitude=(0.0, 0.0, 0.0))
     levels = (0.0, 0.0, 1.0)
@@ -45,7 +45,7 @@ def test_rope_take_up_is_resolved(paper):
     assert tr.status == K.STATUS_OK
     late = tr.t > 2.7
     assert tr.fall_tension[late].min() > 0.0  # taut after the snatch
-    # 8.6e-6 (classical RK4 at its old default step of 5e-5 s: 1.0e-5; at 1e-5 s: 1.6e-7)
+    # 1.2e-6 (classical RK4 at its old default step of 5e-5 s: 1.0e-5; at 1e-5 s: 1.6e-7)
     assert closure_error(tr) < 2e-5
     fine = lift(2e-5)
     assert closure_error(fine) < 1e-6

@@ -63,8 +63,8 @@ def test_random_lifts_of_the_full_model_stay_physical(paper, sc, levels):
     check_lift(paper, sc, levels)
 
 
-def check_lift(fast, sc, levels):
-    tr = simulate(fast, sc, piecewise(levels), t_end=float(len(levels)))
+def check_lift(cfg, sc, levels):
+    tr = simulate(cfg, sc, piecewise(levels), t_end=float(len(levels)))
     assert tr.status == 0
     assert np.isfinite(tr.states).all() and np.isfinite(tr.aux).all()
     assert tr.fall_tension.min() >= 0.0
@@ -77,7 +77,7 @@ def check_lift(fast, sc, levels):
     pen = wall_penetration(tr)
     # the contact law's static penetration at the largest corner force of the lift, with
     # margin for the damping term and sampling
-    k = fast.hold.wall_stiffness
-    allowed = (max(tr.peak_corner_force.max(), 1.0) / k) ** (1 / fast.hold.wall_exponent)
+    k = cfg.hold.wall_stiffness
+    allowed = (max(tr.peak_corner_force.max(), 1.0) / k) ** (1 / cfg.hold.wall_exponent)
     assert pen.max() <= 2.0 * allowed + 1e-5
     assert pen.max() < 0.01  # never anywhere near passing through (m)

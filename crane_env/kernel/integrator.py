@@ -255,10 +255,18 @@ def _spectral(g0, g1, g2, w1, w2):
     space), and mu0 - sigma_1,2 on its complement, sigma_1,2 = w1 + w2 +- d."""
     if w1 + w2 == 0.0:
         return g0, 0.0, g0
-    d2 = 2.0 * math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
-    s1 = w1 + w2 + 0.5 * d2
-    s2 = w1 + w2 - 0.5 * d2
-    return g0, (g1 - g2) / d2, (g2 * s1 - g1 * s2) / d2
+    d = math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
+    s1 = w1 + w2 + d
+    s2 = w1 + w2 - d
+    return g0, (g1 - g2) / (2.0 * d), (g2 * s1 - g1 * s2) / (2.0 * d)
+
+
+@njit(cache=True, inline="always")
+def _split_eigenvalues(mu0, w1, w2):
+    """L's eigenvalues (1/s) off its mean mode: ``mu0 - sigma_1,2``, ``sigma_1,2 = w1 + w2 +- d``,
+    ``d = sqrt(w1^2 + w2^2 - w1 w2)`` (the nonzero eigenvalues of the chain's Laplacian)."""
+    d = math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
+    return mu0 - (w1 + w2 + d), mu0 - (w1 + w2 - d)
 
 
 @njit(cache=True, inline="always")
@@ -281,9 +289,9 @@ def _rope_weights(mu0, w1, w2, h):
         g1 = g0
         g2 = g0
     else:
-        d = math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
-        g1 = _etd_weights(mu0 - (w1 + w2 + d), h)
-        g2 = _etd_weights(mu0 - (w1 + w2 - d), h)
+        mu1, mu2 = _split_eigenvalues(mu0, w1, w2)
+        g1 = _etd_weights(mu1, h)
+        g2 = _etd_weights(mu2, h)
     return (_spectral(g0[0], g1[0], g2[0], w1, w2), _spectral(g0[1], g1[1], g2[1], w1, w2),
             _spectral(g0[2], g1[2], g2[2], w1, w2), _spectral(g0[3], g1[3], g2[3], w1, w2),
             _spectral(g0[4], g1[4], g2[4], w1, w2), _spectral(g0[5], g1[5], g2[5], w1, w2),
@@ -342,9 +350,7 @@ def _sheave_transient(y, k, p, r, mu0, w1, w2, h):
     speeds that is not the modes' quasi-static response to the rest of the forcing."""
     if w1 + w2 == 0.0:
         return 0.0
-    d = math.sqrt(w1 * w1 + w2 * w2 - w1 * w2)
-    mu1 = mu0 - (w1 + w2 + d)
-    mu2 = mu0 - (w1 + w2 - d)
+    mu1, mu2 = _split_eigenvalues(mu0, w1, w2)
     s1 = 1.0 if h * mu1 < -1.0 else 0.0
     s2 = 1.0 if h * mu2 < -1.0 else 0.0
     if s1 + s2 == 0.0:
