@@ -19,8 +19,11 @@ from crane_env.kernel.layout import (
     A_FALL_T,
     A_FLOOR_FN,
     A_KINETIC,
+    A_MOTOR_POWER,
+    A_PEAK_ACC_Z,
     A_PEAK_CORNER_FN,
     A_PEAK_FALL_T,
+    A_PEAK_MOTOR_POWER,
     A_POTENTIAL,
     A_SEG_T,
     A_U_CONTACT,
@@ -118,18 +121,26 @@ SHEAVE_TRANSIENT_ENERGY = 1.0e-4
 def rk4_step(t, y, p, w_cmd, h, work, aux):
     """One step of size ``h`` (s), in place on ``y``: classical RK4, or with sheave inertia its
     exponential form (:func:`_etd_after_k1`, redone as classical sub-steps where needed)."""
-    rhs(t, y, p, w_cmd, work[0], aux)
-    _rk4_after_k1(t, y, p, w_cmd, h, work, aux)
+    _rk4_step_ramp(t, y, p, w_cmd, 0.0, h, work, aux)
 
 
 @njit(cache=True, _nrt=False)
-def _rk4_after_k1(t, y, p, w_cmd, h, work, aux):
+def _rk4_step_ramp(t, y, p, w_cmd, w_rate, h, work, aux):
+    """:func:`rk4_step` with the command ``w_cmd + w_rate (tau - t)`` at each stage time."""
+    rhs(t, y, p, w_cmd, work[0], aux)
+    _rk4_after_k1(t, y, p, w_cmd, w_rate, h, work, aux)
+
+
+@njit(cache=True, _nrt=False)
+def _rk4_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
     """Stages 2-4 and the update of a step whose ``k1 = rhs(t, y)`` is in ``work[0]``: classical
     RK4, or its exponential form (:func:`_etd_after_k1`) when the sheaves have inertia.
-    ``work[0]`` is overwritten."""
+    ``work[0]`` is overwritten. The motor speed command at stage time ``tau`` is
+    ``w_cmd + w_rate (tau - t)`` (rad/s; ``w_rate = 0``: held, bit for bit the constant
+    command)."""
     if p[P_MASSLESS] > 0.5 or p[P_EQUALISED] > 0.5:
-        _classic_after_k1(t, y, p, w_cmd, h, work, aux)
-    elif not _etd_after_k1(t, y, p, w_cmd, h, work, aux):
+        _classic_after_k1(t, y, p, w_cmd, w_rate, h, work, aux)
+    elif not _etd_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
         # a segment or a fall changed between slack and taut within the step (a segment's
         # stiff damping was outside the split for part of it, or a fall kinked the sheaves'
         # forcing), or the sheaves started in a strong free transient. Redo the step (y is
@@ -138,13 +149,14 @@ def _rk4_after_k1(t, y, p, w_cmd, h, work, aux):
         m = int(math.ceil(h / SHEAVE_TRANSITION_STEP - 1e-9))
         hm = h / m
         for j in range(m):
-            rhs(t + j * hm, y, p, w_cmd, work[0], aux)
-            _classic_after_k1(t + j * hm, y, p, w_cmd, hm, work, aux)
+            wj = w_cmd + w_rate * (j * hm)
+            rhs(t + j * hm, y, p, wj, work[0], aux)
+            _classic_after_k1(t + j * hm, y, p, wj, w_rate, hm, work, aux)
 
 
 @njit(cache=True, _nrt=False)
-def _classic_after_k1(t, y, p, w_cmd, h, work, aux):
-    """Classical RK4: stages 2-4 and the update."""
+def _classic_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
+    """Classical RK4: stages 2-4 and the update (command ``w_cmd + w_rate (tau - t)``)."""
     k1 = work[0]
     k2 = work[1]
     k3 = work[2]
@@ -152,17 +164,19 @@ def _classic_after_k1(t, y, p, w_cmd, h, work, aux):
     yt = work[4]
     n = y.shape[0]
     hh = 0.5 * h
+    w_mid = w_cmd + w_rate * hh
+    w_end = w_cmd + w_rate * h
     for i in range(n):
         yt[i] = y[i] + hh * k1[i]
     # stages 2 and 3 share their time: the hold's motion is evaluated once for both
     sx, sy, sz, svx, svy, svz = ship_motion(t + hh, p)
-    rhs_ship(yt, p, w_cmd, k2, aux, sx, sy, sz, svx, svy, svz)
+    rhs_ship(yt, p, w_mid, k2, aux, sx, sy, sz, svx, svy, svz)
     for i in range(n):
         yt[i] = y[i] + hh * k2[i]
-    rhs_ship(yt, p, w_cmd, k3, aux, sx, sy, sz, svx, svy, svz)
+    rhs_ship(yt, p, w_mid, k3, aux, sx, sy, sz, svx, svy, svz)
     for i in range(n):
         yt[i] = y[i] + h * k3[i]
-    rhs(t + h, yt, p, w_cmd, k4, aux)
+    rhs(t + h, yt, p, w_end, k4, aux)
     h6 = h / 6.0
     for i in range(n):
         y[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -367,7 +381,7 @@ def _sheave_transient(y, k, p, r, mu0, w1, w2, h):
 
 
 @njit(cache=True, _nrt=False)
-def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
+def _etd_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
     """ETDRK4 on the sheave speeds, RK4 elsewhere: stages 2-4 and the update. ``aux`` holds the
     outputs of k1's evaluation. Returns False, with ``y`` unchanged, if the slack or taut state
     of a segment or a fall at a stage differs from the step's start (:func:`_split_changed`),
@@ -388,6 +402,8 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     yt = work[4]
     n = y.shape[0]
     hh = 0.5 * h
+    w_mid = w_cmd + w_rate * hh
+    w_end = w_cmd + w_rate * h
     falls = _falls_taut(aux)  # aux holds the outputs of k1's evaluation
     m0, a1, a2 = sheave_damping(y, p, r0)
     n0, b1, b2 = sheave_damping(y, p, r1)
@@ -405,7 +421,7 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
     _combine(yt, r0, a1, a2, wa[0], y, wa[1], k1, zero, k1, zero, k1, 0.0)
     _combine(yt, r1, b1, b2, wb[0], y, wb[1], k1, zero, k1, zero, k1, 0.0)
     sx, sy, sz, svx, svy, svz = ship_motion(t + hh, p)
-    rhs_ship(yt, p, w_cmd, k2, aux, sx, sy, sz, svx, svy, svz)
+    rhs_ship(yt, p, w_mid, k2, aux, sx, sy, sz, svx, svy, svz)
     if _split_changed(aux, a1, a2, b1, b2, falls):
         return False
     _remove_linear(k2, yt, r0, m0, a1, a2)
@@ -415,7 +431,7 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
         yt[i] = y[i] + hh * k2[i]
     _combine(yt, r0, a1, a2, wa[0], y, wa[1], k2, zero, k1, zero, k1, 0.0)
     _combine(yt, r1, b1, b2, wb[0], y, wb[1], k2, zero, k1, zero, k1, 0.0)
-    rhs_ship(yt, p, w_cmd, k3, aux, sx, sy, sz, svx, svy, svz)
+    rhs_ship(yt, p, w_mid, k3, aux, sx, sy, sz, svx, svy, svz)
     if _split_changed(aux, a1, a2, b1, b2, falls):
         return False
     _remove_linear(k3, yt, r0, m0, a1, a2)
@@ -425,7 +441,7 @@ def _etd_after_k1(t, y, p, w_cmd, h, work, aux):
         yt[i] = y[i] + h * k3[i]
     _combine(yt, r0, a1, a2, wa[2], y, wa[3], k1, zero, k1, wa[1], k3, 2.0)  # E u + C N_u + 2 Q2 N_b
     _combine(yt, r1, b1, b2, wb[2], y, wb[3], k1, zero, k1, wb[1], k3, 2.0)
-    rhs(t + h, yt, p, w_cmd, k4, aux)
+    rhs(t + h, yt, p, w_end, k4, aux)
     if _split_changed(aux, a1, a2, b1, b2, falls):
         return False
     _remove_linear(k4, yt, r0, m0, a1, a2)
@@ -456,14 +472,22 @@ def _ledger_terms(y, aux):
 
 
 @njit(cache=True, _nrt=False)
-def _peaks(aux, peak_fn, peak_t):
+def _peaks(aux, dy, peak_fn, peak_t, peak_p, peak_a):
+    """The running peaks updated with the outputs ``aux`` and derivative ``dy`` of one
+    evaluation: corner wall force, fall tension, motor shaft power, |CoM vertical
+    acceleration|."""
     for k in range(8):
         if aux[A_CORNER_FN + k] > peak_fn:
             peak_fn = aux[A_CORNER_FN + k]
     for k in range(4):
         if aux[A_FALL_T + k] > peak_t:
             peak_t = aux[A_FALL_T + k]
-    return peak_fn, peak_t
+    if aux[A_MOTOR_POWER] > peak_p:
+        peak_p = aux[A_MOTOR_POWER]
+    az = abs(dy[S_VEL + 2])
+    if az > peak_a:
+        peak_a = az
+    return peak_fn, peak_t, peak_p, peak_a
 
 
 @njit(cache=True, inline="always")
@@ -602,45 +626,67 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
 
 @njit(cache=True, _nrt=False)
 def advance(t, y, p, w_cmd, h, nsub, work, aux):
+    """``nsub`` steps of size ``h`` from ``t`` with the motor speed command ``w_cmd`` (rad/s)
+    held; refreshes ``aux`` at the end. Returns a status code (:func:`advance_ramp` with
+    ``w_rate = 0``, which is bit for bit the held command)."""
+    return advance_ramp(t, y, p, w_cmd, 0.0, h, nsub, work, aux)
+
+
+@njit(cache=True, _nrt=False)
+def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
     """``nsub`` steps of size ``h`` from ``t``; refreshes ``aux`` at the end. Returns a status
     code.
+
+    The motor speed command at time ``tau`` is ``w_cmd + w_rate (tau - t)`` (rad/s; rad/s^2),
+    evaluated at every RK4 stage: a reference interpolated linearly across the call.
 
     Each step is one RK4 step, or several equal ones during a fast impact (:func:`refinement`).
     Status: :data:`STATUS_NONFINITE` when the state or outputs are not finite at the end,
     :data:`STATUS_LEDGER` when the energy ledger's residual over the call exceeds
     :data:`LEDGER_REL_TOL` of the call's gross energy flow plus :data:`LEDGER_ABS_TOL` (an
     integration that went wrong while staying finite), else :data:`STATUS_OK`.
-    ``aux[A_PEAK_CORNER_FN]`` and ``aux[A_PEAK_FALL_T]`` receive the largest corner wall force
-    and fall tension seen at any step of the call (each step's last stage is evaluated at
-    ``t + h``), so impacts shorter than the call are not missed.
+    ``aux[A_PEAK_CORNER_FN]``, ``aux[A_PEAK_FALL_T]``, ``aux[A_PEAK_MOTOR_POWER]`` and
+    ``aux[A_PEAK_ACC_Z]`` receive the largest corner wall force, fall tension, motor shaft
+    power and |vertical acceleration of the container's centre of mass| seen at any step of
+    the call (each step's last stage is evaluated at ``t + h``; the final state is included),
+    so impacts and torque pulses shorter than the call are not missed.
     """
     peak_fn = 0.0
     peak_t = 0.0
+    peak_p = -math.inf
+    peak_a = 0.0
     rhs(t, y, p, w_cmd, work[0], aux)  # k1 of the first step, and the ledger at the start
     m0, e0, s0, d0 = _ledger_terms(y, aux)
     radius = corner_radius(p)
     for s in range(nsub):
         ts = t + s * h
+        ws = w_cmd + w_rate * (s * h)
         if s > 0:
-            rhs(ts, y, p, w_cmd, work[0], aux)
+            rhs(ts, y, p, ws, work[0], aux)
         m = refinement(ts, y, p, h, radius, _touching(aux))
         if m == 1:
-            _rk4_after_k1(ts, y, p, w_cmd, h, work, aux)
-            peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+            _rk4_after_k1(ts, y, p, ws, w_rate, h, work, aux)
+            peak_fn, peak_t, peak_p, peak_a = _peaks(aux, work[3], peak_fn, peak_t, peak_p,
+                                                     peak_a)
         else:
             hm = h / m
-            _rk4_after_k1(ts, y, p, w_cmd, hm, work, aux)  # k1 does not depend on the step
-            peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+            _rk4_after_k1(ts, y, p, ws, w_rate, hm, work, aux)  # k1 does not depend on h
+            peak_fn, peak_t, peak_p, peak_a = _peaks(aux, work[3], peak_fn, peak_t, peak_p,
+                                                     peak_a)
             for j in range(1, m):
-                rk4_step(ts + j * hm, y, p, w_cmd, hm, work, aux)
-                peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+                _rk4_step_ramp(ts + j * hm, y, p, ws + w_rate * (j * hm), w_rate, hm, work,
+                               aux)
+                peak_fn, peak_t, peak_p, peak_a = _peaks(aux, work[3], peak_fn, peak_t,
+                                                         peak_p, peak_a)
     for i in range(N_STATE):
         if not math.isfinite(y[i]):
             return STATUS_NONFINITE
-    rhs(t + nsub * h, y, p, w_cmd, work[0], aux)
-    peak_fn, peak_t = _peaks(aux, peak_fn, peak_t)
+    rhs(t + nsub * h, y, p, w_cmd + w_rate * (nsub * h), work[0], aux)
+    peak_fn, peak_t, peak_p, peak_a = _peaks(aux, work[0], peak_fn, peak_t, peak_p, peak_a)
     aux[A_PEAK_CORNER_FN] = peak_fn
     aux[A_PEAK_FALL_T] = peak_t
+    aux[A_PEAK_MOTOR_POWER] = peak_p
+    aux[A_PEAK_ACC_Z] = peak_a
     for i in range(aux.shape[0]):
         if not math.isfinite(aux[i]):
             return STATUS_NONFINITE
@@ -705,5 +751,5 @@ def new_work(n: int | None = None) -> np.ndarray:
 
 __all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
            "STATUS_LEDGER", "STATUS_NONFINITE",
-           "STATUS_OK", "advance", "refinement", "batch_advance",
+           "STATUS_OK", "advance", "advance_ramp", "refinement", "batch_advance",
            "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step", "sheave_damping"]

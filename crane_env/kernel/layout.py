@@ -149,7 +149,9 @@ A_N_WALL_CONTACTS = 41  # number of active corner-wall contacts
 A_WALL_FORCE = 42  # total wall + floor force on the container, X, Y, Z (N)
 A_PEAK_CORNER_FN = 45  # largest corner wall normal force during the last advance() call (N)
 A_PEAK_FALL_T = 46  # largest fall tension during the last advance() call (N)
-N_AUX = 47
+A_PEAK_MOTOR_POWER = 47  # largest motor shaft power M w1 during the last advance() call (W)
+A_PEAK_ACC_Z = 48  # largest |vertical acceleration| of the container's CoM, same (m/s^2)
+N_AUX = 49
 
 AUX_NAMES = (
     [f"fall_tension_{i}" for i in range(4)] + [f"segment_tension_{i}" for i in range(4)]
@@ -159,7 +161,7 @@ AUX_NAMES = (
        "bearing_force", "ship_x", "ship_y", "ship_z", "ship_vx", "ship_vy", "ship_vz",
        "u_rope", "u_contact", "u_shaft", "kinetic", "potential", "n_wall_contacts",
        "contact_force_x", "contact_force_y", "contact_force_z", "peak_corner_force",
-       "peak_fall_tension"]
+       "peak_fall_tension", "peak_motor_power", "peak_acc_z"]
 )
 
 # corner k of the container in body coordinates: (SX[k] Lx, SY[k] Ly, SZ[k] Lz); the first
