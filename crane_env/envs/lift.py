@@ -197,6 +197,24 @@ def scenario_dict(sc: Scenario) -> dict:
     return {k: (tuple(v) if isinstance(v, list) else v) for k, v in sc.to_dict().items()}
 
 
+def choose_substeps(cfg: CraneConfig, control_period: float, substeps: int | None) -> int:
+    """RK4 steps per control period: ``substeps``, or ``ceil(control_period / default_dt)``
+    when None. Raises :class:`ConfigError` when the step would exceed the fidelity's stability
+    limit."""
+    if substeps is None:
+        return max(1, math.ceil(control_period / default_dt(cfg) - 1e-9))
+    limit = stability_limit(cfg)
+    if control_period / substeps > limit:
+        raise ConfigError(
+            "substeps", f"{substeps} gives an RK4 step of "
+            f"{control_period / substeps:g} s (control_period "
+            f"{control_period:g} s / substeps), above the stability limit "
+            f"{limit:.3g} s of this fidelity (drum_support={cfg.model.drum_support}, "
+            f"sheaves={cfg.model.sheaves}); allowed: substeps >= "
+            f"{math.ceil(control_period / limit - 1e-9)}")
+    return substeps
+
+
 # ------------------------------------------------------------------ the batched task
 class LiftTask:
     """``n`` lifts advanced together: state, observation, reward and termination, batched.
@@ -332,19 +350,7 @@ class LiftTask:
         """Use another parameter set from the next :meth:`reset` of each env on."""
         cfg = resolve_config(config, self.fidelity)
         self.config = cfg
-        if self._substeps_arg is None:
-            self.substeps = max(1, math.ceil(self.control_period / default_dt(cfg) - 1e-9))
-        else:
-            self.substeps = self._substeps_arg
-            limit = stability_limit(cfg)
-            if self.control_period / self.substeps > limit:
-                raise ConfigError(
-                    "substeps", f"{self.substeps} gives an RK4 step of "
-                    f"{self.control_period / self.substeps:g} s (control_period "
-                    f"{self.control_period:g} s / substeps), above the stability limit "
-                    f"{limit:.3g} s of this fidelity (drum_support={cfg.model.drum_support}, "
-                    f"sheaves={cfg.model.sheaves}); allowed: substeps >= "
-                    f"{math.ceil(self.control_period / limit - 1e-9)}")
+        self.substeps = choose_substeps(cfg, self.control_period, self._substeps_arg)
         self.dt = self.control_period / self.substeps
         self._period = self.dt * self.substeps
         mass = self.rated_load + cfg.container.spreader_mass
@@ -902,7 +908,7 @@ class CraneLiftEnv(gym.Env):
         return None
 
 
-__all__ = ["DEFAULT_CONTROL_PERIOD", "DEFAULT_REWARD_WEIGHTS", "FAILURES", "INFO_KEYS",
+__all__ = ["DEFAULT_CONTROL_PERIOD", "PARALLEL_THRESHOLD", "choose_substeps", "DEFAULT_REWARD_WEIGHTS", "FAILURES", "INFO_KEYS",
            "OBS_DIM", "OBS_HIGH", "OBS_LOW", "OBS_NAMES", "OBS_TABLE", "REWARD_TERMS",
            "CraneLiftEnv", "LiftTask", "as_actions", "as_scenario", "check_options",
            "resolve_config", "scenario_dict"]
