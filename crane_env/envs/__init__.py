@@ -5,7 +5,12 @@
   ``VectorEnv`` (``gymnasium.make_vec("CraneLift-v0", num_envs=64)``);
 * :class:`~crane_env.envs.sb3.CraneLiftSB3VecEnv`: an SB3 ``VecEnv`` over the same batch;
 * :class:`~crane_env.envs.lift.LiftTask`: the one batched implementation of the task
-  (observation, reward, termination) that all three share.
+  (observation, reward, termination) that all three share;
+* ``CraneLift-v1`` (:mod:`crane_env.envs.lift_v1`, defined by :mod:`crane_env.envs.spec`):
+  :class:`~crane_env.envs.lift_v1.CraneLiftV1Env`,
+  :class:`~crane_env.envs.vector.CraneLiftV1VectorEnv`,
+  :class:`~crane_env.envs.sb3.CraneLiftV1SB3VecEnv` over
+  :class:`~crane_env.envs.lift_v1.LiftTaskV1`.
 
 This module imports nothing heavy: the classes load on first attribute access, so that
 ``crane_env`` can call :func:`register_envs` at import time cheaply.
@@ -17,6 +22,7 @@ import importlib
 from typing import Any
 
 ENV_ID = "CraneLift-v0"
+ENV_ID_V1 = "CraneLift-v1"
 #: registered episode length in control steps (400 x 0.1 s = 40 s of simulated time)
 DEFAULT_MAX_EPISODE_STEPS = 400
 
@@ -25,23 +31,33 @@ _LAZY = {
     "LiftTask": "crane_env.envs.lift",
     "CraneLiftVectorEnv": "crane_env.envs.vector",
     "CraneLiftSB3VecEnv": "crane_env.envs.sb3",
+    "CraneLiftV1Env": "crane_env.envs.lift_v1",
+    "LiftTaskV1": "crane_env.envs.lift_v1",
+    "CraneLiftV1VectorEnv": "crane_env.envs.vector",
+    "CraneLiftV1SB3VecEnv": "crane_env.envs.sb3",
     "ScenarioDistribution": "crane_env.envs.distribution",
     "DEFAULT_DISTRIBUTION": "crane_env.envs.distribution",
 }
 
 
 def register_envs() -> None:
-    """Register ``CraneLift-v0`` with Gymnasium (idempotent: a second call does nothing)."""
+    """Register ``CraneLift-v0`` and ``CraneLift-v1`` with Gymnasium (idempotent)."""
     import gymnasium
 
-    if ENV_ID in gymnasium.registry:
-        return
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point="crane_env.envs.lift:CraneLiftEnv",
-        vector_entry_point="crane_env.envs.vector:CraneLiftVectorEnv",
-        max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
-    )
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="crane_env.envs.lift:CraneLiftEnv",
+            vector_entry_point="crane_env.envs.vector:CraneLiftVectorEnv",
+            max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
+        )
+    if ENV_ID_V1 not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID_V1,
+            entry_point="crane_env.envs.lift_v1:CraneLiftV1Env",
+            vector_entry_point="crane_env.envs.vector:CraneLiftV1VectorEnv",
+            max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
+        )
 
 
 def __getattr__(name: str) -> Any:
@@ -50,4 +66,4 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "ENV_ID", "register_envs", *_LAZY]
+__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "ENV_ID", "ENV_ID_V1", "register_envs", *_LAZY]

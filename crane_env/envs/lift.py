@@ -345,6 +345,10 @@ class LiftTask:
         """Whether each env's last step ended in success (fresh bool array)."""
         return self._is[:, TK.I_SUCCESS] != 0
 
+    #: the observation's bounds (the adapters build their spaces from them)
+    obs_low = OBS_LOW
+    obs_high = OBS_HIGH
+
     # ---------------------------------------------------------------- configuration
     def set_config(self, config: CraneConfig | str | Path) -> None:
         """Use another parameter set from the next :meth:`reset` of each env on."""

@@ -147,7 +147,12 @@ class LiftTaskV1:
 
     @property
     def action_clipped(self) -> np.ndarray:
+        """Actions clipped since each env's reset (a view; ``+=`` writes through)."""
         return self._is[:, TK.I_ACLIP]
+
+    @action_clipped.setter
+    def action_clipped(self, value: np.ndarray) -> None:
+        self._is[:, TK.I_ACLIP] = value
 
     @property
     def success(self) -> np.ndarray:

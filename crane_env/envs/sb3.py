@@ -30,12 +30,11 @@ from stable_baselines3.common.vec_env import VecEnv
 from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs.lift import (
     DEFAULT_CONTROL_PERIOD,
-    OBS_HIGH,
-    OBS_LOW,
     LiftTask,
     as_actions,
     as_scenario,
     check_options,
+    scenario_dict,
 )
 
 
@@ -65,7 +64,8 @@ class _SubEnv:
         return dict(self._owner.task.reward_weights)
 
     def get_scenario_dict(self) -> dict:
-        return self._owner.task.info_columns()["scenario"][self._index]
+        sc = self.scenario
+        return {} if sc is None else scenario_dict(sc)
 
     def __getattr__(self, name: str) -> Any:
         # attributes shared by all sub-environments live on the owner
@@ -95,6 +95,9 @@ class CraneLiftSB3VecEnv(VecEnv):
     sub-environment for the scenario; the config must be the same for all).
     """
 
+    #: the batched task (``CraneLift-v1``: :class:`~crane_env.envs.lift_v1.LiftTaskV1`)
+    task_class: type = LiftTask
+
     def __init__(self, num_envs: int = 1, *, seed: int | None = None,
                  max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
                  parallel: bool | None = None, time_limit: float | None = None,
@@ -104,14 +107,15 @@ class CraneLiftSB3VecEnv(VecEnv):
         self.max_episode_steps = max_episode_steps
         if time_limit is None and max_episode_steps is not None:
             time_limit = max_episode_steps * control_period
-        self.task = LiftTask(num_envs, time_limit=time_limit, control_period=control_period,
-                             parallel=parallel, **kwargs)
+        self.task = self.task_class(num_envs, time_limit=time_limit,
+                                    control_period=control_period, parallel=parallel, **kwargs)
         n = self.task.n
         self.render_mode = None  # before super().__init__, which reads it via get_attr
         self._subs = [_SubEnv(self, i) for i in range(n)]
         self.rngs: list[np.random.Generator] | None = None
         self._actions: np.ndarray | None = None
-        obs_space = spaces.Box(OBS_LOW.copy(), OBS_HIGH.copy(), dtype=np.float32)
+        obs_space = spaces.Box(self.task.obs_low.copy(), self.task.obs_high.copy(),
+                               dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         super().__init__(n, obs_space, act_space)
         if seed is not None:
@@ -166,6 +170,7 @@ class CraneLiftSB3VecEnv(VecEnv):
         dones = terminated | truncated
         obs = task.obs.copy()
         rewards = task.reward.astype(np.float32)
+        self.task_reward_last = task.reward.copy()  # float64, before any reset of a row
         infos = task.info_list()
         trunc_list = truncated.tolist()
         for i, info in enumerate(infos):
@@ -218,4 +223,47 @@ class CraneLiftSB3VecEnv(VecEnv):
         return [None for _ in range(self.num_envs)]
 
 
-__all__ = ["CraneLiftSB3VecEnv"]
+class CraneLiftV1SB3VecEnv(CraneLiftSB3VecEnv):
+    """``CraneLift-v1`` as an SB3 ``VecEnv``: :class:`CraneLiftSB3VecEnv` over
+    :class:`~crane_env.envs.lift_v1.LiftTaskV1` (the extra arguments of
+    :class:`~crane_env.envs.lift_v1.CraneLiftV1Env` pass through). At an episode's end its
+    info also carries SB3's ``"episode"`` record (``r``: return, ``l``: length, ``t``: wall
+    time since the VecEnv was made), so SB3 logs ``ep_rew_mean`` without a ``VecMonitor``."""
+
+    @property
+    def task_class(self):
+        from crane_env.envs.lift_v1 import LiftTaskV1
+
+        return LiftTaskV1
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any):
+        import time
+
+        super().__init__(num_envs, **kwargs)
+        self._t_start = time.time()
+        self._ep_return = np.zeros(self.num_envs)
+        self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
+
+    def reset(self) -> np.ndarray:
+        obs = super().reset()
+        self._ep_return[:] = 0.0
+        self._ep_len[:] = 0
+        return obs
+
+    def step_wait(self):
+        import time
+
+        obs, rewards, dones, infos = super().step_wait()
+        self._ep_return += self.task_reward_last
+        self._ep_len += 1
+        if dones.any():
+            now = round(time.time() - self._t_start, 6)
+            for i in np.flatnonzero(dones):
+                infos[i]["episode"] = {"r": float(self._ep_return[i]), "l": int(self._ep_len[i]),
+                                       "t": now}
+            self._ep_return[dones] = 0.0
+            self._ep_len[dones] = 0
+        return obs, rewards, dones, infos
+
+
+__all__ = ["CraneLiftSB3VecEnv", "CraneLiftV1SB3VecEnv"]

@@ -32,8 +32,6 @@ from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs.distribution import ScenarioDistribution
 from crane_env.envs.lift import (
     DEFAULT_CONTROL_PERIOD,
-    OBS_HIGH,
-    OBS_LOW,
     LiftTask,
     as_actions,
     as_scenario,
@@ -87,6 +85,8 @@ class CraneLiftVectorEnv(VectorEnv):
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    #: the batched task (``CraneLift-v1``: :class:`~crane_env.envs.lift_v1.LiftTaskV1`)
+    task_class: type = LiftTask
 
     def __init__(self, num_envs: int = 1, *,
                  max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
@@ -97,25 +97,28 @@ class CraneLiftVectorEnv(VectorEnv):
                  distribution: ScenarioDistribution | None = None,
                  reward_weights: Mapping[str, float] | None = None,
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
-                 max_contact_force: float = 1.0e6, clear_margin: float = 0.1):
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r} is not supported (no rendering)")
-        self.render_mode = None
+                 max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
+                 **task_kwargs: Any):
+        modes = self.metadata["render_modes"]
+        if render_mode is not None and render_mode not in modes:
+            raise ValueError(f"render_mode {render_mode!r} is not supported; modes: None"
+                             + "".join(f", {m!r}" for m in modes))
+        self.render_mode = render_mode
         if max_episode_steps is not None and max_episode_steps <= 0:
             max_episode_steps = None
         self.max_episode_steps = max_episode_steps
         if time_limit is None and max_episode_steps is not None:
             time_limit = max_episode_steps * control_period
-        self.task = LiftTask(num_envs, config=config, fidelity=fidelity,
+        self.task = self.task_class(num_envs, config=config, fidelity=fidelity,
                              control_period=control_period, substeps=substeps,
                              time_limit=time_limit, distribution=distribution,
                              reward_weights=reward_weights, rated_load=rated_load,
                              overload_factor=overload_factor,
                              max_contact_force=max_contact_force, clear_margin=clear_margin,
-                             parallel=parallel)
+                             parallel=parallel, **task_kwargs)
         self.num_envs = self.task.n
-        self.single_observation_space = spaces.Box(OBS_LOW.copy(), OBS_HIGH.copy(),
-                                                   dtype=np.float32)
+        self.single_observation_space = spaces.Box(self.task.obs_low.copy(),
+                                                   self.task.obs_high.copy(), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -216,4 +219,37 @@ class CraneLiftVectorEnv(VectorEnv):
         pass
 
 
-__all__ = ["CraneLiftVectorEnv"]
+class CraneLiftV1VectorEnv(CraneLiftVectorEnv):
+    """``CraneLift-v1`` natively batched (``gymnasium.make_vec("CraneLift-v1", n)``): as
+    :class:`CraneLiftVectorEnv` over :class:`~crane_env.envs.lift_v1.LiftTaskV1`; the extra
+    arguments of :class:`~crane_env.envs.lift_v1.CraneLiftV1Env` (``reward_preset``,
+    ``observe_ship``, ``action_mode``, ...) pass through. ``render()`` gives one
+    ``rgb_array`` frame per sub-environment (a list) when ``render_mode="rgb_array"``."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
+
+    @property
+    def task_class(self):  # imported late: v0 users never load the v1 kernel
+        from crane_env.envs.lift_v1 import LiftTaskV1
+
+        return LiftTaskV1
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any):
+        super().__init__(num_envs, **kwargs)
+        from crane_env.envs.spec import observation_structure
+
+        self.observation_structure = observation_structure()
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from crane_env.envs.render import render_frame
+
+        return [render_frame(self.task, i) for i in range(self.num_envs)]
+
+    def observation_spec(self, i: int = 0):
+        """Indices and divisors of sub-environment ``i``'s observation."""
+        return self.task.observation_spec(i)
+
+
+__all__ = ["CraneLiftV1VectorEnv", "CraneLiftVectorEnv"]
