@@ -46,6 +46,7 @@ try:
         STATUS_NONFINITE,
         STATUS_OK,
         advance,
+        advance_ramp,
         batch_advance,
         batch_advance_parallel,
         evaluate,
@@ -58,6 +59,6 @@ try:
 finally:
     numba.config.CACHE_DIR = _previous
 
-__all__ = ["CACHE_DIR", "KERNEL_HASH", "STATUS_LEDGER", "STATUS_NONFINITE", "STATUS_OK", "advance",
+__all__ = ["CACHE_DIR", "KERNEL_HASH", "STATUS_LEDGER", "STATUS_NONFINITE", "STATUS_OK", "advance", "advance_ramp",
            "batch_advance", "batch_advance_parallel", "evaluate", "layout", "new_work", "record",
            "rhs", "rk4_step", "sheave_damping"]
