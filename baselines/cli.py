@@ -31,6 +31,15 @@ def add_parser(sub) -> None:
     p.add_argument("--episodes", action="store_true",
                    help="also write DIR/episodes.csv (one row per episode)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--env", default="CraneLift-v0", choices=("CraneLift-v0", "CraneLift-v1"),
+                   help="environment (v1 adds the 1 ms peaks, the tension factor, the exit sway "
+                        "and the preset's cost)")
+    p.add_argument("--reward-preset", default="friction", choices=("friction", "smooth"),
+                   help="CraneLift-v1's reward preset (its cost column)")
+    p.add_argument("--reference", default=None,
+                   help="policy that the others are compared with, lift by lift "
+                        "(DIR/paired.csv and .md: mean difference, standard error, 95 %% "
+                        "interval); default: the first policy")
     p.set_defaults(func=run_evaluate)
 
     t = sub.add_parser("tune", help="tune the 'tuned' hoist profile (writes baselines/tuned.json)")
@@ -62,7 +71,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     import sys
 
     from baselines.base import as_policy
-    from baselines.evaluate import evaluate, summarize, write_table
+    from baselines.evaluate import evaluate, paired, summarize, write_table
     from baselines.scenario_sets import get_scenario_set
 
     scenarios = get_scenario_set(args.scenarios, args.n, seed=args.seed, phases=args.phases)
@@ -77,20 +86,43 @@ def run_evaluate(args: argparse.Namespace) -> int:
         except (ValueError, RuntimeError, FileNotFoundError) as exc:
             print(f"crane-env evaluate: error: {exc}", file=sys.stderr)
             return 2
+    env_kwargs = {"reward_preset": args.reward_preset} if args.env == "CraneLift-v1" else {}
     results = []
+    labels = []
     for name, pol in policies:
         label = Path(name).name if Path(name).exists() else name
-        results.extend(evaluate(pol, scenarios, progress=not args.no_progress, name=label))
+        labels.append(label)
+        try:
+            results.extend(evaluate(pol, scenarios, progress=not args.no_progress, name=label,
+                                    env_id=args.env, env_kwargs=env_kwargs))
+        except ValueError as exc:
+            print(f"crane-env evaluate: error: {exc}", file=sys.stderr)
+            return 2
+    reference = args.reference or labels[0]
+    if reference not in labels:
+        print(f"crane-env evaluate: error: --reference {reference!r} is not among the policies "
+              f"({', '.join(labels)})", file=sys.stderr)
+        return 2
     rows = summarize(results)
     out = Path(args.out)
     preamble = (f"Evaluation on the `{args.scenarios}` set ({len(scenarios)} lifts). Command: "
                 f"`crane-env evaluate --policy {args.policy} --scenarios {args.scenarios}"
                 + (f" --n {args.n}" if args.n is not None else "")
                 + (f" --seed {args.seed}" if args.seed is not None else "")
-                + (f" --phases {args.phases}" if args.phases != 1 else "") + " --out DIR`.")
+                + (f" --phases {args.phases}" if args.phases != 1 else "")
+                + (f" --env {args.env} --reward-preset {args.reward_preset}"
+                   if args.env != "CraneLift-v0" else "") + " --out DIR`.")
     csv_path, md_path = write_table(rows, out / "evaluation", preamble=preamble)
     if args.episodes:
         write_table(results, out / "episodes")
+    metrics = ("fc_energy", "lift_time", "peak_power_1ms", "peak_tension_factor", "peak_acc_z",
+               "cost") if args.env == "CraneLift-v1" else ("friction_energy", "contact_energy",
+                                                           "lift_time", "objective")
+    if len(labels) > 1:
+        pair_rows = paired(results, reference, metrics)
+        write_table(pair_rows, out / "paired", preamble=(
+            f"Paired differences against `{reference}` on the same {len(scenarios)} lifts "
+            "(mean of per-lift differences, its standard error and Student-t 95 % interval)."))
     from baselines.evaluate import format_markdown
 
     print(format_markdown(rows), end="")

@@ -26,8 +26,10 @@ from typing import Any
 import numpy as np
 
 from baselines.base import HoistPolicy, as_policy
-from crane_env.envs.vector import CraneLiftVectorEnv
+from crane_env.envs.vector import CraneLiftV1VectorEnv, CraneLiftVectorEnv
 from crane_env.scenario import Scenario
+
+ENVS = {"CraneLift-v0": CraneLiftVectorEnv, "CraneLift-v1": CraneLiftV1VectorEnv}
 
 #: per-episode figures: key -> (unit, meaning)
 METRICS: dict[str, tuple[str, str]] = {
@@ -42,6 +44,19 @@ METRICS: dict[str, tuple[str, str]] = {
     "peak_rope_tension": ("kN", "largest fall tension (every RK4 step)"),
     "objective": ("kJ", "tuning objective J (see the module docstring)"),
 }
+#: the further per-episode figures of ``CraneLift-v1`` (from its ``ep_*`` info columns)
+METRICS_V1: dict[str, tuple[str, str]] = {
+    "fc_energy": ("kJ", "wall friction + contact energy (energy ledger)"),
+    "peak_power_1ms": ("kW", "largest motor shaft power at any RK4 step"),
+    "peak_tension_factor": ("-", "largest dynamic rope-tension factor (peak / static - 1)"),
+    "peak_acc_z": ("m/s^2", "largest |vertical acceleration| of the container (every RK4 step)"),
+    "exit_sway_speed": ("m/s", "lateral speed of the container at the rim exit"),
+    "cost": ("-", "the reward preset's cost (weighted sum of its cost terms)"),
+}
+_EP_V1 = {"fc_energy": ("ep_fc_energy", 1e-3), "peak_power_1ms": ("ep_peak_motor_power", 1e-3),
+          "peak_tension_factor": ("ep_peak_tension_factor", 1.0),
+          "peak_acc_z": ("ep_peak_acc_z", 1.0), "exit_sway_speed": ("ep_exit_sway_speed", 1.0),
+          "cost": ("ep_cost", 1.0)}
 T_REF = 15.0  # s
 TIME_WEIGHT = 0.1  # kJ per s beyond T_REF
 FAILURE_PENALTY = 50.0  # kJ
@@ -69,7 +84,8 @@ def _policy_name(policy: Any, pol: HoistPolicy) -> str:
 
 def evaluate(policy: Any, scenarios: Sequence[Scenario | None] | int, *, seed: int = 0,
              env_kwargs: Mapping[str, Any] | None = None, progress: bool = True,
-             batch: int = 64, name: str | None = None) -> list[dict]:
+             batch: int = 64, name: str | None = None,
+             env_id: str = "CraneLift-v0") -> list[dict]:
     """Run ``policy`` for one episode per scenario; one dict per episode.
 
     Parameters
@@ -87,7 +103,12 @@ def evaluate(policy: Any, scenarios: Sequence[Scenario | None] | int, *, seed: i
         Show a tqdm progress bar (episodes done).
     batch
         Sub-environments per vector env (at most 64 runs the single-threaded kernel).
+    env_id
+        ``"CraneLift-v0"`` or ``"CraneLift-v1"`` (v1 adds :data:`METRICS_V1`; a policy with a
+        ``set_observation_spec`` method gets the env's observation spec).
     """
+    if env_id not in ENVS:
+        raise ValueError(f"unknown env_id {env_id!r}; allowed: {', '.join(ENVS)}")
     pol = as_policy(policy)
     label = name or _policy_name(policy, pol)
     if isinstance(scenarios, (int, np.integer)):
@@ -103,22 +124,48 @@ def evaluate(policy: Any, scenarios: Sequence[Scenario | None] | int, *, seed: i
     try:
         for start in range(0, len(scenarios), batch):
             chunk = scenarios[start:start + batch]
-            results.extend(_run_chunk(pol, label, chunk, seed + start, kwargs, start, bar))
+            results.extend(_run_chunk(pol, label, chunk, seed + start, kwargs, start, bar,
+                                      ENVS[env_id]))
     finally:
         if bar is not None:
             bar.close()
     return results
 
 
+def _v0_columns(info: dict) -> dict:
+    """``CraneLift-v1`` infos with the v0 columns the harness reads (same quantities)."""
+    out = dict(info)
+    out["contact_force"] = (info["wall_force_px"] + info["wall_force_mx"] + info["wall_force_py"]
+                            + info["wall_force_my"])
+    out["contact_force_max"] = info["peak_corner_force"]
+    out["fall_tension_max"] = info["peak_fall_tension"]
+    out["motor_energy"] = info["ep_motor_energy"]
+    out["wall_friction_energy"] = info["ep_friction_energy"]
+    out["wall_contact_energy"] = info["ep_contact_energy"]
+    return out
+
+
 def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs: dict,
-               index0: int, bar) -> list[dict]:
+               index0: int, bar, env_cls=CraneLiftVectorEnv) -> list[dict]:
     n = len(scenarios)
-    env = CraneLiftVectorEnv(num_envs=n, **kwargs)
+    env = env_cls(num_envs=n, **kwargs)
+    v1 = env_cls is CraneLiftV1VectorEnv
+    if v1:
+        from crane_env.envs.spec import FAILURES
+
+        space = getattr(pol, "observation_space", None)
+        if space is not None and space.shape != env.single_observation_space.shape:
+            raise ValueError(f"policy {label!r} expects observations of shape {space.shape}; "
+                             f"CraneLift-v1 gives {env.single_observation_space.shape}")
     obs, info = env.reset(seed=seed, options={"scenario": scenarios})
+    if v1 and hasattr(pol, "set_observation_spec"):
+        pol.set_observation_spec(env.observation_spec(0))  # the divisors of this config
     used = env.scenarios
     period = env.task.control_period
     time_limit = env.task.time_limit
     pol.reset(n)
+    if v1:
+        info = _v0_columns(info)
     e0 = {k: info[k].astype(float).copy() for k in
           ("motor_energy", "wall_friction_energy", "wall_contact_energy")}
     active = np.ones(n, dtype=bool)
@@ -132,6 +179,8 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
         act = np.asarray(pol.act(obs), dtype=np.float32).reshape(n, 1)
         act = np.where(active[:, None], np.nan_to_num(act), 0.0)
         obs, _r, term, trunc, info = env.step(act)
+        if v1:
+            info = _v0_columns(info)
         impulse[active] += info["contact_force"][active] * period
         p_motor[active] = np.maximum(p_motor[active], info["motor_power"][active])
         f_peak[active] = np.maximum(f_peak[active], info["contact_force_max"][active])
@@ -139,8 +188,9 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
         done = (term | trunc) & active
         for i in np.flatnonzero(done):
             ok = bool(info["is_success"][i])
+            fail = FAILURES[int(info["failure"][i])] if v1 else str(info["failure"][i])
             final[i] = {
-                "success": ok, "failure": str(info["failure"][i]) or ("" if ok else "time_limit"),
+                "success": ok, "failure": fail or ("" if ok else "time_limit"),
                 "time": float(info["time"][i]),
                 "motor_energy": (info["motor_energy"][i] - e0["motor_energy"][i]) / 1e3,
                 "friction_energy": (info["wall_friction_energy"][i]
@@ -148,6 +198,9 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
                 "contact_energy": (info["wall_contact_energy"][i]
                                    - e0["wall_contact_energy"][i]) / 1e3,
             }
+            if v1:
+                for key, (col, scale) in _EP_V1.items():
+                    final[i][key] = float(info[col][i]) * scale
         active &= ~done
         if bar is not None and done.any():
             bar.update(int(done.sum()))
@@ -174,6 +227,9 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
              "peak_rope_tension": float(t_peak[i]) / 1e3,
              "time_limit": time_limit}
         r["objective"] = episode_objective(r, time_limit)
+        if v1:
+            for key in _EP_V1:
+                r[key] = float(f.get(key, math.nan))
         out.append(r)
     env.close()
     return out
@@ -182,6 +238,7 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
 SUMMARY_COLUMNS = ("policy", "episodes", "success_rate", "lift_time", "motor_energy",
                    "friction_energy", "contact_energy", "contact_impulse", "peak_motor_power",
                    "peak_contact_force", "peak_rope_tension", "objective")
+SUMMARY_COLUMNS_V1 = SUMMARY_COLUMNS + tuple(METRICS_V1)
 
 
 def summarize(results: Sequence[Mapping[str, Any]]) -> list[dict]:
@@ -194,7 +251,8 @@ def summarize(results: Sequence[Mapping[str, Any]]) -> list[dict]:
         rs = [r for r in results if r["policy"] == name]
         row: dict[str, Any] = {"policy": name, "episodes": len(rs),
                                "success_rate": float(np.mean([r["success"] for r in rs]))}
-        for key in SUMMARY_COLUMNS[3:]:
+        keys = SUMMARY_COLUMNS_V1 if "fc_energy" in rs[0] else SUMMARY_COLUMNS
+        for key in keys[3:]:
             vals = np.array([r[key] for r in rs], dtype=float)
             vals = vals[np.isfinite(vals)]
             row[key] = float(vals.mean()) if vals.size else math.nan
@@ -202,11 +260,63 @@ def summarize(results: Sequence[Mapping[str, Any]]) -> list[dict]:
     return rows
 
 
-_UNITS = {"episodes": "", "success_rate": "", **{k: v[0] for k, v in METRICS.items()}}
+PAIRED_COLUMNS = ("policy", "reference", "metric", "lifts", "reference_mean", "policy_mean",
+                  "difference", "se", "ci95_low", "ci95_high", "relative")
+
+
+def paired(results: Sequence[Mapping[str, Any]], reference: str,
+           metrics: Sequence[str] = ("friction_energy", "contact_energy", "objective")
+           ) -> list[dict]:
+    """Paired comparison of every policy against ``reference`` on the same lifts.
+
+    For each policy and metric: the mean of the per-lift differences ``policy - reference``
+    over the lifts where both values are finite, its standard error ``sd / sqrt(n)`` and the
+    95 % interval ``mean +- t(0.975, n - 1) se`` (Student's t), and the difference relative to
+    the reference's mean on those lifts. Lifts are matched by their ``episode`` index, so all
+    policies must have been evaluated on the same scenario list."""
+    from scipy.stats import t as student_t
+
+    by = {}
+    for r in results:
+        by.setdefault(r["policy"], {})[r["episode"]] = r
+    if reference not in by:
+        raise ValueError(f"reference policy {reference!r} is not among the results "
+                         f"({', '.join(by)})")
+    ref = by[reference]
+    rows = []
+    for name, eps in by.items():
+        if name == reference:
+            continue
+        if set(eps) != set(ref):
+            raise ValueError(f"policy {name!r} was evaluated on other lifts than {reference!r}")
+        for m in metrics:
+            a = np.array([eps[k][m] for k in sorted(ref)], dtype=float)
+            b = np.array([ref[k][m] for k in sorted(ref)], dtype=float)
+            ok = np.isfinite(a) & np.isfinite(b)
+            d = a[ok] - b[ok]
+            n = int(ok.sum())
+            mean = float(d.mean()) if n else math.nan
+            se = float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+            half = float(student_t.ppf(0.975, n - 1) * se) if n > 1 else math.nan
+            base = float(b[ok].mean()) if n else math.nan
+            rows.append({"policy": name, "reference": reference, "metric": m, "lifts": n,
+                         "reference_mean": base, "policy_mean": float(a[ok].mean()) if n
+                         else math.nan, "difference": mean, "se": se,
+                         "ci95_low": mean - half, "ci95_high": mean + half,
+                         "relative": mean / base if n and base != 0 else math.nan})
+    return rows
+
+
+_UNITS = {"episodes": "", "success_rate": "", **{k: v[0] for k, v in METRICS.items()},
+          **{k: v[0] for k, v in METRICS_V1.items()}}
 _FORMATS = {"success_rate": "{:.2f}", "lift_time": "{:.2f}", "motor_energy": "{:.1f}",
             "friction_energy": "{:.3f}", "contact_energy": "{:.3f}", "contact_impulse": "{:.0f}",
             "peak_motor_power": "{:.1f}", "peak_contact_force": "{:.1f}",
-            "peak_rope_tension": "{:.1f}", "objective": "{:.3f}"}
+            "peak_rope_tension": "{:.1f}", "objective": "{:.3f}", "fc_energy": "{:.3f}",
+            "peak_power_1ms": "{:.1f}", "peak_tension_factor": "{:.3f}", "peak_acc_z": "{:.2f}",
+            "exit_sway_speed": "{:.3f}", "cost": "{:.3f}", "relative": "{:+.2%}",
+            "difference": "{:+.4g}", "se": "{:.3g}", "ci95_low": "{:+.4g}",
+            "ci95_high": "{:+.4g}", "reference_mean": "{:.4g}", "policy_mean": "{:.4g}"}
 
 
 def _fmt(key: str, v: Any) -> str:
@@ -244,6 +354,7 @@ def write_table(rows: Sequence[Mapping[str, Any]], path_stem: str | Path,
     return csv_path, md_path
 
 
-__all__ = ["FAILURE_PENALTY", "METRICS", "SUMMARY_COLUMNS", "TIME_WEIGHT", "T_REF",
+__all__ = ["ENVS", "FAILURE_PENALTY", "METRICS", "METRICS_V1", "PAIRED_COLUMNS",
+           "SUMMARY_COLUMNS", "SUMMARY_COLUMNS_V1", "paired", "TIME_WEIGHT", "T_REF",
            "episode_objective", "evaluate", "format_markdown", "objective", "summarize",
            "write_table"]

@@ -102,7 +102,17 @@ class Profile(HoistPolicy):
         return self.params[key]
 
     # -------------------------------------------------------------- features
+    def set_observation_spec(self, spec) -> None:
+        """Read the features of ``CraneLift-v1`` observations through ``spec`` (a
+        :class:`crane_env.envs.spec.ObservationSpec`: indices and the divisors of the env's
+        own parameter set, so a deeper hold or a faster hook scale correctly); ``None``:
+        ``CraneLift-v0`` observations with the paper's divisors."""
+        self._spec = spec
+
     def features(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        spec = getattr(self, "_spec", None)
+        if spec is not None:
+            return spec.features(obs)
         o = np.asarray(obs, dtype=np.float64)
         return {"t": o[:, O_TIME] * self.time_limit, "h": o[:, O_HOIST] * self.depth,
                 "margin": o[:, O_MARGIN:O_MARGIN + 4] * 0.1,
@@ -213,7 +223,8 @@ class Trapezoid(Profile):
 
     def target(self, f):
         v_max, v_end = self._p("v_max"), self._p("v_end")
-        togo = np.maximum(self._p("h_end") - f["h"], 0.0) / PAPER_FULL_SPEED  # s at full speed
+        full = f.get("full_hook_speed", PAPER_FULL_SPEED)  # m/s at the synchronous speed
+        togo = np.maximum(self._p("h_end") - f["h"], 0.0) / full  # s at full speed
         brake = np.sqrt(v_end ** 2 + 2.0 * self._p("decel") * togo)
         return np.minimum(v_max, brake)
 

@@ -317,3 +317,27 @@ def test_random_actions_never_give_nan():
             assert all(np.isfinite(v) for k, v in info.items() if isinstance(v, float))
             if term:
                 break
+
+
+def test_harness_on_v1_and_paired_comparison():
+    from baselines.evaluate import evaluate, paired
+    from baselines.scenario_sets import get_scenario_set
+
+    scen = get_scenario_set("heldout", 4)
+    res = (evaluate("full_speed", scen, env_id="CraneLift-v1", progress=False)
+           + evaluate("two_phase", scen, env_id="CraneLift-v1", progress=False))
+    for r in res:
+        assert r["success"] and r["fc_energy"] == pytest.approx(
+            r["friction_energy"] + r["contact_energy"], rel=1e-9)
+        assert r["peak_power_1ms"] >= r["peak_motor_power"] - 1e-9
+    rows = paired(res, "full_speed", ("fc_energy", "lift_time"))
+    by = {r["metric"]: r for r in rows}
+    d = [b["fc_energy"] - a["fc_energy"] for a, b in zip(res[:4], res[4:], strict=True)]
+    assert by["fc_energy"]["difference"] == pytest.approx(np.mean(d))
+    assert by["fc_energy"]["se"] == pytest.approx(np.std(d, ddof=1) / 2.0)
+    lo, hi = by["fc_energy"]["ci95_low"], by["fc_energy"]["ci95_high"]
+    assert lo < np.mean(d) < hi
+    assert hi - lo == pytest.approx(2 * 3.182446 * np.std(d, ddof=1) / 2.0, rel=1e-5)
+    assert by["lift_time"]["difference"] > 0  # the two-phase creep start is slower
+    with pytest.raises(ValueError, match="reference"):
+        paired(res, "tuned")

@@ -164,6 +164,8 @@ class LiftTaskV1:
 
     def observation_spec(self, i: int = 0) -> S.ObservationSpec:
         """The observation's structure and divisors of env ``i`` (for policies)."""
+        if self.scenarios[i] is None:
+            raise RuntimeError("the observation spec is known after the first reset()")
         return S.ObservationSpec(self.divisors[i], self._mask)
 
     # ---------------------------------------------------------------- configuration
