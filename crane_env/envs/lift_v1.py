@@ -333,7 +333,7 @@ class CraneLiftV1Env(gym.Env):
 
     Observation Space
     -----------------
-    ``Box(low, high, (%d,), float32)``: each element is its measurement divided by its divisor,
+    ``Box(low, high, (OBS_DIM,), float32)``: each element is its measurement divided by its divisor,
     clipped to [low, high]. ``observe_ship="full"`` observes the ship's motion as an IMU on the
     ship with a motion estimator would (amplitude, frequency, phase) and the cell's offset and
     velocity as a trolley camera would; ``"position"`` only the latter (the v0 observation);
@@ -341,7 +341,7 @@ class CraneLiftV1Env(gym.Env):
     names and groups to indices; :meth:`observation_spec` gives the divisors too. History:
     wrap with ``gymnasium.wrappers.FrameStackObservation(env, k)`` (or use a recurrent policy).
 
-    """ % S.OBS_DIM + S.observation_table().replace("\n", "\n    ") + r"""
+    """.replace("OBS_DIM", str(S.OBS_DIM)) + S.observation_table().replace("\n", "\n    ") + r"""
 
     Named divisors: """ + "; ".join(f"``{k}``: {v}" for k, v in S.DIVISORS.items()) + r""".
 

@@ -370,7 +370,7 @@ def _rst(rows: list[tuple[str, ...]], head: tuple[str, ...]) -> str:
     cols = list(zip(head, *rows, strict=True))
     widths = [max(len(str(c)) for c in col) for col in cols]
     rule = "  ".join("=" * w for w in widths)
-    fmt = "  ".join("{:<%d}" % w for w in widths)
+    fmt = "  ".join("{:<" + str(w) + "}" for w in widths)
     lines = [rule, fmt.format(*head), rule]
     lines += [fmt.format(*r) for r in rows]
     lines.append(rule)
@@ -403,10 +403,45 @@ def info_table() -> str:
     return _rst(rows, ("key", "unit", "meaning"))
 
 
+def _md(rows: list[tuple[str, ...]], head: tuple[str, ...]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def markdown_tables() -> str:
+    """The observation, reward and info tables in Markdown (docs/cranelift_v1.md holds this
+    text between its ``<!-- spec -->`` markers; a test keeps the two equal)."""
+    units = {m.name: (m.unit, m.meaning) for m in MEASUREMENTS}
+    obs = [(str(i), f"`{o.name}`", units[o.source][0], _div_text(o.divisor), f"{o.low:g}",
+            f"{o.high:g}", o.ship or "", units[o.source][1]) for i, o in enumerate(OBSERVATION)]
+    rew = [(f"`{t.name}`", t.unit, "+" if t.sign > 0 else "-",
+            *(f"{t.weights[p]:g}" for p in PRESETS), t.definition) for t in REWARD]
+    info = [(f"`{m.name}`", m.unit, m.meaning) for m in MEASUREMENTS]
+    info += [(f"`ep_{m.name}`", m.unit, m.meaning) for m in EPISODE]
+    div = [(f"`{k}`", v) for k, v in DIVISORS.items()]
+    cost = [(p, ", ".join(f"`{t}`" for t in COST_TERMS[p])) for p in PRESETS]
+    return "\n\n".join([
+        "### Observation\n\n" + _md(obs, ("idx", "name", "unit", "divisor", "low", "high",
+                                            "ship group", "meaning")),
+        "Named divisors:\n\n" + _md(div, ("divisor", "value")),
+        "### Reward terms and presets\n\n" + _md(rew, ("term", "unit", "sign", *PRESETS,
+                                                       "definition")),
+        "Cost of each preset (`ep_cost`, the paired comparisons' `cost`):\n\n"
+        + _md(cost, ("preset", "terms")),
+        "### Info columns\n\n" + _md(info, ("key", "unit", "meaning")),
+        "Failure codes (`info[\"failure\"]`): " + ", ".join(
+            f"{i} `{n or 'none'}`" for i, n in enumerate(FAILURES)) + "."])
+
+
+if __name__ == "__main__":
+    print(markdown_tables())
+
+
 __all__ = ["COST_TERMS", "DIVISORS", "EP", "EPISODE", "EPISODE_NAMES", "FAILURES", "INFO_KEYS",
            "M", "MEASUREMENTS", "MEASUREMENT_NAMES", "N_EP", "N_MEAS", "N_TERMS", "OBSERVATION",
            "OBSERVE_SHIP", "OBS_DIM", "OBS_HIGH", "OBS_INDEX", "OBS_LOW", "OBS_NAMES",
            "OBS_SOURCE", "PRESETS", "R", "REWARD", "REWARD_TERMS", "ObsElement",
            "ObservationSpec", "RewardTerm", "divisor_values", "info_table", "obs_divisors",
-           "obs_mask", "observation_structure", "observation_table", "reward_table",
+           "markdown_tables", "obs_mask", "observation_structure", "observation_table", "reward_table",
            "reward_weights"]

@@ -1,0 +1,39 @@
+"""The oracle MPC planner on CraneLift-v1: completes a lift, deterministic, harness rows."""
+
+import math
+
+import numpy as np
+import pytest
+
+from baselines.planner import Planner, evaluate_planner, plan_lift
+from crane_env.scenario import Scenario
+
+LIGHT = Scenario(cargo_mass=4000.0, gap_x=0.02, gap_y=0.02)
+SMALL = Planner(horizon=1.0, replan=1.0, knots=2, candidates=4, elite=2, iterations=1)
+
+
+def test_planner_lifts_and_is_deterministic():
+    a = plan_lift(LIGHT, SMALL)
+    b = plan_lift(LIGHT, SMALL)
+    assert a["info"]["is_success"]
+    np.testing.assert_array_equal(a["actions"], b["actions"])
+    assert ((a["actions"] >= SMALL.v_min) & (a["actions"] <= SMALL.v_max)).all()
+    assert a["rollout_steps"] >= a["steps"] * SMALL.candidates * SMALL.iterations / 1.01
+
+
+def test_planner_rows_fit_the_paired_comparison():
+    from baselines.evaluate import evaluate, paired
+
+    rows = evaluate_planner([LIGHT], SMALL)
+    ref = evaluate("full_speed", [LIGHT], env_id="CraneLift-v1", progress=False)
+    assert rows[0]["success"] and math.isfinite(rows[0]["fc_energy"])
+    assert rows[0]["rollouts_per_s"] > 0
+    out = paired(rows + ref, "full_speed", ("fc_energy", "lift_time"))
+    assert {r["metric"] for r in out} == {"fc_energy", "lift_time"}
+
+
+def test_planner_settings_are_checked():
+    with pytest.raises(ValueError, match="replan"):
+        Planner(horizon=1.0, replan=2.0)
+    with pytest.raises(ValueError, match="elite"):
+        Planner(candidates=2, elite=3)
