@@ -341,3 +341,24 @@ def test_harness_on_v1_and_paired_comparison():
     assert by["lift_time"]["difference"] > 0  # the two-phase creep start is slower
     with pytest.raises(ValueError, match="reference"):
         paired(res, "tuned")
+
+
+def test_threaded_and_serial_batches_are_bit_identical():
+    """The threaded kernel runs every env in its own buffers (the work buffer's output row is as
+    wide as the outputs: a narrower one wrote into the next env's row, a race when threaded)."""
+    from crane_env.envs.distribution import DEFAULT_DISTRIBUTION
+    from crane_env.envs.lift import LiftTask
+    from crane_env.envs.lift_v1 import LiftTaskV1
+
+    rng = np.random.default_rng(0)
+    scen = [DEFAULT_DISTRIBUTION.sample(rng) for _ in range(6)]
+    for cls in (LiftTask, LiftTaskV1):
+        out = []
+        for par in (False, True, True):
+            t = cls(6, parallel=par)
+            t.reset(range(6), scen)
+            for _ in range(60):
+                t.step(np.full(6, 0.9))
+            out.append(t.ys.copy())
+        np.testing.assert_array_equal(out[0], out[1])
+        np.testing.assert_array_equal(out[1], out[2])

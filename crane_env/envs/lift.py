@@ -285,7 +285,7 @@ class LiftTask:
         self.ps = np.zeros((n, L.N_PARAM))
         self.aux = np.zeros((n, L.N_AUX))
         # rows 0-4: RK4 work; 5, 6: the state and outputs before the step (for a rollback)
-        self.work = np.zeros((n, TK.W_ROWS, L.N_STATE))
+        self.work = np.zeros((n, TK.W_ROWS, TK.W_COLS))
         # every other per-env value lives in two packed buffers (few kernel arguments); the
         # attributes bound by _bind_views are views of their columns
         self._fs = np.zeros((n, TK.NF))

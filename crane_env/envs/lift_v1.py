@@ -121,7 +121,7 @@ class LiftTaskV1:
         self.ys = np.zeros((n, L.N_STATE))
         self.ps = np.zeros((n, L.N_PARAM))
         self.aux = np.zeros((n, L.N_AUX))
-        self.work = np.zeros((n, TK.W_ROWS, L.N_STATE))
+        self.work = np.zeros((n, TK.W_ROWS, TK.W_COLS))
         self._fs = np.zeros((n, TK.NF))
         self._is = np.zeros((n, TK.NI), dtype=np.int64)
         self.meas = np.zeros((n, S.N_MEAS))

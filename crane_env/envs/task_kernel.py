@@ -124,6 +124,8 @@ I_DONE = 6  # terminated on the last step
 NI = 7
 
 W_ROWS = 7  # rows of the work buffer per env
+#: columns of the work buffer: row 6 holds the outputs (N_AUX) and must be as wide as them
+W_COLS = max(N_STATE, N_AUX)
 _W_YS = 5  # work row with the state before the step
 _W_AUX = 6  # work row with the outputs before the step
 

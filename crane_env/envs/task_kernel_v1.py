@@ -123,6 +123,8 @@ I_DONE = _I["done"]
 I_EXITED = _I["exited"]
 
 W_ROWS = 7
+#: columns of the work buffer: row 6 holds the outputs (N_AUX) and must be as wide as them
+W_COLS = max(N_STATE, N_AUX)
 _W_YS = 5
 _W_AUX = 6
 
