@@ -14,3 +14,7 @@ def paper():
 def fast(paper):
     """Massless sheaves, rigid drum support: the simplifications design.md allows for speed."""
     return paper.replace(model={"sheaves": "massless", "drum_support": "rigid"})
+
+
+#: the DeprecationWarning Gymnasium gives ``make("CraneLift-v0")`` now that v1 is registered
+V0_OUT_OF_DATE = r".*CraneLift-v0 is out of date"

@@ -8,6 +8,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import V0_OUT_OF_DATE
 from gymnasium.utils.env_checker import check_env
 
 import crane_env
@@ -66,6 +67,7 @@ def test_registered_with_entry_points():
 def test_gymnasium_check_env_strict():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=V0_OUT_OF_DATE)  # v1 exists (Gymnasium says so)
         env = gym.make(ENV_ID).unwrapped
         check_env(env)
         check_env(gym.make(ENV_ID, fidelity="full", control_period=0.02).unwrapped)
@@ -74,6 +76,7 @@ def test_gymnasium_check_env_strict():
 def test_passive_checker_silent():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        warnings.filterwarnings("ignore", message=V0_OUT_OF_DATE)  # v1 exists (Gymnasium says so)
         env = gym.make(ENV_ID)
         assert any(isinstance(w, gym.wrappers.PassiveEnvChecker)
                    for w in _wrappers(env))

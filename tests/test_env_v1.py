@@ -241,7 +241,11 @@ def test_sts_profile_scales_from_its_config():
     assert p[L.P_DEPTH] == pytest.approx(14.0)
     assert spec.divisors[S.OBS_INDEX["hoist_speed"]] == pytest.approx(
         0.5 * p[L.P_R10] * p[L.P_W0] / p[L.P_U])
-    paper = CraneLiftV1Env().observation_spec().divisors[S.OBS_INDEX["hoist_speed"]]
+    paper_env = CraneLiftV1Env()
+    with pytest.raises(RuntimeError, match="reset"):
+        paper_env.observation_spec()
+    paper_env.reset(seed=0)
+    paper = paper_env.observation_spec().divisors[S.OBS_INDEX["hoist_speed"]]
     assert spec.divisors[S.OBS_INDEX["hoist_speed"]] > 1.2 * paper
     obs, _, info = steps[-1]
     assert info["is_success"]

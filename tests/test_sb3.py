@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
+from conftest import V0_OUT_OF_DATE
 from stable_baselines3.common.env_checker import check_env  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize  # noqa: E402
 
@@ -24,6 +25,7 @@ register_envs()
 def test_sb3_check_env():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=V0_OUT_OF_DATE)  # v1 exists (Gymnasium says so)
         check_env(gym.make(ENV_ID).unwrapped, warn=True)
 
 

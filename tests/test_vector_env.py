@@ -7,6 +7,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import V0_OUT_OF_DATE
 from gymnasium.vector import AutoresetMode
 
 from crane_env.envs import ENV_ID, register_envs
@@ -22,6 +23,7 @@ T = OBS_NAMES.index("time_fraction")
 def test_make_vec_64():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=V0_OUT_OF_DATE)  # v1 exists (Gymnasium says so)
         envs = gym.make_vec(ENV_ID, num_envs=64)
     u = envs.unwrapped
     assert isinstance(u, CraneLiftVectorEnv)
