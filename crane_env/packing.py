@@ -13,19 +13,14 @@ from crane_env.kernel import layout as L
 from crane_env.params import GRAVITY, CraneConfig
 from crane_env.scenario import Scenario
 
-# Default step per fidelity (s). Stability limits measured from the linearised model
+# Default step of every fidelity (s). Stability limits measured from the linearised model
 # (crane_env.numerics, docs/model.md "Numerics"): 3.3e-3 s with the drum bearing, 7.1e-3 s without;
 # with sheave inertia the stiff inter-sheave damping (overdamped modes at -1e4 and -2.97e4 1/s,
 # which cap classical RK4 at 9.4e-5 s) is integrated exponentially, which leaves the limit at
-# the bearing's 3.3e-3 s. Within those, the steps are chosen so that lift power, friction
+# the bearing's 3.3e-3 s. Within those, one step serves all fidelities: lift power, friction
 # energy and the peak contact force of a short impact (~25 ms for a 4 t box) agree within 1 %
-# with a 10x finer step (tests/test_convergence.py).
-DEFAULT_DT = {
-    ("bearing", "inertial"): 1.0e-3,
-    ("bearing", "massless"): 1.0e-3,
-    ("rigid", "inertial"): 1.0e-3,
-    ("rigid", "massless"): 1.0e-3,
-}
+# with a 10x finer step (tests/test_convergence.py; docs/design.md, "Numerics").
+DEFAULT_DT = 1.0e-3
 
 # Tracking gain of the drive's ramp inside its rate limit (1/s): the reference follows the
 # command with a 20 ms time constant once within 3 % of it.
@@ -38,10 +33,10 @@ def hunt_crossley_chi(restitution: float, v_ref: float) -> float:
 
 
 def default_dt(cfg: CraneConfig) -> float:
-    """The RK4 step (s) of the config: its own, or the default of its fidelity."""
+    """The RK4 step (s) of the config: its own ``numerics.dt``, or :data:`DEFAULT_DT`."""
     if cfg.numerics.dt > 0.0:
         return cfg.numerics.dt
-    return DEFAULT_DT[(cfg.model.drum_support, cfg.model.sheaves)]
+    return DEFAULT_DT
 
 
 def suspended_mass(cfg: CraneConfig, sc: Scenario) -> float:
@@ -59,8 +54,12 @@ def trolley_height(cfg: CraneConfig) -> float:
     return cfg.container.height + cfg.container.spreader_height + cfg.rope.initial_fall_length
 
 
-def pack_params(cfg: CraneConfig, sc: Scenario) -> np.ndarray:
-    """The flat parameter vector (layout.P_*) for one lift."""
+def pack_params(cfg: CraneConfig, sc: Scenario, t0: float = 0.0) -> np.ndarray:
+    """The flat parameter vector (layout.P_*) for one lift that starts at time ``t0`` (s).
+
+    The falls' unstretched lengths (``P_L0``) are set so that the ropes are just taut (or slack
+    by ``sc.initial_slack``) at the rest state that :func:`initial_state` returns for ``t0``.
+    """
     p = np.zeros(L.N_PARAM)
     m, gb, d, r, s, c, h = (cfg.motor, cfg.gearbox, cfg.drum, cfg.rope, cfg.sheaves,
                             cfg.container, cfg.hold)
@@ -99,8 +98,6 @@ def pack_params(cfg: CraneConfig, sc: Scenario) -> np.ndarray:
     p[L.P_CS] = s.viscous_loss
     p[L.P_LSEG] = s.segment_length
     p[L.P_MASSLESS] = 1.0 if cfg.model.sheaves == "massless" else 0.0
-    for i in range(4):
-        p[L.P_L0 + i] = r.initial_fall_length + sc.initial_slack
     p[L.P_ZTOP] = trolley_height(cfg)
     mass = suspended_mass(cfg, sc)
     p[L.P_MASS] = mass
@@ -134,6 +131,11 @@ def pack_params(cfg: CraneConfig, sc: Scenario) -> np.ndarray:
     p[L.P_SHIP_PH:L.P_SHIP_PH + 3] = sc.ship_phase
     p[L.P_CHAMFER] = h.entry_chamfer
     p[L.P_EQUALISED] = 1.0 if cfg.model.reeving == "equalised" else 0.0
+    # the falls' unstretched lengths equal their geometric length at rest (+ slack); the rest
+    # state does not depend on them
+    y_geom = fall_lengths(p, _rest_state(sc, p, t0))
+    for i in range(4):
+        p[L.P_L0 + i] = y_geom[i] + sc.initial_slack
     return p
 
 
@@ -147,7 +149,16 @@ def ship_state(p: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
 
 def initial_state(cfg: CraneConfig, sc: Scenario, p: np.ndarray, t0: float = 0.0) -> np.ndarray:
     """The container at rest on the floor of the cell, moving with the ship; ropes just taut
-    (or slack by ``initial_slack``); motor at standstill; drum resting in its bearing."""
+    (or slack by ``initial_slack``); motor at standstill; drum resting in its bearing.
+
+    ``p`` is the vector of ``pack_params(cfg, sc, t0)``, which already holds the fall lengths
+    that make the ropes just taut at this state; ``p`` is not modified.
+    """
+    return _rest_state(sc, p, t0)
+
+
+def _rest_state(sc: Scenario, p: np.ndarray, t0: float) -> np.ndarray:
+    """The state of :func:`initial_state` (reads ``p``, never writes it; ignores ``P_L0``)."""
     y = np.zeros(L.N_STATE)
     g = GRAVITY
     mass = p[L.P_MASS]
@@ -177,10 +188,6 @@ def initial_state(cfg: CraneConfig, sc: Scenario, p: np.ndarray, t0: float = 0.0
     if p[L.P_RIGID_DRUM] < 0.5:
         delta = (p[L.P_M10] * g / p[L.P_KB]) ** (1.0 / p[L.P_NB])
         y[L.S_DZ] = -(p[L.P_CLEAR] + delta)
-    # the falls' unstretched lengths equal their geometric length at rest (+ slack)
-    y_geom = fall_lengths(p, y)
-    for i in range(4):
-        p[L.P_L0 + i] = y_geom[i] + sc.initial_slack
     return y
 
 
