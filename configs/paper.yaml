@@ -1,10 +1,11 @@
-# The reference crane of the seed paper, with the errata and parameter derivation of
-# shared/design.md section 3. Units: SI (see crane_env/params.py for each field's unit,
-# meaning, source and allowed range). Omitted fields take the paper defaults.
+# The reference crane of the paper (Bogdevicius et al. 2022), with the errata and the
+# parameter derivation of docs/design.md, "Errata" and "Parameters". Units: SI (see
+# crane_env/params.py for each field's unit, meaning, source and allowed range). Omitted fields
+# take the paper defaults.
 name: paper
 motor:
-  synchronous_speed: 78.83    # rad/s, 8-pole 50 Hz (seed Table 2)
-  lag_rate: 405.3             # 1/s, d_v (seed Table 2)
+  synchronous_speed: 78.83    # rad/s, 8-pole 50 Hz (the paper's Table 2)
+  lag_rate: 405.3             # 1/s, d_v (the paper's Table 2)
   slip_gain: 2440.0           # N m s/rad: 1.47 % slip at the 32.3 t holding torque 2829 N m
   rotor_inertia: 10.0         # kg m^2
   rated_power: 250000.0       # W
@@ -13,7 +14,7 @@ motor:
 gearbox:
   ratio: 28.0                 # 5.6 x 5
   output_inertia: 1000.0      # kg m^2, drum side
-  motor_shaft_stiffness: 1.636e5   # N m/rad (seed Table 2)
+  motor_shaft_stiffness: 1.636e5   # N m/rad (the paper's Table 2)
   motor_shaft_damping: 200.0
   drum_shaft_stiffness: 1.0e7
   drum_shaft_damping: 8.0e3
@@ -30,7 +31,7 @@ rope:
   diameter: 0.030
   metallic_area: 4.10e-4      # m^2 -> EA = 4.1e7 N
   youngs_modulus: 1.0e11
-  damping: 2.0e4              # N s/m per fall (seed Table 2)
+  damping: 2.0e4              # N s/m per fall (the paper's Table 2)
   initial_fall_length: 30.0
 sheaves:
   radius: 0.40
@@ -47,7 +48,7 @@ container:
   spreader_height: 0.30       # h2
 hold:
   depth: 10.0
-  wall_stiffness: 1.5e9       # N/m^1.5 (seed Table 2)
+  wall_stiffness: 1.5e9       # N/m^1.5 (the paper's Table 2)
   wall_exponent: 1.5
   wall_restitution: 0.5
   wall_friction_static: 0.30
@@ -55,7 +56,7 @@ hold:
 model:
   drum_support: bearing
   sheaves: inertial
-  reeving: independent        # left and right ropes carry their own tension (seed Fig. 4)
+  reeving: independent        # left and right ropes carry their own tension (the paper's Fig. 4)
 numerics:
-  dt: 0.0                     # 0: default of the fidelity (2e-4 s for the full model)
+  dt: 0.0                     # 0: the default step, 1e-3 s for every fidelity
   control_period: 0.05

@@ -1,4 +1,4 @@
-# A modern ship-to-shore crane (engineering estimate, not from the seed): telescopic twin-lift
+# A modern ship-to-shore crane (engineering estimate, not from the paper): telescopic twin-lift
 # spreader of 10 t, 4 falls, rated-load hoist speed 90 m/min (1.5 m/s) from a 2 x 400 kW
 # drive, deeper hold. Same model, other numbers; units SI.
 name: sts

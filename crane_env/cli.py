@@ -19,7 +19,7 @@ PLUGINS = ("crane_env.cli_demo", "baselines.cli", "agents.cli", "crane_env.recor
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="crane-env", description="Energy-efficient hoisting of ship-to-shore cranes: "
-        "simulate lifts, reproduce the seed paper, evaluate and train hoist policies.")
+        "simulate lifts, reproduce the paper, evaluate and train hoist policies.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_simulate(sub)
     _add_reproduce(sub)

@@ -21,7 +21,7 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cfg = crane_env.load_config("paper")
-    print("crane_env demo: the seed paper's reference crane (full model: drum in its bearing,")
+    print("crane_env demo: the paper's reference crane (full model: drum in its bearing,")
     print(f"inertial sheaves, {default_dt(cfg) * 1e3:g} ms steps), full-speed lift out of a "
           "10 m cell guide\n")
     t0 = time.time()

@@ -35,7 +35,7 @@ def load_config(name_or_path: str | Path | CraneConfig = "paper") -> CraneConfig
     Parameters
     ----------
     name_or_path : str or Path or CraneConfig
-        ``"paper"`` (the seed's reference crane, design.md section 3), ``"sts"`` (a modern
+        ``"paper"`` (the paper's reference crane, docs/design.md, "Parameters"), ``"sts"`` (a modern
         ship-to-shore crane with a 10 t spreader) or the path of a YAML file. A config is
         returned as it is.
 

@@ -1,9 +1,9 @@
 r"""Physical parameters of the crane-cargo-ship model, grouped by component.
 
 Every field carries its unit, meaning, source and the range in which the model is valid.
-Sources: "seed T2" is Table 2 of the seed paper; "design" is the derivation in
-``shared/design.md`` section 3 (with the seed's errata corrected); "estimate" is an
-engineering estimate stated in the field's text.
+Sources: "paper T2" is Table 2 of the paper (Bogdevicius et al. 2022); "design" is the
+derivation in docs/design.md, "Parameters" (with the paper's errata corrected); "estimate" is
+an engineering estimate stated in the field's text.
 
 The layer rule: this module knows nothing about numba or the environment. It validates values
 and hands them to :mod:`crane_env.packing`, which converts them once into the flat float64
@@ -19,7 +19,7 @@ from typing import Any
 
 from crane_env.errors import ConfigError
 
-GRAVITY = 9.81  # m/s^2, standard value used throughout the seed
+GRAVITY = 9.81  # m/s^2, standard value used throughout the paper
 
 
 def p(default: float, unit: str, doc: str, source: str, lo: float = -math.inf,
@@ -79,15 +79,15 @@ class _Group:
 
 @dataclass(frozen=True)
 class MotorParams(_Group):
-    """Asynchronous hoist motor with a first-order torque lag (seed eq. 4, erratum form).
+    """Asynchronous hoist motor with a first-order torque lag (the paper's eq. 4, erratum form).
 
     ``T_e dM/dt + M = beta (w_ref - w1)`` with ``T_e = 1/d_v``; the speed reference ``w_ref``
     is the action scaled by ``synchronous_speed`` and passed through the drive's ramp.
     """
     _section = "motor"
     synchronous_speed: float = p(78.83, "rad/s", "synchronous speed w0 (8-pole, 50 Hz); the "
-                                 "speed reference 1.0 maps to it", "seed T2", 1.0, 1000.0)
-    lag_rate: float = p(405.3, "1/s", "inverse torque lag time constant d_v = 1/T_e", "seed T2",
+                                 "speed reference 1.0 maps to it", "paper T2", 1.0, 1000.0)
+    lag_rate: float = p(405.3, "1/s", "inverse torque lag time constant d_v = 1/T_e", "paper T2",
                         1.0, 1e4)
     slip_gain: float = p(2440.0, "N m s/rad", "torque per unit slip speed beta (c_v = beta d_v);"
                          " gives 1.47 % slip at the 32.3 t holding torque", "design", 1.0, 1e7,
@@ -102,14 +102,14 @@ class MotorParams(_Group):
 
 @dataclass(frozen=True)
 class GearboxParams(_Group):
-    """Planetary + two-gear reducer reduced to two elastic shafts (seed eqs. 1-6, errata)."""
+    """Planetary + two-gear reducer reduced to two elastic shafts (the paper's eqs. 1-6, errata)."""
     _section = "gearbox"
     ratio: float = p(28.0, "-", "total reduction u_R = w_motor / w_drum (5.6 x 5)", "design",
                      1.0, 500.0)
     output_inertia: float = p(1000.0, "kg m^2", "reduced gearbox inertia I2R on the drum side",
                               "design", 0.1, 1e6, lo_open=True)
     motor_shaft_stiffness: float = p(1.636e5, "N m/rad", "motor-side shaft stiffness k12",
-                                     "seed T2", 1.0, 1e10, lo_open=True)
+                                     "paper T2", 1.0, 1e10, lo_open=True)
     motor_shaft_damping: float = p(200.0, "N m s/rad", "motor-side shaft damping c12", "design",
                                    0.0, 1e7)
     drum_shaft_stiffness: float = p(1.0e7, "N m/rad", "drum-side shaft stiffness k910",
@@ -122,9 +122,10 @@ class GearboxParams(_Group):
 
 @dataclass(frozen=True)
 class DrumParams(_Group):
-    """Hoist drum on a journal bearing with radial clearance (seed eqs. 7-27, errata)."""
+    """Hoist drum on a journal bearing with radial clearance (the paper's eqs. 7-27, errata)."""
     _section = "drum"
-    radius: float = p(0.50, "m", "drum radius r10 (seed's 20 m is a typo)", "design", 0.05, 5.0)
+    radius: float = p(0.50, "m", "drum radius r10 (the paper's 20 m is a typo)", "design", 0.05,
+                      5.0)
     mass: float = p(3000.0, "kg", "drum mass m10", "design", 1.0, 1e5, lo_open=True)
     inertia: float = p(600.0, "kg m^2", "drum inertia I10", "design", 0.1, 1e6, lo_open=True)
     viscous_loss: float = p(0.0, "N m s/rad", "viscous loss of the drum c10", "estimate", 0.0,
@@ -145,7 +146,7 @@ class DrumParams(_Group):
 
 @dataclass(frozen=True)
 class RopeParams(_Group):
-    """Wire ropes: two ropes reeved 2:1, four load-bearing falls (seed eqs. 42-57, errata).
+    """Wire ropes: two ropes reeved 2:1, four load-bearing falls (the paper's eqs. 42-57, errata).
 
     Each fall is a tension-only spring-damper ``F = max(0, k e + c e_dot)`` with ``k = EA/l`` at
     the current unstretched length ``l``; the damping is stiffness-proportional,
@@ -153,13 +154,13 @@ class RopeParams(_Group):
     length has exactly ``damping``.
     """
     _section = "rope"
-    diameter: float = p(0.030, "m", "rope diameter (seed's 0.30 m is a typo)", "design", 0.005,
+    diameter: float = p(0.030, "m", "rope diameter (the paper's 0.30 m is a typo)", "design", 0.005,
                         0.2)
     metallic_area: float = p(4.10e-4, "m^2", "metallic cross-section A", "design", 1e-6, 0.05,
                              lo_open=True)
-    youngs_modulus: float = p(1.0e11, "Pa", "rope modulus E (missing in the seed)", "design",
+    youngs_modulus: float = p(1.0e11, "Pa", "rope modulus E (missing in the paper)", "design",
                               1e9, 3e11)
-    damping: float = p(2.0e4, "N s/m", "damping per fall at the initial fall length", "seed T2",
+    damping: float = p(2.0e4, "N s/m", "damping per fall at the initial fall length", "paper T2",
                        0.0, 1e8)
     initial_fall_length: float = p(30.0, "m", "fall length from the spreader sheave to the "
                                    "trolley at the start of the lift", "design", 12.0, 100.0)
@@ -167,45 +168,46 @@ class RopeParams(_Group):
 
 @dataclass(frozen=True)
 class SheaveParams(_Group):
-    """Three spreader sheaves per rope, coupled by short rope segments (seed eqs. 58-63)."""
+    """Three spreader sheaves per rope, coupled by short rope segments (the paper's eqs. 58-63)."""
     _section = "sheaves"
-    radius: float = p(0.40, "m", "sheave radius (seed's 1973 m is a typo)", "design", 0.05, 3.0)
+    radius: float = p(0.40, "m", "sheave radius (the paper's 1973 m is a typo)", "design", 0.05,
+                      3.0)
     inertia: float = p(13.5, "kg m^2", "sheave inertia", "design", 0.01, 1e4, lo_open=True)
     segment_length: float = p(0.719, "m", "rope segment between neighbouring sheaves "
-                              "(= seed's b)", "estimate", 0.1, 5.0)
+                              "(= the paper's b)", "estimate", 0.1, 5.0)
     viscous_loss: float = p(0.0, "N m s/rad", "sheave bearing viscous loss", "estimate", 0.0,
                             1e4)
 
 
 @dataclass(frozen=True)
 class ContainerParams(_Group):
-    """Container + spreader as one rigid body (seed eqs. 28-41); ISO 20 ft box by default."""
+    """Container + spreader as one rigid body (the paper's eqs. 28-41); ISO 20 ft box by default."""
     _section = "container"
-    length: float = p(6.058, "m", "container length (X)", "seed T2", 1.0, 20.0)
-    width: float = p(2.438, "m", "container width (Y)", "seed T2", 1.0, 5.0)
-    height: float = p(2.60, "m", "container height (Z)", "seed T2", 1.0, 5.0)
+    length: float = p(6.058, "m", "container length (X)", "paper T2", 1.0, 20.0)
+    width: float = p(2.438, "m", "container width (Y)", "paper T2", 1.0, 5.0)
+    height: float = p(2.60, "m", "container height (Z)", "paper T2", 1.0, 5.0)
     spreader_mass: float = p(300.0, "kg", "spreader ('grapper') mass, suspended with the cargo",
-                             "seed T2", 0.0, 6e4)
+                             "paper T2", 0.0, 6e4)
     attach_x_left: float = p(1.0, "m", "X distance of the left rope's falls from the centre a1",
-                             "seed T2", 0.05, 10.0)
+                             "paper T2", 0.05, 10.0)
     attach_x_right: float = p(1.0, "m", "X distance of the right rope's falls from the centre a2",
-                              "seed T2", 0.05, 10.0)
-    attach_y: float = p(0.719, "m", "Y half-spacing of the two falls of a rope b", "seed T2",
+                              "paper T2", 0.05, 10.0)
+    attach_y: float = p(0.719, "m", "Y half-spacing of the two falls of a rope b", "paper T2",
                         0.05, 2.5)
     spreader_height: float = p(0.30, "m", "height of the fall attachments above the container "
-                               "top h2", "seed T2", 0.0, 3.0)
+                               "top h2", "paper T2", 0.0, 3.0)
 
 
 @dataclass(frozen=True)
 class HoldParams(_Group):
-    """The ship's cargo-hold cell and its walls' contact law (seed eqs. 64-77, errata)."""
+    """The ship's cargo-hold cell and its walls' contact law (the paper's eqs. 64-77, errata)."""
     _section = "hold"
-    depth: float = p(10.0, "m", "depth of the cell from its floor to the rim", "seed T2", 2.0,
+    depth: float = p(10.0, "m", "depth of the cell from its floor to the rim", "paper T2", 2.0,
                      40.0)
     wall_stiffness: float = p(1.5e9, "N/m^1.5", "Hertz stiffness k_SC of corner-wall contact",
-                              "seed T2", 1e5, 1e13, lo_open=True)
-    wall_exponent: float = p(1.5, "-", "Hertz exponent n", "seed T2", 1.0, 2.0)
-    wall_restitution: float = p(0.5, "-", "restitution e_RES", "seed T2", 0.0, 1.0, lo_open=True)
+                              "paper T2", 1e5, 1e13, lo_open=True)
+    wall_exponent: float = p(1.5, "-", "Hertz exponent n", "paper T2", 1.0, 2.0)
+    wall_restitution: float = p(0.5, "-", "restitution e_RES", "paper T2", 0.0, 1.0, lo_open=True)
     restitution_speed: float = p(0.05, "m/s", "reference approach speed v_ref of the memoryless "
                                  "Hunt-Crossley damping chi = 3 (1 - e^2) / (4 v_ref)", "design",
                                  1e-4, 10.0)
@@ -228,17 +230,18 @@ class HoldParams(_Group):
 
 @dataclass(frozen=True)
 class ModelParams(_Group):
-    """Fidelity switches: the simplifications design.md section 4 allows, for speed."""
+    """Fidelity switches: the simplifications of docs/design.md, "Fidelities", for speed."""
     _section = "model"
     drum_support: str = choice("bearing", ("bearing", "rigid"),
-                               "'bearing': drum centre moves in the clearance (seed eqs. 7-27); "
+                               "'bearing': drum centre moves in the clearance (the paper's "
+                               "eqs. 7-27); "
                                "'rigid': fixed drum centre")
     sheaves: str = choice("inertial", ("inertial", "massless"),
-                          "'inertial': sheave rotations with inertia (seed eqs. 58-63); "
+                          "'inertial': sheave rotations with inertia (the paper's eqs. 58-63); "
                           "'massless': one tension per rope")
     reeving: str = choice("independent", ("independent", "equalised"),
                           "'independent': left and right ropes carry their own tension (the "
-                          "seed's Fig. 4); 'equalised': a left-right equaliser gives all four "
+                          "paper's Fig. 4); 'equalised': a left-right equaliser gives all four "
                           "falls one tension, so a centre-of-mass offset tilts the box "
                           "(needs sheaves: massless)")
 

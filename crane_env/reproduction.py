@@ -1,4 +1,4 @@
-"""Reproduction of the seed paper's results (section 5): figures 9-13 and Table 3.
+"""Reproduction of the paper's results (section 5): figures 9-13 and Table 3.
 
 ``crane-env reproduce --out DIR`` writes PNG figures and a Markdown report with the paper's
 values beside ours. Everything here is computed by :func:`crane_env.simulate`; no parameter is
@@ -18,7 +18,7 @@ from crane_env.params import CraneConfig
 from crane_env.scenario import Scenario
 from crane_env.simulation import Trajectory, closure_error, simulate
 
-# Table 3 of the seed: (cargo mass kg, gap per side m, average friction power kW), ship
+# Table 3 of the paper: (cargo mass kg, gap per side m, average friction power kW), ship
 # oscillating along X at 0.30 Hz
 PAPER_TABLE3 = ((4000.0, 0.010, 0.433), (8000.0, 0.010, 1.024), (24000.0, 0.010, 1.343),
                 (28000.0, 0.010, 1.506), (28000.0, 0.030, 1.532), (28000.0, 0.050, 2.121))
@@ -199,7 +199,7 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
         return f"{100 * (ours - paper) / paper:+.0f} %"
 
     lines = [
-        "# Reproduction of the seed paper's results",
+        "# Reproduction of the paper's results",
         "",
         "Regenerate with `crane-env reproduce --out docs/reproduction` "
         f"(this run: {elapsed:.0f} s on a 2-core machine). Profile `{cfg.name}` "
@@ -261,8 +261,8 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
         "* **With a left-right equaliser (one tension in all four falls) the box tilts until "
         "the CoM is under the attachments** (atan(0.09 / 1.6) = 56 mrad), jams diagonally in "
         "a 10 mm gap and slides along the walls: 24-28 t then come out within ~20 % of the "
-        "paper (the 'CoM-offset jamming' mechanism of design.md's planar pre-study), but light "
-        "containers get about half the paper's value and the friction power falls with the "
+        "paper (the 'CoM-offset jamming' mechanism of docs/design.md, 'Planar pre-study'), but "
+        "light containers get about half the paper's value and the friction power falls with the "
         "gap (a wider gap lets the box tilt further before it jams), while the paper reports "
         "a rise from 1.506 to 2.121 kW. No mechanism in the model makes friction grow with "
         "clearance at a fixed 10 mm ship amplitude; we report the disagreement instead of "

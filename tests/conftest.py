@@ -12,5 +12,5 @@ def paper():
 
 @pytest.fixture(scope="session")
 def fast(paper):
-    """Massless sheaves, rigid drum support: the simplifications design.md allows for speed."""
+    """Massless sheaves, rigid drum support: docs/design.md, "Fidelities"."""
     return paper.replace(model={"sheaves": "massless", "drum_support": "rigid"})

@@ -1,4 +1,4 @@
-"""The seed paper's headline figures with the paper profile (full model), section 5.
+"""The paper's headline figures with the paper profile (full model), section 5.
 
 Paper values: ~220 kW at 32 t (Fig. 13); the container leaves the hold's walls "at about the
 11th second" (Fig. 11); at 28 t Y velocity within +-0.08 m/s (Fig. 9), Z acceleration within
@@ -23,7 +23,7 @@ def lift28(paper):
 
 def test_lifting_power_at_32t(lift32):
     assert lift32.lifting_power() == pytest.approx(220e3, rel=0.10)
-    # hook power W v (design.md: 219.7 kW) plus drive and rope losses
+    # hook power W v (docs/design.md: 219.7 kW) plus drive and rope losses
     assert lift32.lifting_power() > 32300 * 9.81 * 0.6935
 
 

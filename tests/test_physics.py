@@ -1,4 +1,4 @@
-"""Validation of the physics core against analytic results (design.md section 4).
+"""Validation of the physics core against analytic results (docs/design.md, "Worked numbers").
 
 Reference values: fall tension m g / 4 and holding torque m g r10 / (2 u_R) from statics of the
 2:1 reeving; slip M / (beta w0) from eq. 4; sag m g / K_z with K_z = 2 i_r^2 EA / l_line
@@ -81,7 +81,7 @@ def test_holding_torque_and_slip_at_steady_hoisting(fast):
     tr = simulate(fast, sc, 1.0, t_end=8.0)
     sel = (tr.t > 5.0) & (tr.t < 8.0)
     m = 32300.0
-    torque = m * GRAVITY * 0.5 / (2 * 28.0)  # 2829 N m (design.md section 3)
+    torque = m * GRAVITY * 0.5 / (2 * 28.0)  # 2829 N m (docs/design.md, "Worked numbers")
     assert torque == pytest.approx(2829, abs=1)
     assert tr.motor_torque[sel].mean() == pytest.approx(torque, rel=5e-3)
     slip = torque / (2440.0 * 78.83)  # 1.47 %
@@ -100,7 +100,7 @@ def test_vertical_frequency_with_drum_locked(fast):
     kz = 2 * 2**2 * p[L.P_EA] / l_line
     f_expected = math.sqrt(kz / p[L.P_MASS]) / (2 * math.pi)
     f30 = math.sqrt(8 * p[L.P_EA] / (60 + 2 * p[L.P_LSEG]) / p[L.P_MASS]) / (2 * math.pi)
-    assert f30 == pytest.approx(2.0, abs=0.1)  # design.md: 2.00 Hz at 32.3 t and 30 m falls
+    assert f30 == pytest.approx(2.0, abs=0.1)  # docs/design.md: 2.00 Hz at 32.3 t, 30 m falls
     # stiffness-proportional rope damping: zeta = omega tau / 2, damped frequency
     zeta = 2 * math.pi * f_expected * p[L.P_TAU_ROPE] / 2
     f_damped = f_expected * math.sqrt(1 - zeta**2)

@@ -16,7 +16,7 @@ from crane_env.simulation import rotation_matrices
 
 
 def angular_rates(y):
-    """Body angular velocity w = G2(th) th_dot (seed eq. 34)."""
+    """Body angular velocity w = G2(th) th_dot (the paper's eq. 34)."""
     _, th2, th3 = y[L.S_ANG:L.S_ANG + 3]
     td = y[L.S_ANGD:L.S_ANGD + 3]
     g2 = np.array([[np.cos(th2) * np.cos(th3), np.sin(th3), 0.0],

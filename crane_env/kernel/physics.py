@@ -3,7 +3,7 @@ r"""Right-hand side of the crane-cargo-ship model: allocation-free, over flat fl
 Units are SI throughout (m, kg, s, N, N m, rad). The indices of ``y`` (state), ``p``
 (parameters) and ``aux`` (outputs) are defined in :mod:`crane_env.kernel.layout`.
 
-Model (seed section 3 with the errata of design.md section 2):
+Model (the paper's section 3 with the errata of docs/design.md, "Errata"):
 
 * drive: ramp ``dw_ref/dt = clip(K_r (w_cmd - w_ref), +-alpha)``; torque lag
   ``dM/dt = d_v (clip(beta (w_ref - w1), +-M_max) - M)`` (eq. 4);
