@@ -3,8 +3,9 @@ is the one its source table holds.
 
 The README quotes the reproduction's headline and Table 3 figures
 (docs/reproduction/reproduction.md), the agents' held-out table and its larger samples
-(docs/agents.md) and the speed figures (BENCHMARKS.md). The test reads those tables; it holds
-no copy of a number, only which README row quotes which source row.
+(docs/agents.md), the speed figures (BENCHMARKS.md), the full model's step limits
+(docs/model.md) and the failure thresholds (docs/reliability.md). The test reads those tables;
+it holds no copy of a number, only which README row or sentence quotes which source cell.
 """
 
 from __future__ import annotations
@@ -197,31 +198,53 @@ def test_readme_policy_table_is_the_agents_heldout_table():
             assert_quotes(quoted.cell(row, col), [heldout.cell(src, src_col)], f"{row}, {col}")
 
 
-#: README sentences on the agents' margins -> (table, row, column, index of the number) of each
-#: "<number> % <word>" in them; "below" and "shorter" are negative
-MARGINS = {
+#: README sentences -> for each quoted figure in them, (source table, row, column, index of
+#: the number in the cell, unit of the README's figure in the source's unit). A figure is
+#: "<number>" or "<number> % <word>", where "below" and "shorter" are negative.
+PROSE = {
     r"PPO agent is (\S+ % \w+) the tuned profile on these 64 lifts, at a (\S+ % \w+) lift": [
-        ("held-out", "ppo_agent", "friction + contact (kJ)", 1),
-        ("held-out", "ppo_agent", "lift time (s)", 1)],
+        ("held-out", "ppo_agent", "friction + contact (kJ)", 1, 1.0),
+        ("held-out", "ppo_agent", "lift time (s)", 1, 1.0)],
     r"on 256 held-out lifts it is (\S+ % \w+) \(SAC (\S+ % \w+)\)": [
-        ("larger", "held-out, 256", "PPO agent", 2),
-        ("larger", "held-out, 256", "SAC agent", 1)],
+        ("larger", "held-out, 256", "PPO agent", 2, 1.0),
+        ("larger", "held-out, 256", "SAC agent", 1, 1.0)],
+    r"overdamped sheave modes \((\S+) 1/s\) would cap classical RK4 at (\S+) s;.*?"
+    r"which is stable up to (\S+) ms": [
+        ("numerics", "bearing, inertial (paper profile)", "stiffest eigenvalue (1/s)", 0, 1.0),
+        ("numerics", "bearing, inertial (paper profile)", "limit of classical RK4", 0, 1.0),
+        ("numerics", "bearing, inertial (paper profile)", "limit of the kernel's step", 0,
+         1e-3)],
 }
 
 
-def test_readme_agent_margins_are_the_agents_tables():
-    """The prose under the policy table: PPO against tuned on the 64 lifts and on 256."""
+def test_readme_prose_figures_are_their_tables():
+    """Figures in the README's sentences: the agents' margins and the full model's step."""
     text = " ".join(README.read_text(encoding="utf-8").split())
     sources = {"held-out": table(AGENTS, "policy", "friction + contact (kJ)"),
-               "larger": table(AGENTS, "set", "paired PPO − tuned (kJ)")}
-    for pattern, cells in MARGINS.items():
+               "larger": table(AGENTS, "set", "paired PPO − tuned (kJ)"),
+               "numerics": table(ROOT / "docs" / "model.md", "fidelity (drum support, sheaves)",
+                                 "limit of the kernel's step")}
+    for pattern, cells in PROSE.items():
         m = re.search(pattern, text)
         assert m, f"README: no sentence matching {pattern!r}"
-        for said, (name, row, col, k) in zip(m.groups(), cells, strict=True):
-            value, _, word = said.split()
-            signed = ("-" if word in ("below", "shorter") else "") + value
-            source = numbers(sources[name].cell(row, col))[k]
-            assert agrees(signed, source), f"README says {said!r}, {row}, {col}: {source}"
+        for said, (name, row, col, k, unit) in zip(m.groups(), cells, strict=True):
+            value, *rest = said.split()
+            negative = rest[-1:] in (["below"], ["shorter"])
+            signed = ("-" if negative else "") + numbers(value)[0]
+            source = float(numbers(sources[name].cell(row, col))[k]) / unit
+            assert agrees(signed, repr(source)), f"README says {said!r}; {row}, {col}: {source}"
+
+
+def test_readme_failure_thresholds_are_the_reliability_tables():
+    """The README's failure table gives the thresholds of docs/reliability.md's, in order."""
+    quoted = readme_table("reason", "when")
+    source = table(ROOT / "docs" / "reliability.md", 'info["failure"]', "cause")
+    assert quoted.rows
+    for row in quoted.rows:
+        said, full = numbers(quoted.cell(row, "when")), numbers(source.cell(row, "cause"))
+        rest = iter(full)  # each quoted number must appear, in order, in the source's cell
+        assert all(any(agrees(q, f) for f in rest) for q in said), (
+            f"failure {row}: README {said}, docs/reliability.md {full}")
 
 
 def test_readme_speed_figures_are_the_benchmarks():
