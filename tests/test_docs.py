@@ -276,6 +276,31 @@ def test_the_docs_checked_include_the_reference_docs():
             "docs/model.md", "docs/agents.md"} <= names
 
 
+_CITATION = re.compile(r"design\.md(?:\]\([^)]*\))?,?\s*\(?[\"']([^\"'\n]+)[\"']")
+
+
+def test_every_design_citation_names_a_section_of_docs_design():
+    """Code and docs cite the design note as docs/design.md with a section name that exists."""
+    design = ROOT / "docs" / "design.md"
+    sections = {h for h in re.findall(r"^#{1,6}\s+(.*?)\s*$", design.read_text(encoding="utf-8"),
+                                      re.M)}
+    files = [p for top in ("crane_env", "tests", "configs", "benchmarks", "scripts", "baselines",
+                           "agents", "docs")
+             for p in (ROOT / top).rglob("*") if p.suffix in (".py", ".md", ".yaml")]
+    cited, bad = 0, []
+    for path in [*files, ROOT / "README.md", ROOT / "BENCHMARKS.md"]:
+        if path == design or path == Path(__file__):
+            continue
+        text = path.read_text(encoding="utf-8")
+        if re.search(r"shared/design|design\.md section", text):
+            bad.append(f"{path.relative_to(ROOT)}: cites the old design note")
+        for name in _CITATION.findall(text):
+            cited += 1
+            if name not in sections:
+                bad.append(f"{path.relative_to(ROOT)}: no section {name!r} in docs/design.md")
+    assert cited and bad == []
+
+
 def test_link_check_catches_a_broken_file_and_a_broken_anchor(tmp_path):
     (tmp_path / "a.md").write_text("# Title\n\n## Some section\n", encoding="utf-8")
     doc = tmp_path / "doc.md"

@@ -23,7 +23,7 @@ def lift28(paper):
 
 def test_lifting_power_at_32t(lift32):
     assert lift32.lifting_power() == pytest.approx(220e3, rel=0.10)
-    # hook power W v (docs/design.md: 219.7 kW) plus drive and rope losses
+    # hook power W v (docs/design.md, "Worked numbers": 219.7 kW) plus drive and rope losses
     assert lift32.lifting_power() > 32300 * 9.81 * 0.6935
 
 

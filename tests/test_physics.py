@@ -100,7 +100,7 @@ def test_vertical_frequency_with_drum_locked(fast):
     kz = 2 * 2**2 * p[L.P_EA] / l_line
     f_expected = math.sqrt(kz / p[L.P_MASS]) / (2 * math.pi)
     f30 = math.sqrt(8 * p[L.P_EA] / (60 + 2 * p[L.P_LSEG]) / p[L.P_MASS]) / (2 * math.pi)
-    assert f30 == pytest.approx(2.0, abs=0.1)  # docs/design.md: 2.00 Hz at 32.3 t, 30 m falls
+    assert f30 == pytest.approx(2.0, abs=0.1)  # 2.00 Hz: docs/design.md, "Worked numbers"
     # stiffness-proportional rope damping: zeta = omega tau / 2, damped frequency
     zeta = 2 * math.pi * f_expected * p[L.P_TAU_ROPE] / 2
     f_damped = f_expected * math.sqrt(1 - zeta**2)
