@@ -222,8 +222,9 @@ class LiftTask:
     All arrays have the batch as their first axis; physics in float64. One :meth:`step` is one
     control period: the actions (fractions of the synchronous speed, already clipped) are held
     for ``substeps`` RK4 steps of ``dt`` by one call of ``batch_advance`` (or
-    ``batch_advance_parallel`` from :data:`PARALLEL_THRESHOLD` envs on: on 2 cores it gives
-    1.7-2x the serial kernel's sub-env steps/s from N = 4, BENCHMARKS.md).
+    ``batch_advance_parallel`` from :data:`PARALLEL_THRESHOLD` envs on: on a quiet 2-core machine it gave 1.85-1.97x
+    the serial kernel's sub-env steps/s for N = 16-256; on a loaded shared VM it can be slower
+    than serial, BENCHMARKS.md).
 
     See :class:`CraneLiftEnv` for the meaning of the arguments.
     """

@@ -87,7 +87,7 @@ class CraneLiftSB3VecEnv(VecEnv):
     max_episode_steps : int or None
         Truncation after this many steps (default 400, as registered); None: never.
     parallel : bool or None
-        Multi-threaded kernel; None: when ``num_envs > 64``.
+        Multi-threaded kernel; None: from :data:`~crane_env.envs.lift.PARALLEL_THRESHOLD` (4) envs on.
     **kwargs
         The other arguments of :class:`~crane_env.envs.lift.CraneLiftEnv`.
 

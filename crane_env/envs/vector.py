@@ -69,7 +69,7 @@ class CraneLiftVectorEnv(VectorEnv):
         Truncation after this many steps of a sub-environment's episode (``gymnasium.make_vec``
         passes the registered 400); None or <= 0: no truncation.
     parallel : bool or None
-        Use the multi-threaded kernel; None: when ``num_envs > 64``.
+        Use the multi-threaded kernel; None: from :data:`~crane_env.envs.lift.PARALLEL_THRESHOLD` (4) envs on.
     time_limit : float or None
         Divisor of the ``time_fraction`` observation (s); None:
         ``max_episode_steps * control_period`` (40 s by default).

@@ -6,7 +6,7 @@ change here recompiles the kernel.
 
 Conventions: Z up, X along the container length, Y across; the container's world position is
 its centre of mass; angles are Cardan angles, A = Rx(th1) Ry(th2) Rz(th3), body rates
-w = G2(th) th_dot (seed eq. 34). Ropes: rope 0 ("left", x = -a1) and rope 1 ("right", x = +a2),
+w = G2(th) th_dot (the paper's eq. 34). Ropes: rope 0 ("left", x = -a1) and rope 1 ("right", x = +a2),
 each reeved 2:1: drum -> fall A (y = -b) -> 3 spreader sheaves -> fall B (y = +b) -> trolley.
 Falls are numbered 0: rope 0 A, 1: rope 0 B, 2: rope 1 A, 3: rope 1 B.
 """
