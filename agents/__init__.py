@@ -12,8 +12,30 @@ from pathlib import Path
 
 #: the committed agents, one run directory per algorithm
 TRAINED_DIR = Path(__file__).resolve().parent / "trained"
-#: the shipped training configurations
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "agents"
+#: the shipped training configurations (package data of crane_env: ``configs/agents`` in the
+#: repository is ``crane_env/configs/agents``)
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "crane_env" / "configs" / "agents"
 ALGOS = ("ppo", "sac", "td3")
+
+
+
+def _load_saved_agent(path, **options):
+    """baselines' policy loader for saved SB3 agents (imports SB3 only when it is one)."""
+    from agents.policy import load_saved_agent, looks_like_agent
+
+    if not looks_like_agent(path):
+        return None
+    return load_saved_agent(path, **options)
+
+
+def _register() -> None:
+    try:
+        from baselines.base import register_policy_loader
+    except ImportError:  # baselines not installed: agents still train and evaluate themselves
+        return
+    register_policy_loader(_load_saved_agent)
+
+
+_register()
 
 __all__ = ["ALGOS", "CONFIG_DIR", "TRAINED_DIR"]

@@ -1,6 +1,12 @@
-"""A saved SB3 agent as a hoist policy (the ``HoistPolicy`` interface of ``baselines``:
-``reset(num_envs)``, ``act(obs) -> actions``), duck-typed so that this module does not import
-``baselines``."""
+"""A saved SB3 agent as a hoist policy: :class:`SB3Policy` implements the
+:class:`baselines.base.HoistPolicy` interface (``reset(num_envs)``, ``act(obs) -> actions``).
+
+The dependency runs one way: agents use baselines, baselines never import agents. A saved agent
+given by path to ``baselines.base.as_policy`` (``crane-env evaluate --policy runs/ppo``) is
+read by :func:`load_saved_agent`, which ``agents`` registers with
+:func:`baselines.base.register_policy_loader` (and offers as the ``crane_env.policy_loaders``
+entry point of an installed package).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +17,8 @@ import numpy as np
 import yaml
 
 from agents.train import ALGO_CLASSES
+from baselines.base import HoistPolicy
+from crane_env.errors import ConfigError
 
 
 def resolve_run(path: str | Path) -> tuple[Path, Path, dict]:
@@ -45,7 +53,7 @@ def resolve_run(path: str | Path) -> tuple[Path, Path, dict]:
     return model, vn, record
 
 
-class SB3Policy:
+class SB3Policy(HoistPolicy):
     """A trained agent: observations are normalised with the run's saved VecNormalize
     statistics, actions are the model's deterministic prediction, clipped to [-1, 1].
 
@@ -59,9 +67,24 @@ class SB3Policy:
         ``"ppo"``, ``"sac"``, ``"td3"``...; default: from the run's ``config.yaml``.
     deterministic : bool
         Use the policy's mean action (default) rather than a sample.
+    normalize : bool
+        Normalise observations with the run's ``vecnormalize.pkl`` (default). An agent trained
+        on normalised observations whose statistics are missing is refused
+        (:class:`~crane_env.ConfigError`): run without them only on purpose, with
+        ``normalize=False`` (``--no-normalize``).
+
+    Raises
+    ------
+    FileNotFoundError
+        No model at ``path``.
+    ConfigError
+        A corrupt or unreadable model or normaliser, or missing normaliser statistics.
     """
 
-    def __init__(self, path: str | Path, algo: str | None = None, deterministic: bool = True):
+    name = "sb3"
+
+    def __init__(self, path: str | Path, algo: str | None = None, deterministic: bool = True,
+                 normalize: bool = True):
         import torch
 
         from agents.train import algo_class
@@ -73,17 +96,30 @@ class SB3Policy:
             raise ValueError(f"cannot tell the algorithm of {path}: no config.yaml beside it; "
                              "pass algo=")
         self.algo = str(algo).lower()
-        self.model = algo_class(self.algo).load(str(self.model_path), device="cpu")
+        if self.algo not in ALGO_CLASSES:
+            raise ConfigError("algo", f"{path}: expected one of {', '.join(ALGO_CLASSES)}, got "
+                                      f"{algo!r}")
+        try:
+            self.model = algo_class(self.algo).load(str(self.model_path), device="cpu")
+        except Exception as exc:  # a truncated or foreign zip fails in many ways inside SB3
+            raise ConfigError("policy", f"cannot load the {self.algo.upper()} model "
+                                        f"{self.model_path}: {type(exc).__name__}: {exc} (a "
+                                        "corrupt or incomplete file?)") from None
         self.deterministic = bool(deterministic)
         self.obs_mean: np.ndarray | None = None
         self.obs_var: np.ndarray | None = None
         self.clip_obs = 10.0
         self.epsilon = 1e-8
-        if self.vecnormalize_path.exists():
-            import pickle
-
-            with open(self.vecnormalize_path, "rb") as fh:
-                vn = pickle.load(fh)
+        trained_normalised = bool(((self.record.get("config") or {}).get("normalize") or {})
+                                  .get("norm_obs", True))
+        if normalize and not self.vecnormalize_path.exists() and trained_normalised:
+            raise ConfigError("policy", f"{self.model_path}: its normaliser statistics "
+                                        f"{self.vecnormalize_path} are missing; the agent was "
+                                        "trained on normalised observations and would act on "
+                                        "raw ones. Restore the file, or run it unnormalised on "
+                                        "purpose with --no-normalize (normalize=False)")
+        if normalize and self.vecnormalize_path.exists():
+            vn = load_vecnormalize(self.vecnormalize_path)
             if getattr(vn, "norm_obs", True):
                 self.obs_mean = np.asarray(vn.obs_rms.mean, dtype=np.float64)
                 self.obs_var = np.asarray(vn.obs_rms.var, dtype=np.float64)
@@ -142,4 +178,48 @@ class SB3Policy:
         return f"SB3Policy({str(self.model_path)!r}, algo={self.algo!r})"
 
 
-__all__ = ["SB3Policy", "resolve_run"]
+def load_vecnormalize(path: str | Path):
+    """A pickled SB3 ``VecNormalize`` (without its env); :class:`~crane_env.ConfigError` for a
+    corrupt or foreign file."""
+    import pickle
+
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            vn = pickle.load(fh)
+    except Exception as exc:
+        raise ConfigError("policy", f"cannot read the normaliser {path}: "
+                                    f"{type(exc).__name__}: {exc} (a corrupt or incomplete "
+                                    "file?)") from None
+    if not hasattr(vn, "obs_rms") or not hasattr(vn, "clip_obs"):
+        raise ConfigError("policy", f"{path} is not a VecNormalize pickle "
+                                    f"(got {type(vn).__name__})")
+    return vn
+
+
+def looks_like_agent(path: str | Path) -> bool:
+    """Whether ``path`` is a run directory with a model, a model ``.zip`` or the name of a
+    committed agent."""
+    from agents import TRAINED_DIR
+
+    p = Path(path)
+    if p.is_dir():
+        return any((p / f).is_file() for f in ("model.zip", "best_model.zip",
+                                                "best/best_model.zip"))
+    if p.is_file():
+        return p.suffix == ".zip"
+    return str(path).lower() in ALGO_CLASSES and (TRAINED_DIR / str(path).lower()
+                                                  / "model.zip").is_file()
+
+
+def load_saved_agent(path: str | Path, *, normalize: bool = True,
+                     **_options: Any) -> SB3Policy | None:
+    """The policy loader that ``agents`` registers with ``baselines.base.as_policy``: an
+    :class:`SB3Policy` for a saved agent, None for a path that is not one."""
+    if not looks_like_agent(path):
+        return None
+    return SB3Policy(path, normalize=normalize)
+
+
+__all__ = ["SB3Policy", "load_saved_agent", "load_vecnormalize", "looks_like_agent",
+           "resolve_run"]

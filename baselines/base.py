@@ -91,9 +91,45 @@ class CallablePolicy(HoistPolicy):
                        -1.0, 1.0).astype(np.float32)
 
 
-def as_policy(policy: Any) -> HoistPolicy:
-    """A :class:`HoistPolicy` from a policy, a baseline name, a path to a saved agent or a
-    callable ``obs -> action``."""
+#: loaders of saved policies (a path -> a HoistPolicy, or None when the path is not theirs),
+#: registered by the packages that own the formats (``agents`` registers its SB3 loader)
+_POLICY_LOADERS: list[Callable[..., HoistPolicy | None]] = []
+#: the entry-point group through which an installed package offers a loader
+LOADER_ENTRY_POINTS = "crane_env.policy_loaders"
+
+
+def register_policy_loader(loader: Callable[..., HoistPolicy | None]) -> None:
+    """Make :func:`as_policy` accept the saved policies that ``loader`` reads: it is called
+    as ``loader(path, **options)`` and returns a :class:`HoistPolicy`, or None for a path that
+    is not its format. Baselines know no policy format but their own; ``agents`` registers its
+    Stable-Baselines3 loader on import, and installed packages offer theirs through the
+    ``crane_env.policy_loaders`` entry points."""
+    if loader not in _POLICY_LOADERS:
+        _POLICY_LOADERS.append(loader)
+
+
+def _policy_loaders() -> list[Callable[..., HoistPolicy | None]]:
+    loaders = list(_POLICY_LOADERS)
+    try:
+        from importlib.metadata import entry_points
+
+        for ep in entry_points(group=LOADER_ENTRY_POINTS):
+            try:
+                fn = ep.load()
+            except ImportError:  # its package (or an optional dependency) is not installed
+                continue
+            if fn not in loaders:
+                loaders.append(fn)
+    except Exception:  # broken metadata must not hide the registered loaders
+        pass
+    return loaders
+
+
+def as_policy(policy: Any, **options: Any) -> HoistPolicy:
+    """A :class:`HoistPolicy` from a policy, a baseline name, a path to a saved agent (read by
+    a registered loader, see :func:`register_policy_loader`) or a callable ``obs -> action``.
+    ``options`` go to the loaders of saved policies (``normalize=False`` runs an SB3 agent
+    without its observation statistics)."""
     if isinstance(policy, HoistPolicy):
         return policy
     if isinstance(policy, (str, Path)):
@@ -103,27 +139,29 @@ def as_policy(policy: Any) -> HoistPolicy:
             return make_baseline(policy)
         path = Path(policy)
         if path.exists():
-            return load_agent(path)
+            loaders = _policy_loaders()
+            for loader in loaders:
+                pol = loader(path, **options)
+                if pol is not None:
+                    return pol
+            if not loaders:
+                raise RuntimeError(f"{path} may be a saved agent, but no loader of saved "
+                                   "policies is registered: import agents (pip install "
+                                   "'crane_env[rl]') or register one with "
+                                   "baselines.base.register_policy_loader")
+            raise ValueError(f"{path} is not a saved policy that a registered loader reads "
+                             "(a run directory with model.zip or a model .zip)")
+        for loader in _policy_loaders():
+            pol = loader(path, **options)
+            if pol is not None:  # a loader may resolve names too (a committed agent's)
+                return pol
         raise ValueError(f"unknown policy {str(policy)!r}: not a baseline "
-                         f"({', '.join(BASELINES)}) and no such path")
+                         f"({', '.join(BASELINES)}), no such path and no saved agent of "
+                         "that name")
     if callable(policy):
         return CallablePolicy(policy)
     raise TypeError(f"expected a HoistPolicy, a baseline name, a path or a callable, got "
                     f"{type(policy).__name__}")
-
-
-def load_agent(path: Path) -> HoistPolicy:
-    """A trained agent saved at ``path``, through ``agents.policy.SB3Policy``."""
-    try:
-        from agents.policy import SB3Policy
-    except ImportError as exc:
-        raise RuntimeError(f"{path} looks like a saved agent, but agents.policy.SB3Policy "
-                           f"cannot be imported ({exc}); install the RL extras "
-                           "(pip install -e '.[rl]') and the agents package") from exc
-    pol = SB3Policy(path)
-    if not isinstance(pol, HoistPolicy) and not (hasattr(pol, "act") and hasattr(pol, "reset")):
-        raise TypeError(f"SB3Policy({path}) does not implement HoistPolicy")
-    return pol
 
 
 # ------------------------------------------------------------------ simulation API adapter
@@ -223,6 +261,6 @@ def as_controller(policy: Any, *, time_limit: float = DEFAULT_TIME_LIMIT,
     return PolicyController(policy, time_limit=time_limit, rated_load=rated_load)
 
 
-__all__ = ["DEFAULT_TIME_LIMIT", "PAPER_DEPTH", "PAPER_FULL_SPEED", "CallablePolicy",
-           "HoistPolicy", "PolicyController", "as_controller", "as_policy", "load_agent",
-           "observation_from_measurement"]
+__all__ = ["DEFAULT_TIME_LIMIT", "LOADER_ENTRY_POINTS", "PAPER_DEPTH", "PAPER_FULL_SPEED",
+           "CallablePolicy", "HoistPolicy", "PolicyController", "as_controller", "as_policy",
+           "observation_from_measurement", "register_policy_loader"]

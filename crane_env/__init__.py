@@ -7,6 +7,7 @@ Public API: :func:`load_config`, :class:`Scenario`, :func:`simulate`, :class:`Tr
 :class:`CraneConfig`, :class:`ConfigError`.
 """
 
+from crane_env._version import __version__
 from crane_env.config import load_config
 from crane_env.envs import register_envs
 from crane_env.errors import ConfigError
@@ -16,7 +17,5 @@ from crane_env.simulation import Controller, Measurement, Trajectory, closure_er
 
 register_envs()
 
-__version__ = "0.1.0"
-
-__all__ = ["ConfigError", "Controller", "CraneConfig", "Measurement", "Scenario", "Trajectory",
+__all__ = ["__version__", "ConfigError", "Controller", "CraneConfig", "Measurement", "Scenario", "Trajectory",
            "closure_error", "load_config", "simulate"]

@@ -20,6 +20,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="crane-env", description="Energy-efficient hoisting of ship-to-shore cranes: "
         "simulate lifts, reproduce the seed paper, evaluate and train hoist policies.")
+    from crane_env._version import __version__
+
+    parser.add_argument("--version", action="version", version=f"crane-env {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_simulate(sub)
     _add_reproduce(sub)

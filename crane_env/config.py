@@ -10,7 +10,8 @@ import yaml
 from crane_env.errors import ConfigError
 from crane_env.params import CraneConfig, config_from_dict, to_dict
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+#: the shipped profiles, package data (the repository's top-level ``configs`` links here)
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 PROFILES = ("paper", "sts")
 
 
