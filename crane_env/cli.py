@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 import time
 from pathlib import Path
@@ -47,24 +48,68 @@ def _add_simulate(sub) -> None:
     p.set_defaults(func=_simulate)
 
 
-def _simulate(args) -> int:
-    import crane_env
+#: why simulate() stopped early, by Trajectory.status
+STOP_REASONS = {
+    1: "the state became non-finite (numerical failure)",
+    2: "energy-ledger failure: the work done on the system no longer matches its stored "
+       "energy plus dissipation (typically the box reaching the trolley, or a step above the "
+       "stability limit)",
+}
 
+
+def _figure(label: str, value: float, scale: float, unit: str, fmt: str, why: str) -> str:
+    """One line of the simulate report; a figure that could not be computed says so."""
+    if value is None or not math.isfinite(value):
+        return f"  {label:<20}     not computed ({why})"
+    return f"  {label:<20}{value / scale:{fmt}} {unit}".rstrip()
+
+
+def _simulate(args) -> int:
+    import warnings
+
+    import crane_env
+    from crane_env.kernel import STATUS_OK
+
+    if not (math.isfinite(args.t_end) and args.t_end > 0):
+        raise crane_env.ConfigError("--t-end", f"{args.t_end:g} s: a positive duration is "
+                                               "required")
     t0 = time.time()
     sc = crane_env.Scenario(cargo_mass=args.mass, gap_x=args.gap, gap_y=args.gap)
     tr = crane_env.simulate(args.config, sc, args.speed, t_end=args.t_end)
     wall = time.time() - t0
+    t_last = float(tr.t[-1]) if len(tr.t) else 0.0
+    stopped = tr.status != STATUS_OK
+    span = (f"stopped at {t_last:.2f} s of {args.t_end:g} s" if stopped
+            else f"{args.t_end:g} s")
     print(f"{tr.config.name}: {args.mass / 1e3:.1f} t, gap {args.gap * 1e3:.0f} mm, "
-          f"speed reference {args.speed:g}, {args.t_end:g} s in {wall:.2f} s wall")
-    print(f"  lift-off            {tr.lift_off_time():8.2f} s")
-    print(f"  top clears the rim  {tr.rim_clear_time():8.2f} s")
-    print(f"  leaves the hold     {tr.hold_exit_time():8.2f} s")
-    print(f"  lifting power       {tr.lifting_power() / 1e3:8.1f} kW")
-    print(f"  wall friction power {tr.mean_wall_friction_power() / 1e3:8.3f} kW (mean in hold)")
-    print(f"  peak contact force  {tr.peak_corner_force.max() / 1e3:8.1f} kN")
-    print(f"  peak fall tension   {tr.peak_fall_tension.max() / 1e3:8.1f} kN")
-    print(f"  motor energy        {tr.energy['motor_work'][-1] / 1e6:8.3f} MJ")
-    print(f"  ledger closure      {crane_env.closure_error(tr):8.1e}")
+          f"speed reference {args.speed:g}, {span} in {wall:.2f} s wall")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an empty window's mean: reported
+        lift_off, rim, exit_ = tr.lift_off_time(), tr.rim_clear_time(), tr.hold_exit_time()
+        power = tr.lifting_power()
+        friction = tr.mean_wall_friction_power()
+        closure = crane_env.closure_error(tr)
+    no_lift = "the box never lifted off the floor"
+    print(_figure("lift-off", lift_off, 1.0, "s", "8.2f", no_lift))
+    print(_figure("top clears the rim", rim, 1.0, "s", "8.2f", "the top never cleared the rim"))
+    print(_figure("leaves the hold", exit_, 1.0, "s", "8.2f", "the box never left the hold"))
+    print(_figure("lifting power", power, 1e3, "kW", "8.1f",
+                  no_lift if math.isnan(lift_off) else "no samples from 3 s after lift-off "
+                  "to the hold exit"))
+    print(_figure("wall friction power", friction, 1e3, "kW", "8.3f", "no samples in the hold")
+          + (" (mean in hold)" if math.isfinite(friction) else ""))
+    print(_figure("peak contact force", float(tr.peak_corner_force.max()), 1e3, "kN", "8.1f",
+                  "non-finite forces"))
+    print(_figure("peak fall tension", float(tr.peak_fall_tension.max()), 1e3, "kN", "8.1f",
+                  "non-finite tensions"))
+    print(_figure("motor energy", float(tr.energy["motor_work"][-1]), 1e6, "MJ", "8.3f",
+                  "non-finite energy"))
+    print(_figure("ledger closure", closure, 1.0, "", "8.1e", "non-finite energies"))
+    if stopped:
+        reason = STOP_REASONS.get(int(tr.status), f"kernel status {tr.status}")
+        print(f"crane-env simulate: error: the simulation stopped early at {t_last:.2f} s of "
+              f"{args.t_end:g} s: {reason}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -16,7 +16,24 @@ PROFILES = ("paper", "sts")
 
 
 class _Loader(yaml.SafeLoader):
-    """Safe loader that reads ``1e5`` and ``5.0e5`` as floats (YAML 1.2), not as strings."""
+    """Safe loader that reads ``1e5`` and ``5.0e5`` as floats (YAML 1.2), not as strings, and
+    refuses a key given twice in one mapping (PyYAML would keep the last silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    first = seen.get(key)
+                except TypeError:  # an unhashable key: the base class reports it
+                    continue
+                if first is not None:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r} (first given on line {first}): "
+                        "each key may appear once", key_node.start_mark)
+                seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.add_implicit_resolver(
@@ -28,6 +45,32 @@ _Loader.add_implicit_resolver(
                     |\.(?:nan|NaN|NAN))$""", re.X),
     list("-+0123456789."),
 )
+
+
+def load_yaml(path: str | Path, key: str = "config") -> object:
+    """Parse a YAML file with the toolkit's loader (YAML 1.2 floats, duplicate keys refused).
+
+    Raises :class:`~crane_env.ConfigError` (named ``key``) for an unreadable file or a parse
+    error, with the path and the line.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(key, f"cannot read {path}: "
+                               f"{getattr(exc, 'strerror', None) or exc}") from None
+    return parse_yaml(raw, path, key)
+
+
+def parse_yaml(text: str, source: str | Path = "<string>", key: str = "config") -> object:
+    """Parse YAML text (see :func:`load_yaml`); ``source`` names it in errors."""
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{source}, line {mark.line + 1}" if mark is not None else str(source)
+        raise ConfigError(key, f"cannot parse {where}: "
+                               f"{getattr(exc, 'problem', None) or exc}") from None
 
 
 def load_config(name_or_path: str | Path | CraneConfig = "paper") -> CraneConfig:
@@ -56,17 +99,7 @@ def load_config(name_or_path: str | Path | CraneConfig = "paper") -> CraneConfig
         if path.suffix not in (".yaml", ".yml"):
             raise ConfigError("config", f"{text!r} is neither a profile ({', '.join(PROFILES)}) "
                                         "nor a .yaml/.yml file")
-    try:
-        raw = path.read_text()
-    except OSError as exc:
-        raise ConfigError("config", f"cannot read {path}: {exc.strerror}") from None
-    try:
-        data = yaml.load(raw, Loader=_Loader)  # noqa: S506 (a SafeLoader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{path}, line {mark.line + 1}" if mark is not None else str(path)
-        raise ConfigError("config", f"cannot parse {where}: "
-                                    f"{getattr(exc, 'problem', None) or exc}") from None
+    data = load_yaml(path)
     if data is None:
         data = {}
     try:
@@ -81,5 +114,7 @@ def load_config(name_or_path: str | Path | CraneConfig = "paper") -> CraneConfig
 
 
 def dump_config(cfg: CraneConfig, path: str | Path) -> None:
-    """Write a config as YAML (round-trips through :func:`load_config`)."""
-    Path(path).write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+    """Write a config as YAML (round-trips through :func:`load_config`), atomically."""
+    from crane_env.io import atomic_write_text
+
+    atomic_write_text(path, yaml.safe_dump(to_dict(cfg), sort_keys=False))

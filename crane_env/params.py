@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,13 +48,24 @@ def describe_range(meta: dict) -> str:
     return f"{left}{los}, {his}{right} {meta['unit']}"
 
 
+def _is_real(value: Any) -> bool:
+    """A real number: int, float, a numpy integer or floating scalar or a 0-d array of one;
+    not a bool, a string or a complex number."""
+    if isinstance(value, (bool, str, bytes)) or type(value).__name__ == "bool_":
+        return False
+    if isinstance(value, numbers.Real):
+        return True
+    shape, kind = getattr(value, "shape", None), getattr(getattr(value, "dtype", None), "kind", "")
+    return shape == () and kind in "iuf" and kind != ""
+
+
 def check_value(key: str, value: Any, meta: dict) -> Any:
     """Validate one value against its field metadata; return it normalised (float or str)."""
     if "options" in meta:
         if not isinstance(value, str) or value not in meta["options"]:
             raise ConfigError(key, f"got {value!r}; allowed: {describe_range(meta)}")
         return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not _is_real(value):
         raise ConfigError(key, f"expected a number in {meta['unit']}, got {type(value).__name__} "
                                f"{value!r}; allowed: {describe_range(meta)}")
     v = float(value)
@@ -93,7 +105,6 @@ class MotorParams(_Group):
                          " gives 1.47 % slip at the 32.3 t holding torque", "design", 1.0, 1e7,
                          lo_open=True)
     rotor_inertia: float = p(10.0, "kg m^2", "rotor inertia I1", "design", 0.01, 1e4, lo_open=True)
-    rated_power: float = p(250e3, "W", "rated shaft power", "design", 1e3, 1e7)
     torque_limit: float = p(7930.0, "N m", "drive torque limit, ~2.5x rated torque "
                             "(250 kW / 78.83 rad/s = 3171 N m)", "design", 10.0, 1e6)
     ramp_time: float = p(0.7, "s", "time for the drive's reference ramp from 0 to w0",
@@ -312,12 +323,24 @@ GROUPS: dict[str, type] = {
 }
 
 
+#: keys that earlier versions accepted but that never had an effect on the model: a file that
+#: still sets one is refused with the reason, rather than silently ignored
+REMOVED_KEYS: dict[str, str] = {
+    "motor.rated_power": "it had no effect on the model (no code path read it). The drive's "
+                         "power is limited by motor.torque_limit times the motor speed (at most "
+                         "motor.synchronous_speed); delete the key",
+}
+
+
 def _build_group(cls: type, section: str, values: Any) -> Any:
     if not isinstance(values, dict):
         raise ConfigError(section, f"expected a mapping of {cls.__name__} fields, got "
                                    f"{type(values).__name__}")
     names = {f.name for f in dataclasses.fields(cls)}
     for key in values:
+        if f"{section}.{key}" in REMOVED_KEYS:
+            raise ConfigError(f"{section}.{key}", "was removed: "
+                                                  + REMOVED_KEYS[f"{section}.{key}"])
         if key not in names:
             raise ConfigError(f"{section}.{key}", "unknown key; allowed keys: "
                               + ", ".join(sorted(names)))

@@ -7,7 +7,6 @@ motor:
   lag_rate: 405.3             # 1/s, d_v (seed Table 2)
   slip_gain: 2440.0           # N m s/rad: 1.47 % slip at the 32.3 t holding torque 2829 N m
   rotor_inertia: 10.0         # kg m^2
-  rated_power: 250000.0       # W
   torque_limit: 7930.0        # N m, 2.5 x rated torque
   ramp_time: 0.7              # s, 0 -> w0
 gearbox:

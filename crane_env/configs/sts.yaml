@@ -7,7 +7,6 @@ motor:
   lag_rate: 400.0
   slip_gain: 4000.0           # N m s/rad
   rotor_inertia: 25.0
-  rated_power: 800000.0
   torque_limit: 17000.0       # N m, ~2.2 x rated 7640 N m
   ramp_time: 1.5
 gearbox:
