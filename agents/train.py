@@ -102,19 +102,22 @@ def load_train_config(path: str | Path | None = None, algo: str | None = None,
                       overrides: Mapping | None = None) -> dict:
     """The training config: :data:`DEFAULTS`, updated by the YAML file at ``path``, then by
     ``overrides``; ``algo`` (if given) must agree with the file's."""
+    from agents.schema import validate
+    from crane_env.config import load_yaml
+
     cfg = copy.deepcopy(DEFAULTS)
     if path is not None:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh) or {}
+        data = load_yaml(path, key="train config") or {}
         if not isinstance(data, Mapping):
             raise ConfigError(str(path), "a training config must be a YAML mapping")
         unknown = set(data) - set(DEFAULTS)
         if unknown:
-            raise ConfigError(f"{path}: {sorted(unknown)[0]}",
-                              f"unknown key; allowed: {', '.join(DEFAULTS)}")
+            raise ConfigError(sorted(unknown)[0], f"unknown key; allowed: {', '.join(DEFAULTS)} "
+                                                  f"(in {path})")
         cfg = _merge(cfg, data)
     if overrides:
         cfg = _merge(cfg, overrides)
+    cfg = validate(cfg, where=str(path) if path is not None else "")
     if algo is not None:
         if cfg.get("algo") not in (None, algo):
             raise ConfigError("algo", f"--algo {algo} but the config is for {cfg['algo']}")

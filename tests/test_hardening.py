@@ -60,3 +60,52 @@ def test_simulate_complete_run_exits_zero(capsys, tmp_path):
     rc = main(["simulate", "--config", str(f), "--t-end", "1"])
     out, _ = capsys.readouterr()
     assert rc == 0 and "stopped" not in out and ", 1 s in" in out
+
+
+# ------------------------------------------------------------------ training configs
+@pytest.mark.parametrize("text, key, words", [
+    ("normalize: {norm_obs: 'no'}", "normalize.norm_obs", "expected true or false, got str"),
+    ("checkpoint: {freq: -1}", "checkpoint.freq", "outside the allowed range >= 1"),
+    ("eval: {freq: 0}", "eval.freq", "outside the allowed range >= 1"),
+    ("env: {num_envs: 0}", "env.num_envs", "outside the allowed range"),
+    ("hyperparams: {gamma: 1.5}", "hyperparams.gamma", r"1.5 is outside the allowed range in \(0, 1\]"),
+    ("hyperparams: {learning_rate: '3e-4'}", "hyperparams.learning_rate",
+     "expected a number .* got str '3e-4'"),
+    ("hyperparams: {learning_rate: {schedule: linear, initial: fast}}",
+     "hyperparams.learning_rate.initial", "expected a number"),
+    ("total_timesteps: 0", "total_timesteps", "outside the allowed range"),
+    ("eval: {num_scenarios: 2.5}", "eval.num_scenarios", "expected an integer"),
+    ("env: {reward_weights: {friction: high}}", "env.reward_weights.friction", "expected a number"),
+    ("tensorboard: 'yes'", "tensorboard", "expected true or false"),
+    ("eval: {frequency: 10}", "eval.frequency", "unknown key; allowed: num_scenarios, seed, freq"),
+    ("hyperparams: {batch_size: 64}\nhyperparams: {batch_size: 32}", "train config",
+     "line 3: duplicate key 'hyperparams'"),
+])
+def test_training_config_values_are_validated(tmp_path, text, key, words):
+    from agents.train import load_train_config
+
+    f = tmp_path / "bad.yaml"
+    f.write_text("algo: ppo\n" + text + "\n")
+    with pytest.raises(ConfigError, match=words) as exc:
+        load_train_config(f, "ppo")
+    assert exc.value.key == key
+    assert str(f) in str(exc.value)
+
+
+def test_training_config_integral_floats_become_ints(tmp_path):
+    from agents.train import load_train_config
+
+    f = tmp_path / "ok.yaml"
+    f.write_text("algo: ppo\ntotal_timesteps: 1e5\nhyperparams: {n_steps: 128.0}\n")
+    cfg = load_train_config(f, "ppo")
+    assert cfg["total_timesteps"] == 100000 and type(cfg["total_timesteps"]) is int
+    assert type(cfg["hyperparams"]["n_steps"]) is int
+
+
+def test_train_cli_refuses_a_bad_config_with_exit_2(tmp_path, capsys):
+    f = tmp_path / "bad.yaml"
+    f.write_text("algo: ppo\nenv: {num_envs: 0}\n")
+    rc = main(["train", "--algo", "ppo", "--config", str(f), "--out", str(tmp_path / "run")])
+    assert rc == 2
+    assert "env.num_envs" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
