@@ -6,11 +6,12 @@ A run directory holds::
     config.yaml            the exact config, env arguments, seeds, git revision, versions
     model.zip              the final model
     vecnormalize.pkl       its VecNormalize statistics (observation and reward)
+    replay_buffer.pkl      an off-policy model's replay buffer (checkpoint.save_replay_buffer)
     best/                  best_model.zip + vecnormalize.pkl (best mean evaluation reward)
     checkpoints/           rl_model_<N>_steps.zip + rl_model_vecnormalize_<N>_steps.pkl
-                           (+ rl_model_replay_buffer_<N>_steps.pkl for off-policy algorithms)
+                           (+ the latest rl_model_replay_buffer_<N>_steps.pkl, off-policy)
     monitor*.csv           training episodes (VecMonitor, with energies and success)
-    eval/evaluations.npz   EvalCallback log + energy figures of every evaluation
+    eval/energies.npz      mean reward + energy figures of every evaluation
     tb/                    TensorBoard logs (when tensorboard is installed)
     learning_curve.png     training and evaluation curves
 
@@ -48,6 +49,7 @@ from agents.envs import (
     wrap_residual,
 )
 from crane_env.errors import ConfigError
+from crane_env.io import atomic_path, atomic_write_text, check_writable
 
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
                "gelu": "GELU", "silu": "SiLU"}
@@ -254,23 +256,96 @@ def prefill_replay_buffer(model, env, steps: int, action: float = 0.9, sigma: fl
     return stored
 
 
+# ------------------------------------------------------------------ saving (atomic)
+def save_model(model, path: Path) -> Path:
+    """``model.save`` to a temporary file beside ``path``, then renamed over it."""
+    with atomic_path(path) as tmp:
+        model.save(str(tmp))
+    return Path(path)
+
+
+def save_vecnormalize(venv, path: Path) -> Path:
+    """``VecNormalize.save`` atomically."""
+    with atomic_path(path) as tmp:
+        venv.save(str(tmp))
+    return Path(path)
+
+
+def save_replay_buffer(model, path: Path) -> Path | None:
+    """An off-policy model's replay buffer, atomically; None for an on-policy model."""
+    if getattr(model, "replay_buffer", None) is None:
+        return None
+    with atomic_path(path) as tmp:
+        model.save_replay_buffer(str(tmp))
+    return Path(path)
+
+
+def save_run_state(model, venv, out: Path, replay_buffer: bool) -> None:
+    """The run's resumable state: normaliser (and replay buffer) first, the model last, so
+    that a model file always has its companions."""
+    if venv is not None:
+        save_vecnormalize(venv, out / "vecnormalize.pkl")
+    if replay_buffer:
+        save_replay_buffer(model, out / "replay_buffer.pkl")
+    save_model(model, out / "model.zip")
+
+
 # ------------------------------------------------------------------ callbacks
 def _callbacks_module():
     from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-    class SaveVecNormalizeCallback(BaseCallback):
-        """Saves the training VecNormalize next to the best model (called on a new best)."""
+    class SaveBestCallback(BaseCallback):
+        """Saves the model and the training VecNormalize as ``best/`` (called on a new best
+        evaluation), each file atomically."""
 
-        def __init__(self, path: Path):
+        def __init__(self, directory: Path):
             super().__init__()
-            self.path = Path(path)
+            self.directory = Path(directory)
 
         def _on_step(self) -> bool:
             venv = self.model.get_vec_normalize_env()
             if venv is not None:
-                self.path.parent.mkdir(parents=True, exist_ok=True)
-                venv.save(str(self.path))
+                save_vecnormalize(venv, self.directory / "vecnormalize.pkl")
+            save_model(self.model, self.directory / "best_model.zip")
             return True
+
+    class CheckpointEvery(BaseCallback):
+        """Every ``save_freq`` calls, ``rl_model_<N>_steps.zip`` with its
+        ``rl_model_vecnormalize_<N>_steps.pkl`` (and, for an off-policy model with
+        ``replay_buffer``, ``rl_model_replay_buffer_<N>_steps.pkl``; only the latest buffer is
+        kept, buffers are large). Companions are written before the model, each atomically."""
+
+        def __init__(self, save_freq: int, directory: Path, replay_buffer: bool):
+            super().__init__()
+            self.save_freq = int(save_freq)
+            self.directory = Path(directory)
+            self.replay_buffer = bool(replay_buffer)
+
+        def _on_step(self) -> bool:
+            if self.n_calls % self.save_freq == 0:
+                n = self.num_timesteps
+                venv = self.model.get_vec_normalize_env()
+                if venv is not None:
+                    save_vecnormalize(venv, self.directory / f"rl_model_vecnormalize_{n}_steps.pkl")
+                if self.replay_buffer:
+                    rb = save_replay_buffer(
+                        self.model, self.directory / f"rl_model_replay_buffer_{n}_steps.pkl")
+                    if rb is not None:
+                        for old in self.directory.glob("rl_model_replay_buffer_*_steps.pkl"):
+                            if old != rb:
+                                old.unlink(missing_ok=True)
+                save_model(self.model, self.directory / f"rl_model_{n}_steps.zip")
+            return True
+
+    class StopOnSignal(BaseCallback):
+        """Ends ``learn`` at the next step once SIGINT or SIGTERM has arrived."""
+
+        def __init__(self, flag: dict):
+            super().__init__()
+            self.flag = flag
+
+        def _on_step(self) -> bool:
+            return self.flag.get("signal") is None
 
     class EnergyEvalCallback(EvalCallback):
         """EvalCallback that also records the final energies, lift time and success of each
@@ -300,37 +375,82 @@ def _callbacks_module():
                     self.logger.record(f"eval/{k}", v)
                 self.history.setdefault("mean_reward", []).append(self.last_mean_reward)
                 if self.energy_path is not None:
-                    np.savez(self.energy_path, **{k: np.asarray(v)
-                                                  for k, v in self.history.items()})
+                    with atomic_path(self.energy_path) as tmp:
+                        np.savez(tmp, **{k: np.asarray(v) for k, v in self.history.items()})
                 if self.verbose >= 1:
                     print(f"  eval: success {m['success_rate']:.2f}, lift {m['lift_time']:.2f} s, "
                           f"friction {m['friction_energy']:.0f} J, contact "
                           f"{m['contact_energy']:.0f} J")
             return cont
 
-    return SaveVecNormalizeCallback, EnergyEvalCallback
+    return SaveBestCallback, EnergyEvalCallback, CheckpointEvery, StopOnSignal
 
 
 # ------------------------------------------------------------------ checkpoints
-def checkpoint_files(checkpoint: str | Path) -> tuple[Path, Path, Path | None]:
-    """(model zip, VecNormalize pkl, replay buffer pkl or None) of a checkpoint: a
-    ``<prefix>_<N>_steps.zip`` file of CheckpointCallback, a run's ``model.zip`` or a run
-    directory."""
-    p = Path(checkpoint)
-    if p.is_dir():
-        p = p / "model.zip"
-    if not p.exists() and p.with_suffix(".zip").exists():
-        p = p.with_suffix(".zip")
-    if not p.exists():
-        raise ConfigError("--resume", f"no checkpoint at {checkpoint}")
+def _zip_timesteps(path: Path) -> int:
+    """``num_timesteps`` stored in an SB3 model zip; ConfigError for a file that is not one."""
+    import json
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            data = json.loads(z.read("data"))
+        return int(data["num_timesteps"])
+    except Exception as exc:
+        raise ConfigError("--resume", f"{path} is not a readable SB3 model ({type(exc).__name__}"
+                                      f": {exc}): a corrupt or incomplete file? Give an "
+                                      "earlier checkpoint explicitly (--resume "
+                                      "RUN/checkpoints/rl_model_<N>_steps.zip)") from None
+
+
+def _companions(p: Path) -> tuple[Path, Path]:
     stem = p.stem
     if stem.endswith("_steps"):
         prefix, steps, _ = stem.rsplit("_", 2)
-        vn = p.with_name(f"{prefix}_vecnormalize_{steps}_steps.pkl")
-        rb = p.with_name(f"{prefix}_replay_buffer_{steps}_steps.pkl")
-    else:
-        vn = p.with_name("vecnormalize.pkl")
-        rb = p.with_name("replay_buffer.pkl")
+        return (p.with_name(f"{prefix}_vecnormalize_{steps}_steps.pkl"),
+                p.with_name(f"{prefix}_replay_buffer_{steps}_steps.pkl"))
+    if p.name == "best_model.zip":
+        return p.with_name("vecnormalize.pkl"), p.with_name("replay_buffer.pkl")
+    return p.with_name("vecnormalize.pkl"), p.with_name("replay_buffer.pkl")
+
+
+def latest_checkpoint(run_dir: str | Path) -> Path:
+    """The model to resume a run directory from: of the run's ``model.zip`` (its final or
+    interrupted save) and the ``checkpoints/rl_model_<N>_steps.zip`` that have their
+    normaliser, the one with the most steps (``model.zip`` on a tie)."""
+    run_dir = Path(run_dir)
+    cands: list[tuple[int, int, Path]] = []
+    for ck in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
+        try:
+            steps = int(ck.stem.rsplit("_", 2)[1])
+        except ValueError:
+            continue
+        if _companions(ck)[0].exists():
+            cands.append((steps, 0, ck))
+    final = run_dir / "model.zip"
+    if final.exists() and _companions(final)[0].exists():
+        cands.append((_zip_timesteps(final), 1, final))
+    if not cands:
+        what = "no model.zip with its vecnormalize.pkl and no checkpoints/rl_model_<N>_steps.zip"
+        raise ConfigError("--resume", f"nothing to resume in {run_dir}: {what} with its "
+                                      "rl_model_vecnormalize_<N>_steps.pkl")
+    return max(cands)[2]
+
+
+def checkpoint_files(checkpoint: str | Path) -> tuple[Path, Path, Path | None]:
+    """(model zip, VecNormalize pkl, replay buffer pkl or None) of a checkpoint: a
+    ``<prefix>_<N>_steps.zip`` file of the checkpoint callback, a run's ``model.zip`` or a run
+    directory (its latest checkpoint, :func:`latest_checkpoint`)."""
+    p = Path(checkpoint)
+    if p.is_dir():
+        p = latest_checkpoint(p)
+    if not p.exists() and p.with_suffix(".zip").exists():
+        p = p.with_suffix(".zip")
+    if not p.exists():
+        raise ConfigError("--resume", f"no checkpoint at {checkpoint} (expected a run directory "
+                                      "or a checkpoint .zip)")
+    _zip_timesteps(p)  # readable?
+    vn, rb = _companions(p)
     if not vn.exists():
         raise ConfigError("--resume", f"the checkpoint's VecNormalize statistics {vn} are "
                                       "missing")
@@ -345,24 +465,117 @@ def run_dir_of(checkpoint: Path) -> Path:
     return p.parent.parent if p.parent.name in ("checkpoints", "best") else p.parent
 
 
+def prepare_run_dir(out: str | Path, *, continuing: bool = False, force: bool = False) -> Path:
+    """Check a run directory before training: a new or empty directory is used; an existing
+    run is never reused silently (only ``continuing`` a resumed run writes into its own
+    directory). ``force``: move an existing directory aside to ``<out>.replaced-<k>`` (nothing
+    is deleted). Raises ConfigError otherwise, or when the directory is not writable."""
+    out = Path(out)
+    if not continuing and out.exists() and (not out.is_dir() or any(out.iterdir())):
+        if not force:
+            raise ConfigError("--out", f"{out} already holds files (a run?); it is never "
+                                       "reused silently: choose a new directory (without --out "
+                                       "one is numbered for you), continue that run with "
+                                       f"--resume {out}, or pass --force to move it aside")
+        k = 1
+        while (aside := out.with_name(f"{out.name}.replaced-{k}")).exists():
+            k += 1
+        out.rename(aside)
+        print(f"moved the existing {out} aside to {aside}")
+    return check_writable(out)
+
+
+def _monitor_name(out: Path, start_steps: int) -> str:
+    """The monitor file of a part of a run starting at ``start_steps``; the logs of an earlier
+    part that this one supersedes (started at or after ``start_steps``) are renamed aside, so
+    that no episode is lost or counted twice."""
+    if start_steps == 0:
+        return "monitor"
+    for f in out.glob("monitor_from_*.monitor.csv"):
+        try:
+            k = int(f.name.split("_from_")[1].split(".")[0])
+        except ValueError:
+            continue
+        if k >= start_steps:
+            n = 1
+            while (aside := f.with_name(f"{f.name}.superseded-{n}")).exists():
+                n += 1
+            f.rename(aside)
+    return f"monitor_from_{start_steps}"
+
+
+class _SignalCatcher:
+    """SIGINT and SIGTERM set ``flag["signal"]`` (the training loop then stops and saves); the
+    previous handlers come back after the first signal, so a second one interrupts at once."""
+
+    def __init__(self):
+        self.flag: dict = {"signal": None}
+        self._old: dict = {}
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        self.flag["signal"] = int(signum)
+        self._restore()
+
+    def _restore(self):
+        import signal
+
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+
+    def __exit__(self, *exc):
+        self._restore()
+        return False
+
+
+class TrainingInterrupted(Exception):
+    """Training stopped on SIGINT or SIGTERM after saving a resumable run."""
+
+    def __init__(self, run_dir: Path, signum: int, num_timesteps: int):
+        import signal
+
+        self.run_dir, self.signum, self.num_timesteps = run_dir, signum, num_timesteps
+        super().__init__(f"interrupted by {signal.Signals(signum).name} at {num_timesteps} "
+                         f"steps; saved the model and normaliser in {run_dir}")
+
+
 # ------------------------------------------------------------------ training
 def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agent",
           total_timesteps: int | None = None, resume: str | Path | None = None,
-          config_path: str | Path | None = None, verbose: int = 1) -> Path:
+          config_path: str | Path | None = None, verbose: int = 1,
+          force: bool = False) -> Path:
     """Train (or resume) one run; returns the run directory.
 
-    ``resume``: a checkpoint (see :func:`checkpoint_files`); the step count continues
-    (``reset_num_timesteps=False``) up to ``total_timesteps`` in all, and the saved VecNormalize
-    statistics are loaded and keep updating.
+    ``out`` must be new or empty (see :func:`prepare_run_dir`; ``force`` moves an existing
+    one aside), except when resuming a run into its own directory. ``resume``: a checkpoint
+    or a run directory (see :func:`checkpoint_files`); the step count continues
+    (``reset_num_timesteps=False``) up to ``total_timesteps`` in all, the saved VecNormalize
+    statistics (and an off-policy model's replay buffer) are loaded and keep updating.
+
+    SIGINT and SIGTERM end training at the next step: the model, its normaliser (and replay
+    buffer) are saved and :class:`TrainingInterrupted` is raised; the run resumes with
+    ``resume=out``. Every file of the run is written atomically (the monitor and TensorBoard
+    logs, written as training goes, excepted).
     """
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     cfg = copy.deepcopy(dict(config))
     algo = cfg["algo"]
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    resume_files = checkpoint_files(resume) if resume is not None else None
+    continuing = resume is not None and run_dir_of(resume_files[0]) == out.resolve()
+    prepare_run_dir(out, continuing=continuing, force=force)
     total = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
     cfg["total_timesteps"] = total
     torch.set_num_threads(int(cfg.get("torch_threads") or 1))
@@ -375,28 +588,46 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
     hp = build_hyperparams(algo, cfg.get("hyperparams") or {})
     norm = dict(cfg["normalize"])
     gamma = float(hp.get("gamma", inspect.signature(cls.__init__).parameters["gamma"].default))
+    ck = dict(cfg["checkpoint"])
+    keep_buffer = bool(ck.get("save_replay_buffer", False))
 
     if cfg.get("residual"):
         # record the base's parameters in the run (a later retuning does not change the agent)
         _, params = make_base_policy(cfg["residual"])
         cfg["residual"] = {**dict(cfg["residual"]), "params": params}
     start_steps = 0
-    monitor_name = "monitor"
     venv = wrap_residual(make_vec_env(num_envs, **kwargs), cfg.get("residual"))
-    if resume is not None:
-        model_path, vn_path, rb_path = checkpoint_files(resume)
-        model = cls.load(str(model_path), device="cpu")
+    if resume_files is not None:
+        model_path, vn_path, rb_path = resume_files
+        try:
+            model = cls.load(str(model_path), device="cpu")
+        except Exception as exc:
+            raise ConfigError("--resume", f"cannot load {model_path} as a {cls.__name__} model "
+                                          f"({type(exc).__name__}: {exc}): a corrupt file, or "
+                                          "another algorithm's?") from None
         start_steps = int(model.num_timesteps)
         # the monitor file name carries the step count the resumed part starts at
-        monitor_name = f"monitor_from_{start_steps}"
-        venv_m = VecMonitor(venv, str(out / monitor_name), info_keywords=MONITOR_KEYS)
-        train_env = VecNormalize.load(str(vn_path), venv_m)
+        venv_m = VecMonitor(venv, str(out / _monitor_name(out, start_steps)),
+                            info_keywords=MONITOR_KEYS)
+        try:
+            train_env = VecNormalize.load(str(vn_path), venv_m)
+        except Exception as exc:
+            raise ConfigError("--resume", f"cannot load the normaliser {vn_path} "
+                                          f"({type(exc).__name__}: {exc})") from None
         train_env.training = True
         model.set_env(train_env)
-        if rb_path is not None and hasattr(model, "load_replay_buffer"):
-            model.load_replay_buffer(str(rb_path))
+        if getattr(model, "replay_buffer", None) is not None:
+            if rb_path is not None:
+                try:
+                    model.load_replay_buffer(str(rb_path))
+                except Exception as exc:
+                    raise ConfigError("--resume", f"cannot load the replay buffer {rb_path} "
+                                                  f"({type(exc).__name__}: {exc})") from None
+            elif verbose:
+                print(f"no replay buffer saved with {model_path.name} (checkpoint."
+                      "save_replay_buffer: false): resuming with an empty buffer")
     else:
-        venv_m = VecMonitor(venv, str(out / monitor_name), info_keywords=MONITOR_KEYS)
+        venv_m = VecMonitor(venv, str(out / "monitor"), info_keywords=MONITOR_KEYS)
         train_env = VecNormalize(venv_m, norm_obs=bool(norm.get("norm_obs", True)),
                                  norm_reward=bool(norm.get("norm_reward", True)),
                                  clip_obs=float(norm.get("clip_obs", 10.0)),
@@ -426,13 +657,13 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
                                          cfg.get("residual")))
     eval_env = VecNormalize(eval_venv, training=False, norm_obs=train_env.norm_obs,
                             norm_reward=False, clip_obs=train_env.clip_obs, gamma=gamma)
-    SaveVN, EnergyEval = _callbacks_module()
+    SaveBest, EnergyEval, CheckpointEvery, StopOnSignal = _callbacks_module()
     (out / "eval").mkdir(exist_ok=True)
     eval_cb = EnergyEval(eval_env, n_eval_episodes=len(eval_scen),
                          eval_freq=max(1, int(ev.get("freq", 50_000)) // num_envs),
-                         log_path=str(out / "eval"), best_model_save_path=str(out / "best"),
+                         log_path=None, best_model_save_path=None,
                          deterministic=True, verbose=verbose,
-                         callback_on_new_best=SaveVN(out / "best" / "vecnormalize.pkl"),
+                         callback_on_new_best=SaveBest(out / "best"),
                          energy_path=out / "eval" / "energies.npz")
     if resume is not None:
         prev = out / "eval" / "energies.npz"
@@ -441,11 +672,8 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
                 eval_cb.history = {k: list(d[k]) for k in d.files}
             if "mean_reward" in eval_cb.history and eval_cb.history["mean_reward"]:
                 eval_cb.best_mean_reward = float(max(eval_cb.history["mean_reward"]))
-    ck = dict(cfg["checkpoint"])
-    ckpt_cb = CheckpointCallback(save_freq=max(1, int(ck.get("freq", 100_000)) // num_envs),
-                                 save_path=str(out / "checkpoints"), name_prefix="rl_model",
-                                 save_replay_buffer=bool(ck.get("save_replay_buffer", False)),
-                                 save_vecnormalize=True)
+    ckpt_cb = CheckpointEvery(max(1, int(ck.get("freq", 100_000)) // num_envs),
+                              out / "checkpoints", replay_buffer=keep_buffer)
 
     record = {
         "algo": algo, "seed": int(seed), "train_env_seed": train_seed,
@@ -454,32 +682,37 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
         "eval_scenarios": {"num": len(eval_scen), "seed": int(ev.get("seed", EVAL_SEED))},
         "git_revision": git_revision(), "versions": _versions(),
         "started": _dt.datetime.now().isoformat(timespec="seconds"),
-        "resumed_from": None if resume is None else str(resume),
+        "resumed_from": None if resume is None else str(resume_files[0]),
         "resumed_at_timesteps": start_steps if resume is not None else None,
     }
     if resume is not None and (out / "config.yaml").exists():
         prev = yaml.safe_load((out / "config.yaml").read_text()) or {}
         record["started"] = prev.get("started", record["started"])
-    (out / "config.yaml").write_text(yaml.safe_dump(record, sort_keys=False))
+    atomic_write_text(out / "config.yaml", yaml.safe_dump(record, sort_keys=False))
 
     remaining = max(0, total - start_steps)
     t0 = time.time()
-    model.learn(total_timesteps=remaining, callback=CallbackList([ckpt_cb, eval_cb]),
-                progress_bar=bool(cfg.get("progress_bar", True)) and _has_progress_deps(),
-                reset_num_timesteps=resume is None, tb_log_name=algo)
-    wall = time.time() - t0
-    model.save(str(out / "model.zip"))
-    train_env.save(str(out / "vecnormalize.pkl"))
-    record.update({"num_timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1),
-                   "finished": _dt.datetime.now().isoformat(timespec="seconds"),
-                   "steps_per_s": round(remaining / wall, 1) if wall > 0 else None})
-    (out / "config.yaml").write_text(yaml.safe_dump(record, sort_keys=False))
+    with _SignalCatcher() as catcher:
+        model.learn(total_timesteps=remaining,
+                    callback=CallbackList([ckpt_cb, eval_cb, StopOnSignal(catcher.flag)]),
+                    progress_bar=bool(cfg.get("progress_bar", True)) and _has_progress_deps(),
+                    reset_num_timesteps=resume is None, tb_log_name=algo)
+        wall = time.time() - t0
+        done = int(model.num_timesteps) - start_steps
+        save_run_state(model, train_env, out, replay_buffer=keep_buffer)
+        record.update({"num_timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1),
+                       "finished": _dt.datetime.now().isoformat(timespec="seconds"),
+                       "steps_per_s": round(done / wall, 1) if wall > 0 else None,
+                       "interrupted": catcher.flag["signal"] is not None})
+        atomic_write_text(out / "config.yaml", yaml.safe_dump(record, sort_keys=False))
     try:
         plot_learning_curve(out)
     except Exception as exc:  # a plot is not worth failing a finished run for
         print(f"learning curve not written: {exc}")
     train_env.close()
     eval_env.close()
+    if catcher.flag["signal"] is not None:
+        raise TrainingInterrupted(out, catcher.flag["signal"], int(model.num_timesteps))
     return out
 
 
@@ -549,7 +782,8 @@ def plot_learning_curve(run_dir: str | Path, path: str | Path | None = None) -> 
     if ev.get("timesteps") is not None and len(ev["timesteps"]):
         ax.plot(ev["timesteps"], ev["mean_reward"], "o-", ms=3, label="evaluation")
     ax.set(xlabel="steps", ylabel="episode return", title="return")
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
     ax = axes[1]
     if mon.get("timesteps") is not None and len(mon["timesteps"]):
         ax.plot(mon["timesteps"], smooth(mon["wall_friction_energy"] + mon["wall_contact_energy"]),
@@ -557,7 +791,8 @@ def plot_learning_curve(run_dir: str | Path, path: str | Path | None = None) -> 
     if ev.get("timesteps") is not None and len(ev["timesteps"]):
         ax.plot(ev["timesteps"], ev["friction_plus_contact"], "o-", ms=3, label="evaluation")
     ax.set(xlabel="steps", ylabel="J", title="wall friction + contact energy per lift")
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
     ax = axes[2]
     if mon.get("timesteps") is not None and len(mon["timesteps"]):
         ax.plot(mon["timesteps"], smooth(mon["time"]), lw=1, label="training lift time")
@@ -566,13 +801,15 @@ def plot_learning_curve(run_dir: str | Path, path: str | Path | None = None) -> 
     if ev.get("timesteps") is not None and len(ev["timesteps"]):
         ax.plot(ev["timesteps"], ev["lift_time"], "o-", ms=3, label="evaluation lift time")
     ax.set(xlabel="steps", ylabel="s", title="episode time")
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
     cfg = {}
     if (run_dir / "config.yaml").exists():
         cfg = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
     fig.suptitle(f"{str(cfg.get('algo', '')).upper()} on CraneLift-v0 (seed {cfg.get('seed')})")
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=90)
     plt.close(fig)
     return path
 
@@ -584,22 +821,28 @@ def export_run(run_dir: str | Path, dest: str | Path, which: str = "best") -> Pa
 
     run_dir, dest = Path(run_dir), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
+    def copy(src: Path, name: str) -> None:
+        with atomic_path(dest / name) as tmp:
+            shutil.copy2(src, tmp)
+
     if which == "best" and (run_dir / "best" / "best_model.zip").exists():
-        shutil.copy2(run_dir / "best" / "best_model.zip", dest / "model.zip")
-        shutil.copy2(run_dir / "best" / "vecnormalize.pkl", dest / "vecnormalize.pkl")
+        copy(run_dir / "best" / "vecnormalize.pkl", "vecnormalize.pkl")
+        copy(run_dir / "best" / "best_model.zip", "model.zip")
     else:
-        shutil.copy2(run_dir / "model.zip", dest / "model.zip")
-        shutil.copy2(run_dir / "vecnormalize.pkl", dest / "vecnormalize.pkl")
+        copy(run_dir / "vecnormalize.pkl", "vecnormalize.pkl")
+        copy(run_dir / "model.zip", "model.zip")
     rec = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
     rec["exported"] = which
-    (dest / "config.yaml").write_text(yaml.safe_dump(rec, sort_keys=False))
+    atomic_write_text(dest / "config.yaml", yaml.safe_dump(rec, sort_keys=False))
     if (run_dir / "learning_curve.png").exists():
-        shutil.copy2(run_dir / "learning_curve.png", dest / "learning_curve.png")
+        copy(run_dir / "learning_curve.png", "learning_curve.png")
     return dest
 
 
-__all__ = ["ACTIVATIONS", "DEFAULTS", "LinearSchedule", "build_hyperparams", "checkpoint_files",
-           "export_run", "git_revision", "load_train_config", "plot_learning_curve",
-           "read_monitor", "train"]
+__all__ = ["ACTIVATIONS", "DEFAULTS", "LinearSchedule", "TrainingInterrupted",
+           "build_hyperparams", "checkpoint_files", "export_run", "git_revision",
+           "latest_checkpoint", "load_train_config", "plot_learning_curve", "prepare_run_dir",
+           "read_monitor", "save_model", "save_replay_buffer", "save_run_state",
+           "save_vecnormalize", "train"]
 
 os.environ.setdefault("KMP_WARNINGS", "0")
