@@ -2,12 +2,14 @@
 
     crane-env evaluate --policy all --scenarios heldout --out docs/baselines
     crane-env evaluate --policy full_speed,tuned,runs/ppo --scenarios table3 --out out/eval
-    crane-env tune
+    crane-env tune                       # writes runs/tune/seed0[_k]/tuned.json
+    crane-env tune --update-shipped      # replaces baselines/tuned.json (after a backup)
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 
@@ -20,8 +22,8 @@ def add_parser(sub) -> None:
                        "directories) over a named scenario set in the batched env; write "
                        "DIR/evaluation.csv and DIR/evaluation.md, one row per policy.")
     p.add_argument("--policy", default="all",
-                   help="comma-separated baseline names, 'all' (every baseline) or paths to "
-                        "saved SB3 agents")
+                   help="comma-separated baseline names, 'all' (every baseline), paths to "
+                        "saved SB3 agents or committed agent names (ppo, sac)")
     p.add_argument("--scenarios", default="heldout", choices=SETS, help="scenario set")
     p.add_argument("--n", type=int, default=None, help="first N scenarios of the set")
     p.add_argument("--seed", type=int, default=None,
@@ -30,16 +32,27 @@ def add_parser(sub) -> None:
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--episodes", action="store_true",
                    help="also write DIR/episodes.csv (one row per episode)")
+    p.add_argument("--no-normalize", action="store_true",
+                   help="run saved agents whose vecnormalize.pkl is missing on raw "
+                        "observations (refused otherwise)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run_evaluate)
 
-    t = sub.add_parser("tune", help="tune the 'tuned' hoist profile (writes baselines/tuned.json)")
+    t = sub.add_parser("tune", help="tune the 'tuned' hoist profile (into a new run directory)",
+                       description="CMA-ES tuning of the 'tuned' profile. The result goes to "
+                       "OUT/tuned.json in a new, numbered run directory; the shipped "
+                       "baselines/tuned.json is replaced only with --update-shipped.")
     t.add_argument("--n-train", type=int, default=48, help="train scenarios")
     t.add_argument("--popsize", type=int, default=8, help="CMA-ES population")
     t.add_argument("--generations", type=int, default=12, help="CMA-ES generations")
     t.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
     t.add_argument("--n-heldout", type=int, default=64, help="held-out scenarios for the report")
-    t.add_argument("--out", type=Path, default=None, help="JSON path (default baselines/tuned.json)")
+    t.add_argument("--out", type=Path, default=None,
+                   help="run directory, new or empty (default: runs/tune/seed<seed>, numbered _2, _3... "
+                        "when taken)")
+    t.add_argument("--update-shipped", action="store_true",
+                   help="also replace the shipped baselines/tuned.json (the old one is kept as "
+                        "tuned.json.bak-<k>)")
     t.set_defaults(func=run_tune)
 
 
@@ -58,52 +71,94 @@ def policy_list(spec: str) -> list[str]:
     return out
 
 
+def _positive(name: str, value: int | None) -> None:
+    from crane_env.errors import ConfigError
+
+    if value is not None and value < 1:
+        raise ConfigError(name, f"{value}: at least 1 is required (an empty evaluation would "
+                                "overwrite earlier results with an empty table)")
+
+
 def run_evaluate(args: argparse.Namespace) -> int:
-    import sys
-
     from baselines.base import as_policy
-    from baselines.evaluate import evaluate, summarize, write_table
+    from baselines.evaluate import evaluate, format_markdown, summarize, write_table
     from baselines.scenario_sets import get_scenario_set
+    from crane_env.errors import ConfigError
+    from crane_env.io import atomic_dir, check_writable
 
+    _positive("--n", args.n)
+    _positive("--phases", args.phases)
+    out = check_writable(Path(args.out))  # before the work, not after it
     scenarios = get_scenario_set(args.scenarios, args.n, seed=args.seed, phases=args.phases)
+    if not scenarios:
+        raise ConfigError("--scenarios", f"the set {args.scenarios!r} gave no scenarios")
     names = policy_list(args.policy)
     if not names:
-        print("crane-env evaluate: error: no policy given", file=sys.stderr)
-        return 2
+        raise ConfigError("--policy", "no policy given")
+    options = {"normalize": False} if args.no_normalize else {}
     policies = []
     for name in names:
         try:
-            policies.append((name, as_policy(name)))
+            policies.append((name, as_policy(name, **options)))
         except (ValueError, RuntimeError, FileNotFoundError) as exc:
-            print(f"crane-env evaluate: error: {exc}", file=sys.stderr)
-            return 2
+            raise ConfigError("--policy", str(exc)) from None
     results = []
     for name, pol in policies:
         label = Path(name).name if Path(name).exists() else name
         results.extend(evaluate(pol, scenarios, progress=not args.no_progress, name=label))
     rows = summarize(results)
-    out = Path(args.out)
     preamble = (f"Evaluation on the `{args.scenarios}` set ({len(scenarios)} lifts). Command: "
                 f"`crane-env evaluate --policy {args.policy} --scenarios {args.scenarios}"
                 + (f" --n {args.n}" if args.n is not None else "")
                 + (f" --seed {args.seed}" if args.seed is not None else "")
                 + (f" --phases {args.phases}" if args.phases != 1 else "") + " --out DIR`.")
-    csv_path, md_path = write_table(rows, out / "evaluation", preamble=preamble)
-    if args.episodes:
-        write_table(results, out / "episodes")
-    from baselines.evaluate import format_markdown
-
+    with atomic_dir(out) as tmp:  # every table appears complete, or not at all
+        write_table(rows, tmp / "evaluation", preamble=preamble)
+        if args.episodes:
+            write_table(results, tmp / "episodes")
     print(format_markdown(rows), end="")
-    print(f"wrote {csv_path} and {md_path}")
+    print(f"wrote {out / 'evaluation.csv'} and {out / 'evaluation.md'}")
     return 0
 
 
 def run_tune(args: argparse.Namespace) -> int:
     from baselines.profiles import TUNED_PATH
     from baselines.tuning import tune
+    from crane_env.errors import ConfigError
+    from crane_env.io import atomic_write_text, check_writable, numbered_dir
 
-    tune(n_train=args.n_train, popsize=args.popsize, generations=args.generations,
-         seed=args.seed, n_heldout=args.n_heldout, out=args.out or TUNED_PATH)
+    for name in ("n_train", "popsize", "generations"):
+        _positive("--" + name.replace("_", "-"), getattr(args, name))
+    if args.n_heldout < 0:
+        raise ConfigError("--n-heldout", f"{args.n_heldout}: 0 or more")
+    if args.out is None:
+        out = numbered_dir(Path("runs") / "tune" / f"seed{args.seed}")
+    else:
+        out = Path(args.out)
+        if out.suffix == ".json" or out.is_file():
+            raise ConfigError("--out", f"{out}: a run directory is expected (the result is "
+                                       "written to OUT/tuned.json)")
+        if out.is_dir() and (out / "tuned.json").exists():
+            raise ConfigError("--out", f"{out / 'tuned.json'} exists; choose a new directory")
+        check_writable(out)
+    if args.update_shipped:
+        check_writable(TUNED_PATH.parent, "--update-shipped")
+    data = tune(n_train=args.n_train, popsize=args.popsize, generations=args.generations,
+                seed=args.seed, n_heldout=args.n_heldout, out=None)
+    text = json.dumps(data, indent=2) + "\n"
+    path = atomic_write_text(out / "tuned.json", text)
+    print(f"wrote {path}")
+    if args.update_shipped:
+        if TUNED_PATH.exists():
+            k = 1
+            while (bak := TUNED_PATH.with_name(f"{TUNED_PATH.name}.bak-{k}")).exists():
+                k += 1
+            atomic_write_text(bak, TUNED_PATH.read_text())
+            print(f"kept the previous {TUNED_PATH.name} as {bak}")
+        atomic_write_text(TUNED_PATH, text)
+        print(f"replaced the shipped {TUNED_PATH}")
+    else:
+        print(f"the shipped {TUNED_PATH} is unchanged (use it with --update-shipped)")
     return 0
 
 

@@ -165,14 +165,15 @@ def tune(*, n_train: int = 48, popsize: int = 8, generations: int = 12, seed: in
     params = {k: round(v, 6) for k, v in from_unit(best_x).items()}
     train_j = float(batch_objective([params], train)[0])
     held = get_scenario_set("heldout", n_heldout)
-    held_j = float(batch_objective([params], held)[0]) if n_heldout else math.nan
+    held_j = float(batch_objective([params], held)[0]) if n_heldout else None
     data = {
         "family": "Tuned (two-phase + exit zone + S-curve limits)",
         "params": params,
         "objective": {"definition": "mean over episodes of friction + contact energy (kJ) + "
                                     "0.1 kJ/s x max(0, lift time - 15 s); failure: +50 kJ, "
                                     "lift time = time limit",
-                      "train": round(train_j, 6), "heldout": round(held_j, 6)},
+                      "train": round(train_j, 6),
+                      "heldout": None if held_j is None else round(held_j, 6)},
         "settings": {"train_set": f"train (seeds {TRAIN_SEED}..{TRAIN_SEED + n_train - 1})",
                      "n_train": n_train, "n_heldout": n_heldout, "popsize": popsize,
                      "generations": generations, "seed": seed, "evaluations": count[0],
@@ -180,10 +181,13 @@ def tune(*, n_train: int = 48, popsize: int = 8, generations: int = 12, seed: in
                      "wall_time_s": round(time.time() - t0, 1)},
         "history": [round(h[1], 6) for h in hist],
     }
+    held_text = "not evaluated (n_heldout 0)" if held_j is None else f"{held_j:.4f} kJ"
     log(f"best: {data['params']}\n  train objective {train_j:.4f} kJ, heldout "
-        f"{held_j:.4f} kJ ({count[0]} evaluations, {time.time() - t0:.0f} s)")
+        f"{held_text} ({count[0]} evaluations, {time.time() - t0:.0f} s)")
     if out is not None:
-        Path(out).write_text(json.dumps(data, indent=2) + "\n")
+        from crane_env.io import atomic_write_text
+
+        atomic_write_text(out, json.dumps(data, indent=2) + "\n")
         log(f"wrote {out}")
     return data
 

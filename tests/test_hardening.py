@@ -109,3 +109,138 @@ def test_train_cli_refuses_a_bad_config_with_exit_2(tmp_path, capsys):
     assert rc == 2
     assert "env.num_envs" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+# ------------------------------------------------------------------ atomic outputs
+def test_atomic_path_keeps_the_old_file_when_the_writer_fails(tmp_path):
+    from crane_env.io import atomic_path, atomic_write_text
+
+    f = tmp_path / "out.csv"
+    atomic_write_text(f, "old\n")
+    with pytest.raises(RuntimeError), atomic_path(f) as tmp:
+        tmp.write_text("half a fi")
+        raise RuntimeError("the writer died")
+    assert f.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]  # no temporary left
+
+
+def test_concurrent_atomic_writers_leave_one_whole_file(tmp_path):
+    import threading
+
+    from crane_env.io import atomic_write_bytes
+
+    f = tmp_path / "same.bin"
+    payloads = [bytes([i]) * (200_000 + 1000 * i) for i in range(8)]
+    threads = [threading.Thread(target=atomic_write_bytes, args=(f, b)) for b in payloads]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert f.read_bytes() in payloads
+    assert [p.name for p in tmp_path.iterdir()] == ["same.bin"]
+
+
+def test_check_writable_names_the_option(tmp_path):
+    from crane_env.io import check_writable
+
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(ConfigError, match="--out: .*file/sub"):
+        check_writable(blocker / "sub")
+    with pytest.raises(ConfigError, match="exists and is not a directory"):
+        check_writable(blocker)
+
+
+# ------------------------------------------------------------------ evaluate and tune
+@pytest.mark.parametrize("n", ["0", "-1"])
+def test_evaluate_refuses_an_empty_evaluation_and_keeps_earlier_results(tmp_path, capsys, n):
+    (tmp_path / "evaluation.csv").write_text("earlier results\n")
+    rc = main(["evaluate", "--policy", "full_speed", "--n", n, "--out", str(tmp_path),
+               "--no-progress"])
+    assert rc == 2
+    assert "--n" in capsys.readouterr().err
+    assert (tmp_path / "evaluation.csv").read_text() == "earlier results\n"
+
+
+def test_evaluate_checks_the_output_directory_first(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    rc = main(["evaluate", "--policy", "full_speed", "--n", "1", "--out", str(blocker / "o"),
+               "--no-progress"])
+    assert rc == 2 and "cannot write" in capsys.readouterr().err
+
+
+def test_evaluate_writes_complete_tables(tmp_path, capsys):
+    rc = main(["evaluate", "--policy", "full_speed", "--scenarios", "table3", "--n", "1",
+               "--out", str(tmp_path), "--episodes", "--no-progress"])
+    assert rc == 0
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["episodes.csv", "episodes.md", "evaluation.csv", "evaluation.md"]
+    assert (tmp_path / "evaluation.csv").read_text().count("\n") == 2
+
+
+def test_evaluate_refuses_an_agent_without_its_normaliser(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    import shutil
+
+    from agents import TRAINED_DIR
+
+    agent = tmp_path / "ppo_copy"
+    shutil.copytree(TRAINED_DIR / "ppo", agent)
+    (agent / "vecnormalize.pkl").unlink()
+    args = ["evaluate", "--policy", str(agent), "--scenarios", "table3", "--n", "1",
+            "--out", str(tmp_path / "o"), "--no-progress"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "vecnormalize.pkl are missing" in err and "--no-normalize" in err
+    assert not (tmp_path / "o" / "evaluation.csv").exists()
+    assert main(args + ["--no-normalize"]) == 0
+    assert (tmp_path / "o" / "evaluation.csv").is_file()
+
+
+def test_evaluate_gives_a_corrupt_agent_a_clear_error(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    import shutil
+
+    from agents import TRAINED_DIR
+
+    agent = tmp_path / "broken"
+    shutil.copytree(TRAINED_DIR / "ppo", agent)
+    (agent / "model.zip").write_bytes(b"PK\x03\x04 truncated")
+    rc = main(["evaluate", "--policy", str(agent), "--n", "1", "--out", str(tmp_path / "o"),
+               "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "cannot load" in err and "corrupt" in err
+
+
+TINY_TUNE = ["--n-train", "2", "--popsize", "2", "--generations", "1", "--n-heldout", "0"]
+
+
+def test_tune_never_touches_the_shipped_file_by_default(tmp_path, monkeypatch, capsys):
+    from baselines.profiles import TUNED_PATH
+
+    shipped = TUNED_PATH.read_bytes()
+    monkeypatch.chdir(tmp_path)
+    assert main(["tune", *TINY_TUNE]) == 0
+    assert main(["tune", *TINY_TUNE]) == 0
+    assert TUNED_PATH.read_bytes() == shipped
+    import json
+
+    for d in ("seed0", "seed0_2"):
+        data = json.loads((tmp_path / "runs" / "tune" / d / "tuned.json").read_text())
+        assert data["settings"]["generations"] == 1 and data["objective"]["heldout"] is None
+    assert main(["tune", *TINY_TUNE, "--out", "runs/tune/seed0"]) == 2
+    assert "exists" in capsys.readouterr().err
+
+
+def test_tune_update_shipped_keeps_a_backup(tmp_path, monkeypatch):
+    import baselines.profiles as bp
+
+    fake = tmp_path / "pkg" / "tuned.json"
+    fake.parent.mkdir()
+    fake.write_text('{"params": {}, "old": true}\n')
+    monkeypatch.setattr(bp, "TUNED_PATH", fake)
+    monkeypatch.chdir(tmp_path)
+    assert main(["tune", *TINY_TUNE, "--update-shipped"]) == 0
+    assert (fake.with_name("tuned.json.bak-1")).read_text() == '{"params": {}, "old": true}\n'
+    assert fake.read_text() == (tmp_path / "runs" / "tune" / "seed0" / "tuned.json").read_text()
