@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from crane_env.io import temp_path
 from crane_env.kernel import layout as L
 from crane_env.scenario import Scenario
 from crane_env.simulation import Controller, Trajectory, simulate
@@ -555,9 +556,11 @@ def record_trajectories(episodes: Mapping[str, Recordable], path: str | Path, *,
     env_roots = [r for r, _, ep in items if ep is not None]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temp_path(path)
     rec = rr.RecordingStream(APPLICATION_ID)
     bp = _blueprint(rrb, roots, env_roots) if blueprint else None
-    rec.save(path, default_blueprint=bp)
+    rec.save(tmp, default_blueprint=bp)
+    ok = False
     try:
         several = len(items) > 1
         for index, (root, traj, ep) in enumerate(items):
@@ -568,8 +571,15 @@ def record_trajectories(episodes: Mapping[str, Recordable], path: str | Path, *,
             _log_static_scene(rec, rr, root, traj)
             _log_temporal_scene(rec, rr, root, traj, float(force_scale), fall_radius)
             rec.flush()
+        ok = True
     finally:
         rec.disconnect()
+        if tmp.exists():
+            # a complete recording replaces the file; a partial one (logging failed) never
+            # replaces an earlier recording: it goes to <stem>.partial.rrd beside it
+            dest = path if ok or not path.exists() else path.with_name(f"{path.stem}.partial"
+                                                                       f"{path.suffix}")
+            os.replace(tmp, dest)
     return path
 
 
@@ -773,6 +783,40 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+class RecordingError(ValueError):
+    """A file that is not a complete rerun recording."""
+
+
+def check_recording(path: str | Path) -> Path:
+    """``path`` if it is a readable, complete ``.rrd`` file; otherwise
+    ``FileNotFoundError`` (no file) or :class:`RecordingError` saying what is wrong."""
+    import warnings
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no recording at {path}")
+    with open(path, "rb") as fh:
+        head = fh.read(4)
+    if not head.startswith(b"RRF"):
+        raise RecordingError(f"{path} is not a rerun recording: an .rrd file starts with the "
+                             f"bytes 'RRF2', this one with {head!r}")
+    try:
+        from rerun.chunk import RrdReader
+    except ImportError:  # an older rerun-sdk: the viewer reports what it finds
+        return path
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            RrdReader(path)
+        except Exception as exc:
+            raise RecordingError(f"{path} cannot be read as a rerun recording: {exc}") from None
+    if any("footer" in str(w.message) for w in caught):
+        raise RecordingError(f"{path} is incomplete (no footer: truncated, or still being "
+                             "written); `rerun rrd verify` checks a file, `rerun "
+                             f"{path.name}` shows whatever part of it can be read")
+    return path
+
+
 def view(path: str | Path, *, web: bool = False, wait: bool = False,
          port: int = 9090) -> subprocess.Popen:
     """Open a recording in the rerun viewer; returns the viewer process.
@@ -781,11 +825,10 @@ def view(path: str | Path, *, web: bool = False, wait: bool = False,
     ``http://localhost:<port>``), which works on a headless machine. ``wait``: block until the
     viewer exits. Raises :class:`ViewerUnavailable` with what to do instead where no viewer can
     open (no display, no ``rerun`` executable, or the viewer exits at once), and
-    ``FileNotFoundError`` for a missing file.
+    ``FileNotFoundError`` for a missing file and :class:`RecordingError` for a file that is
+    not a complete recording.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no recording at {path}")
+    path = check_recording(path)
     exe = rerun_executable()
     if exe is None:
         raise ViewerUnavailable(f"the 'rerun' viewer executable was not found; {INSTALL_HINT}")
@@ -818,10 +861,13 @@ def view(path: str | Path, *, web: bool = False, wait: bool = False,
 
 
 # ------------------------------------------------------------------ command line and demo
-def resolve_policy(spec: str) -> tuple[str | None, Any]:
+def resolve_policy(spec: str, **options: Any) -> tuple[str | None, Any]:
     """A ``--policy`` argument: ``[NAME=]VALUE`` where VALUE is a number (constant speed
-    reference / action) or ``module:attribute`` (a Controller, a function, an SB3 model...; a
-    class is instantiated without arguments). Returns ``(NAME or None, policy)``."""
+    reference / action), ``module:attribute`` (a Controller, a function, an SB3 model...; a
+    class is instantiated without arguments) or, as in ``crane-env evaluate``, a baseline name
+    (``tuned``), a saved agent's run directory or a committed agent's name (``ppo``), which
+    ``baselines.base.as_policy`` resolves (``options``, e.g. ``normalize=False``, go to it).
+    Returns ``(NAME or None, policy)``."""
     name, sep, value = spec.partition("=")
     if not sep:
         name, value = None, spec
@@ -831,16 +877,53 @@ def resolve_policy(spec: str) -> tuple[str | None, Any]:
     except ValueError:
         pass
     module, sep, attr = value.partition(":")
-    if not sep or not module or not attr:
-        raise ValueError(f"--policy {spec!r}: expected a number or module:attribute")
-    import importlib
+    if sep and module and attr and not Path(value).exists():
+        import importlib
 
-    obj: Any = importlib.import_module(module)
-    for part in attr.split("."):
-        obj = getattr(obj, part)
-    if isinstance(obj, type):
-        obj = obj()
-    return name or attr.split(".")[-1], obj
+        obj: Any = importlib.import_module(module)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+        if isinstance(obj, type):
+            obj = obj()
+        return name or attr.split(".")[-1], obj
+    return name or entity_name(Path(value).name or value), _hoist_policy(spec, value, options)
+
+
+def _hoist_policy(spec: str, value: str, options: dict) -> Any:
+    """A baseline or a saved agent through ``baselines.base.as_policy`` (the same policy specs
+    as ``crane-env evaluate``)."""
+    import importlib.util
+
+    if importlib.util.find_spec("baselines") is None:
+        raise ValueError(f"--policy {spec!r}: expected a number or module:attribute (baseline "
+                         "names and saved agents need the baselines package)")
+    from baselines.base import as_policy
+
+    try:
+        return as_policy(value, **options)
+    except (ValueError, RuntimeError, FileNotFoundError) as exc:
+        raise ValueError(f"--policy {spec!r}: expected a number, module:attribute, a baseline "
+                         f"name or a saved agent; {exc}") from None
+
+
+class HoistPolicyFn:
+    """A batched hoist policy (``reset(n)``, ``act(obs (n, 25)) -> (n, 1)``) as the callable
+    ``obs -> action`` of one env episode; reset for a new episode by :func:`run_env_episode`'s
+    callers (it resets itself at construction)."""
+
+    def __init__(self, policy: Any):
+        self.policy = policy
+        self.name = getattr(policy, "name", type(policy).__name__)
+        policy.reset(1)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        a = self.policy.act(np.asarray(obs, dtype=np.float32)[None, :])
+        return np.asarray(a, dtype=np.float32).reshape(1)
+
+
+def _is_hoist_policy(obj: Any) -> bool:
+    return callable(getattr(obj, "act", None)) and callable(getattr(obj, "reset", None)) \
+        and getattr(obj, "predict", None) is None
 
 
 def _scenario_arg(args) -> Scenario:
@@ -866,9 +949,14 @@ def add_parser(sub) -> None:
     p = sub.add_parser("record", help="simulate lifts (or run a CraneLift-v0 episode) and "
                        "write a rerun recording (.rrd)")
     p.add_argument("--policy", action="append", default=None, metavar="[NAME=]SPEC",
-                   help="speed reference: a number in [-1, 1] or module:attribute (a "
-                   "Controller, f(t), or with --env an obs -> action callable / SB3 model); "
-                   "repeat to compare several policies in one file (default: 1.0)")
+                   help="speed reference: a number in [-1, 1], module:attribute (a "
+                   "Controller, f(t), or with --env an obs -> action callable / SB3 model), "
+                   "or as in `crane-env evaluate` a baseline name (tuned, full_speed...), a "
+                   "saved agent's run directory or a committed agent (ppo, sac); repeat to "
+                   "compare several policies in one file (default: 1.0)")
+    p.add_argument("--no-normalize", action="store_true",
+                   help="run saved agents whose vecnormalize.pkl is missing on raw "
+                        "observations (refused otherwise)")
     p.add_argument("--scenario", default=None,
                    help="scenario fields as JSON ('{\"cargo_mass\": 32000}') or a YAML file")
     p.add_argument("--mass", type=float, default=None, help="cargo mass (kg)")
@@ -900,9 +988,14 @@ def record_main(args) -> int:
     from crane_env.config import load_config
 
     specs = args.policy or ["1.0"]
+    options = {"normalize": False} if getattr(args, "no_normalize", False) else {}
     policies: dict[str, Any] = {}
     for spec in specs:
-        name, pol = resolve_policy(spec)
+        try:
+            name, pol = resolve_policy(spec, **options)
+        except ValueError as exc:
+            print(f"crane-env record: error: {exc}", file=sys.stderr)
+            return 2
         policies[name or policy_name(pol)] = pol
     sc = _scenario_arg(args)
     cfg = load_config(args.config)
@@ -911,6 +1004,8 @@ def record_main(args) -> int:
     if args.env:
         episodes: dict[str, Recordable] = {}
         for name, pol in policies.items():
+            if _is_hoist_policy(pol):
+                pol = HoistPolicyFn(pol)
             env = make_env("CraneLift-v0", config=cfg)
             try:
                 episodes[name] = run_env_episode(env, pol, seed=args.seed,
@@ -920,6 +1015,11 @@ def record_main(args) -> int:
                 env.close()
         path = record_trajectories(episodes, args.out, force_scale=args.force_scale)
     else:
+        if any(_is_hoist_policy(p) for p in policies.values()):
+            from baselines.base import as_controller  # a hoist policy came from baselines
+
+            policies = {n: as_controller(p) if _is_hoist_policy(p) else p
+                        for n, p in policies.items()}
         path = record_policies(policies, sc, args.out, cfg, args.t_end,
                                force_scale=args.force_scale)
     print(f"wrote {path} ({', '.join(policies)}); open it with: crane-env view {path}")
@@ -932,8 +1032,8 @@ def view_main(args) -> int:
     """``crane-env view FILE [--web]``; exit code 1 with the reason where no viewer opens."""
     try:
         proc = view(args.file, web=args.web, port=args.port)
-    except (ViewerUnavailable, FileNotFoundError, ImportError) as exc:
-        print(f"crane-env view: {exc}", file=sys.stderr)
+    except (ViewerUnavailable, FileNotFoundError, ImportError, RecordingError) as exc:
+        print(f"crane-env view: error: {exc}", file=sys.stderr)
         return 1
     try:
         proc.wait()
@@ -964,7 +1064,8 @@ def demo_section(out: Path) -> Path | None:
 
 
 __all__ = ["ENV_SERIES", "FORCE_SCALE", "INSTALL_HINT", "SCENE", "SERIES", "EnvEpisode",
-           "ViewerUnavailable", "contact_arrows", "entity_name", "entity_paths", "has_display",
+           "HoistPolicyFn", "RecordingError", "ViewerUnavailable", "check_recording",
+           "contact_arrows", "entity_name", "entity_paths", "has_display",
            "make_env", "policy_name", "quaternions_xyzw", "record_env_episode",
            "record_policies", "record_policy", "record_trajectories", "record_trajectory",
            "rerun_executable", "run_env_episode", "series_values", "tension_colors", "view",

@@ -244,3 +244,100 @@ def test_tune_update_shipped_keeps_a_backup(tmp_path, monkeypatch):
     assert main(["tune", *TINY_TUNE, "--update-shipped"]) == 0
     assert (fake.with_name("tuned.json.bak-1")).read_text() == '{"params": {}, "old": true}\n'
     assert fake.read_text() == (tmp_path / "runs" / "tune" / "seed0" / "tuned.json").read_text()
+
+
+# ------------------------------------------------------------------ recordings
+def _roots(path):
+    from rerun.chunk import RrdReader
+
+    return {ch.entity_path.split("/")[1] for ch in RrdReader(path).stream().to_chunks()
+            if not ch.is_static}
+
+
+def test_record_accepts_the_policy_specs_of_evaluate(tmp_path, capsys):
+    pytest.importorskip("rerun")
+    pytest.importorskip("stable_baselines3")
+    from agents import TRAINED_DIR
+
+    out = tmp_path / "specs.rrd"
+    rc = main(["record", "--policy", "tuned", "--policy", "ppo", "--policy",
+               f"mine={TRAINED_DIR / 'sac'}", "--fast", "--t-end", "1", "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    assert _roots(out) == {"tuned", "ppo", "mine"}
+    out_env = tmp_path / "env.rrd"
+    rc = main(["record", "--env", "--policy", "tuned", "--policy", "ppo", "--max-steps", "5",
+               "--out", str(out_env)])
+    assert rc == 0 and _roots(out_env) == {"tuned", "ppo"}
+    assert main(["record", "--policy", "no_such_policy", "--out", str(tmp_path / "x.rrd")]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_policy" in err and "baseline" in err and "Traceback" not in err
+
+
+def test_two_concurrent_recordings_to_one_path_leave_one_whole_recording(tmp_path):
+    pytest.importorskip("rerun")
+    import subprocess
+    import sys
+    import threading
+
+    import crane_env.recording as R
+
+    cfg = crane_env.load_config("paper").replace(
+        model={"sheaves": "massless", "drum_support": "rigid"})
+    trajs = {name: crane_env.simulate(cfg, Scenario(), speed, t_end=t)
+             for name, speed, t in (("long", 1.0, 2.0), ("short", 0.5, 0.5))}
+    path = tmp_path / "same.rrd"
+    threads = [threading.Thread(target=R.record_trajectory, args=(tr, path), kwargs={"name": n})
+               for n, tr in trajs.items()]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert _roots(path) in ({"long"}, {"short"})  # one recording, not one plus trailing bytes
+    res = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", str(path)],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["same.rrd"]
+
+
+def test_a_failed_recording_never_replaces_an_earlier_one(tmp_path, monkeypatch):
+    pytest.importorskip("rerun")
+    import crane_env.recording as R
+
+    cfg = crane_env.load_config("paper").replace(
+        model={"sheaves": "massless", "drum_support": "rigid"})
+    tr = crane_env.simulate(cfg, Scenario(), 1.0, t_end=0.5)
+    path = R.record_trajectory(tr, tmp_path / "lift.rrd")
+    good = path.read_bytes()
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("interrupted")
+
+    monkeypatch.setattr(R, "_log_temporal_scene", boom)
+    with pytest.raises(RuntimeError):
+        R.record_trajectory(tr, path)
+    assert path.read_bytes() == good
+    assert (tmp_path / "lift.partial.rrd").is_file()
+
+
+@pytest.mark.parametrize("damage", ["text", "truncated", "missing"])
+def test_view_refuses_a_corrupt_or_foreign_file_clearly(tmp_path, capsys, damage):
+    pytest.importorskip("rerun")
+    import crane_env.recording as R
+
+    cfg = crane_env.load_config("paper").replace(
+        model={"sheaves": "massless", "drum_support": "rigid"})
+    good = R.record_trajectory(crane_env.simulate(cfg, Scenario(), 1.0, t_end=0.5),
+                               tmp_path / "good.rrd")
+    bad = tmp_path / "bad.rrd"
+    if damage == "text":
+        bad.write_text("name: not a recording\n")
+    elif damage == "truncated":
+        data = good.read_bytes()
+        bad.write_bytes(data[: len(data) // 2])
+    rc = main(["view", str(bad)])
+    err = capsys.readouterr().err
+    assert rc == 1 and "Traceback" not in err
+    words = {"text": "is not a rerun recording", "truncated": "is incomplete",
+             "missing": "no recording at"}[damage]
+    assert words in err
+    assert R.check_recording(good) == good
