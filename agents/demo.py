@@ -47,9 +47,9 @@ def demo_section(out: Path) -> None:
     print(f"  ({DEMO_SCENARIOS} held-out lifts per policy, {time.time() - t0:.1f} s wall; on so few "
           "lifts the differences are within the per-lift scatter: the 64-lift table and its "
           "analysis are in docs/agents.md)")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "agents.md").write_text(format_table(res, reference="full_speed") + "\n")
+    from crane_env.io import atomic_write_text
+
+    atomic_write_text(Path(out) / "agents.md", format_table(res, reference="full_speed") + "\n")
     try:
         path = record_comparison(policies[1:], out / "agents.rrd")
     except ImportError as exc:  # rerun-sdk not installed

@@ -35,7 +35,9 @@ def write_expected(run: Path, n: int = EXPECTED_N) -> dict:
             "ratio_friction_plus_contact": agent["friction_plus_contact"]
             / ref["friction_plus_contact"],
             "ratio_lift_time": agent["lift_time"] / ref["lift_time"]}
-    (run / "expected.json").write_text(json.dumps(data, indent=2) + "\n")
+    from crane_env.io import atomic_write_text
+
+    atomic_write_text(run / "expected.json", json.dumps(data, indent=2) + "\n")
     return data
 
 
@@ -71,8 +73,11 @@ def table(n: int = 64, out: Path | None = None) -> str:
         results += evaluate(pol, sc, progress=False, name=f"{pol.algo}_agent")
     rows = summarize(results)
     if out is not None:
-        write_table(rows, Path(out) / "heldout_table",
-                    preamble=f"Baselines and agents on the first {n} held-out scenarios")
+        from crane_env.io import atomic_dir
+
+        with atomic_dir(out) as tmp:
+            write_table(rows, tmp / "heldout_table",
+                        preamble=f"Baselines and agents on the first {n} held-out scenarios")
     return format_markdown(rows)
 
 

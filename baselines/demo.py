@@ -32,9 +32,11 @@ def demo_section(out: Path) -> None:
               f"{r['friction_energy']:11.3f} {r['contact_energy']:10.3f} "
               f"{r['peak_motor_power']:8.1f} {r['peak_contact_force']:8.1f} "
               f"{r['objective']:6.3f}")
+    from crane_env.io import atomic_dir
+
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_table(rows, out / "baselines", preamble="Baselines on the `table3` set (fast env).")
+    with atomic_dir(out) as tmp:
+        write_table(rows, tmp / "baselines", preamble="Baselines on the `table3` set (fast env).")
     print(f"  ({time.time() - t0:.1f} s; J = friction + contact kJ + 0.1 kJ/s beyond 15 s; "
           f"held-out table: docs/baselines/heldout.md; wrote {out / 'baselines.md'})\n")
 

@@ -323,7 +323,9 @@ def main(argv: list[str] | None = None) -> dict:
     res["total_s"] = time.perf_counter() - wall0
     print(f"\n(benchmark took {res['total_s']:.0f} s, load {os.getloadavg()[0]:.2f})")
     if args.json:
-        args.json.write_text(json.dumps(res, indent=2, default=float))
+        from crane_env.io import atomic_write_text
+
+        atomic_write_text(args.json, json.dumps(res, indent=2, default=float))
     return res
 
 

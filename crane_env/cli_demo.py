@@ -15,11 +15,11 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     import crane_env
+    from crane_env.io import check_writable
     from crane_env.packing import default_dt
     from crane_env.reproduction import headline, summary_lines
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_writable(Path(args.out))
     cfg = crane_env.load_config("paper")
     print("crane_env demo: the seed paper's reference crane (full model: drum in its bearing,")
     print(f"inertial sheaves, {default_dt(cfg) * 1e3:g} ms steps), full-speed lift out of a "

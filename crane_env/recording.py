@@ -997,6 +997,9 @@ def record_main(args) -> int:
             print(f"crane-env record: error: {exc}", file=sys.stderr)
             return 2
         policies[name or policy_name(pol)] = pol
+    from crane_env.io import check_writable
+
+    check_writable(Path(args.out).parent, "--out")  # before the simulation, not after it
     sc = _scenario_arg(args)
     cfg = load_config(args.config)
     if args.fast:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from crane_env.config import load_config
+from crane_env.io import atomic_path, atomic_write_text, check_writable
 from crane_env.params import CraneConfig
 from crane_env.scenario import Scenario
 from crane_env.simulation import Trajectory, closure_error, simulate
@@ -124,7 +125,8 @@ def _figures(out: Path, h: dict, masses, powers) -> list[Path]:
     def save(fig, name):
         p = out / name
         fig.tight_layout()
-        fig.savefig(p, dpi=110)
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, dpi=110)
         plt.close(fig)
         paths.append(p)
 
@@ -183,8 +185,7 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
     """
     t_start = time.time()
     cfg = load_config(config)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_writable(Path(out))  # before the minutes of computing, not after
     rows = PAPER_TABLE3[::2] if quick else PAPER_TABLE3
     phases = 2 if quick else phases
     masses = np.array([2000.0, 12000.0, 22000.0, 32000.0]) if quick else PAPER_MASSES
@@ -280,7 +281,7 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
         "",
     ]
     report = out / "reproduction.md"
-    report.write_text("\n".join(lines))
+    atomic_write_text(report, "\n".join(lines))
     return report
 
 

@@ -65,8 +65,10 @@ def main(argv: list[str] | None = None) -> int:
         axes[0, j].legend(fontsize=7)
         axes[1, j].legend(fontsize=7)
     fig.tight_layout()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out, dpi=110)
+    from crane_env.io import atomic_path
+
+    with atomic_path(args.out) as tmp:
+        fig.savefig(tmp, dpi=110)
     print(f"wrote {args.out}")
     return 0
 

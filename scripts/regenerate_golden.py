@@ -41,6 +41,8 @@ def rollout(seed: int = SEED, steps: int = STEPS) -> dict[str, np.ndarray]:
 
 if __name__ == "__main__":
     data = rollout()
-    GOLDEN.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(GOLDEN, seed=SEED, **data)
+    from crane_env.io import atomic_path
+
+    with atomic_path(GOLDEN) as tmp:
+        np.savez(tmp, seed=SEED, **data)
     print(f"wrote {GOLDEN}: {len(data['reward'])} steps, return {data['reward'].sum():.4f}")

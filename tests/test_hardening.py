@@ -341,3 +341,18 @@ def test_view_refuses_a_corrupt_or_foreign_file_clearly(tmp_path, capsys, damage
              "missing": "no recording at"}[damage]
     assert words in err
     assert R.check_recording(good) == good
+
+
+@pytest.mark.parametrize("command", [
+    ["tune", "--n-train", "2", "--popsize", "2", "--generations", "1", "--out", "{blocked}"],
+    ["record", "--fast", "--t-end", "0.5", "--out", "{blocked}/x.rrd"],
+    ["reproduce", "--quick", "--out", "{blocked}"],
+    ["demo", "--out", "{blocked}"],
+])
+def test_unwritable_output_is_refused_before_the_work(tmp_path, capsys, command):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    args = [a.replace("{blocked}", str(blocker / "sub")) for a in command]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "cannot write" in err and str(blocker) in err
