@@ -1,4 +1,4 @@
-"""Shared fixtures: the paper profile and its fast variant."""
+"""Shared fixtures: the paper profile and its fast variant; the tiny PPO training config."""
 
 import pytest
 
@@ -14,3 +14,17 @@ def paper():
 def fast(paper):
     """Massless sheaves, rigid drum support: the simplifications design.md allows for speed."""
     return paper.replace(model={"sheaves": "massless", "drum_support": "rigid"})
+
+
+#: a PPO run of 1024 steps in a few seconds (tests/test_agents.py, tests/test_train_runs.py)
+TINY_PPO = {
+    "total_timesteps": 1024,
+    "env": {"num_envs": 4, "max_episode_steps": 200},
+    "eval": {"num_scenarios": 2, "freq": 100_000},
+    "checkpoint": {"freq": 512},
+    "hyperparams": {"n_steps": 64, "batch_size": 128, "n_epochs": 2,
+                    "policy_kwargs": {"net_arch": [8, 8], "activation_fn": "tanh"}},
+    "initial_action": 0.8,
+    "tensorboard": False,
+    "progress_bar": False,
+}

@@ -13,6 +13,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from conftest import TINY_PPO  # noqa: E402
+
 from agents import TRAINED_DIR  # noqa: E402
 from agents.envs import heldout_scenarios  # noqa: E402
 from agents.evaluate import FullSpeed, run_episodes, summarize  # noqa: E402
@@ -20,17 +22,7 @@ from agents.policy import SB3Policy  # noqa: E402
 from agents.train import build_hyperparams, load_train_config, train  # noqa: E402
 from crane_env.errors import ConfigError  # noqa: E402
 
-TINY = {
-    "total_timesteps": 1024,
-    "env": {"num_envs": 4, "max_episode_steps": 200},
-    "eval": {"num_scenarios": 2, "freq": 100_000},
-    "checkpoint": {"freq": 512},
-    "hyperparams": {"n_steps": 64, "batch_size": 128, "n_epochs": 2,
-                    "policy_kwargs": {"net_arch": [8, 8], "activation_fn": "tanh"}},
-    "initial_action": 0.8,
-    "tensorboard": False,
-    "progress_bar": False,
-}
+TINY = TINY_PPO
 
 
 def tiny_config():

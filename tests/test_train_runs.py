@@ -15,6 +15,8 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from conftest import TINY_PPO  # noqa: E402
+
 from agents.train import (  # noqa: E402
     checkpoint_files,
     latest_checkpoint,
@@ -26,17 +28,7 @@ from crane_env.errors import ConfigError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
-TINY = {
-    "total_timesteps": 1024,
-    "env": {"num_envs": 4, "max_episode_steps": 200},
-    "eval": {"num_scenarios": 2, "freq": 100_000},
-    "checkpoint": {"freq": 512},
-    "hyperparams": {"n_steps": 64, "batch_size": 128, "n_epochs": 2,
-                    "policy_kwargs": {"net_arch": [8, 8], "activation_fn": "tanh"}},
-    "initial_action": 0.8,
-    "tensorboard": False,
-    "progress_bar": False,
-}
+TINY = TINY_PPO
 
 
 def tiny(**over):
@@ -156,9 +148,7 @@ def test_sac_checkpoint_resumes_with_its_replay_buffer(tmp_path):
     assert resumed.replay_buffer.size() == 63 + 16
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, pytest.param(signal.SIGINT,
-                                                              marks=pytest.mark.slow)])
-def test_a_signal_saves_a_resumable_run(tmp_path, sig):
+def _start_long_run(tmp_path):
     cfg = tmp_path / "long.yaml"
     cfg.write_text(yaml.safe_dump({"algo": "ppo", **TINY, "total_timesteps": 10_000_000,
                                    "checkpoint": {"freq": 256}}))
@@ -171,6 +161,13 @@ def test_a_signal_saves_a_resumable_run(tmp_path, sig):
     while proc.poll() is None and not first.exists():  # ends on its own if training fails
         time.sleep(0.1)
     assert proc.poll() is None, proc.stderr.read()
+    return proc, run
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, pytest.param(signal.SIGINT,
+                                                              marks=pytest.mark.slow)])
+def test_a_signal_saves_a_resumable_run(tmp_path, sig):
+    proc, run = _start_long_run(tmp_path)
     proc.send_signal(sig)
     _, err = proc.communicate()
     assert proc.returncode == 128 + int(sig), err
@@ -180,3 +177,20 @@ def test_a_signal_saves_a_resumable_run(tmp_path, sig):
     assert (run / "model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
     assert checkpoint_files(run)[0] == run / "model.zip"
     assert not list(run.rglob(".*.tmp*"))  # no temporary files left behind
+
+
+@pytest.mark.slow
+def test_after_kill_9_the_last_checkpoint_resumes(tmp_path):
+    proc, run = _start_long_run(tmp_path)
+    time.sleep(1.0)  # let it write a few more checkpoints
+    proc.kill()
+    proc.communicate()
+    assert not (run / "model.zip").exists()
+    model, vn, _ = checkpoint_files(run)
+    steps = max(int(p.stem.split("_")[2]) for p in (run / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert model == run / "checkpoints" / f"rl_model_{steps}_steps.zip" and vn.exists()
+    rc = main(["train", "--algo", "ppo", "--resume", str(run), "--total-timesteps",
+               str(steps + 256), "--quiet"])
+    assert rc == 0
+    rec = yaml.safe_load((run / "config.yaml").read_text())
+    assert rec["resumed_at_timesteps"] == steps and rec["num_timesteps"] == steps + 256
