@@ -50,8 +50,13 @@ def run(args) -> int:
         run_dir_of,
         train,
     )
+    from crane_env.errors import ConfigError
     from crane_env.io import numbered_dir
 
+    if args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
+    if args.total_timesteps is not None and args.total_timesteps < 1:
+        raise ConfigError("--total-timesteps", f"{args.total_timesteps}: at least 1 is required")
     config_path = args.config
     seed = args.seed
     out = args.out

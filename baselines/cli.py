@@ -88,6 +88,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
     _positive("--n", args.n)
     _positive("--phases", args.phases)
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
     out = check_writable(Path(args.out))  # before the work, not after it
     scenarios = get_scenario_set(args.scenarios, args.n, seed=args.seed, phases=args.phases)
     if not scenarios:
@@ -129,6 +131,8 @@ def run_tune(args: argparse.Namespace) -> int:
 
     for name in ("n_train", "popsize", "generations"):
         _positive("--" + name.replace("_", "-"), getattr(args, name))
+    if args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
     if args.n_heldout < 0:
         raise ConfigError("--n-heldout", f"{args.n_heldout}: 0 or more")
     if args.out is None:

@@ -927,17 +927,27 @@ def _is_hoist_policy(obj: Any) -> bool:
 
 
 def _scenario_arg(args) -> Scenario:
+    from crane_env.errors import ConfigError
+
     fields: dict[str, Any] = {}
     if getattr(args, "scenario", None):
         text = args.scenario
         if Path(text).is_file():
-            import yaml
+            from crane_env.config import load_yaml
 
-            fields.update(yaml.safe_load(Path(text).read_text()) or {})
+            data = load_yaml(text, key="--scenario") or {}
         else:
             import json
 
-            fields.update(json.loads(text))
+            try:
+                data = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise ConfigError("--scenario", f"{text!r} is neither a file nor JSON ({exc}); "
+                                                "e.g. '{\"cargo_mass\": 32000}'") from None
+        if not isinstance(data, dict):
+            raise ConfigError("--scenario", f"expected a mapping of scenario fields, got "
+                                            f"{type(data).__name__}")
+        fields.update(data)
     for key, attr in (("cargo_mass", "mass"), ("gap_x", "gap"), ("gap_y", "gap")):
         if getattr(args, attr, None) is not None:
             fields[key] = getattr(args, attr)
@@ -997,8 +1007,13 @@ def record_main(args) -> int:
             print(f"crane-env record: error: {exc}", file=sys.stderr)
             return 2
         policies[name or policy_name(pol)] = pol
+    from crane_env.errors import ConfigError
     from crane_env.io import check_writable
 
+    if not (math.isfinite(args.t_end) and args.t_end > 0):
+        raise ConfigError("--t-end", f"{args.t_end:g} s: a positive duration is required")
+    if args.max_steps is not None and args.max_steps < 1:
+        raise ConfigError("--max-steps", f"{args.max_steps}: at least 1 is required")
     check_writable(Path(args.out).parent, "--out")  # before the simulation, not after it
     sc = _scenario_arg(args)
     cfg = load_config(args.config)

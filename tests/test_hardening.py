@@ -356,3 +356,32 @@ def test_unwritable_output_is_refused_before_the_work(tmp_path, capsys, command)
     assert main(args) == 2
     err = capsys.readouterr().err
     assert "cannot write" in err and str(blocker) in err
+
+
+@pytest.mark.parametrize("command, words", [
+    (["evaluate", "--policy", "full_speed", "--seed", "-1", "--out", "{tmp}"], "--seed"),
+    (["tune", "--seed", "-3", "--out", "{tmp}/t"], "--seed"),
+    (["train", "--algo", "ppo", "--seed", "-1", "--out", "{tmp}/r"], "--seed"),
+    (["train", "--algo", "ppo", "--total-timesteps", "0", "--out", "{tmp}/r"],
+     "--total-timesteps"),
+    (["record", "--t-end", "-1", "--out", "{tmp}/x.rrd"], "--t-end"),
+    (["record", "--env", "--max-steps", "0", "--out", "{tmp}/x.rrd"], "--max-steps"),
+    (["record", "--scenario", "{cargo_mass: 3e4", "--out", "{tmp}/x.rrd"],
+     "--scenario: .* neither a file nor JSON"),
+    (["record", "--scenario", "[1, 2]", "--out", "{tmp}/x.rrd"], "expected a mapping"),
+    (["simulate", "--t-end", "0"], "--t-end"),
+])
+def test_bad_command_line_values_are_named(tmp_path, capsys, command, words):
+    import re
+
+    args = [a.replace("{tmp}", str(tmp_path)) for a in command]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert re.search(words, err) and "Traceback" not in err
+
+
+def test_a_scenario_file_with_a_duplicate_key_is_refused(tmp_path, capsys):
+    f = tmp_path / "sc.yaml"
+    f.write_text("cargo_mass: 30000\ncargo_mass: 20000\n")
+    assert main(["record", "--scenario", str(f), "--out", str(tmp_path / "x.rrd")]) == 2
+    assert "duplicate key 'cargo_mass'" in capsys.readouterr().err
