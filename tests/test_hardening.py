@@ -385,3 +385,26 @@ def test_a_scenario_file_with_a_duplicate_key_is_refused(tmp_path, capsys):
     f.write_text("cargo_mass: 30000\ncargo_mass: 20000\n")
     assert main(["record", "--scenario", str(f), "--out", str(tmp_path / "x.rrd")]) == 2
     assert "duplicate key 'cargo_mass'" in capsys.readouterr().err
+
+
+def test_package_code_writes_files_only_through_temporary_paths():
+    """A guard on the principle: every direct write in the packages goes to a temporary path
+    (crane_env.io) that is renamed over the target. baselines/evaluate.py's write_table is the
+    one exception; its callers write into crane_env.io.atomic_dir."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    writes = re.compile(r"\.(write_text|write_bytes)\(|savefig\(|np\.save|\.save\(|"
+                        r"\.save_replay_buffer\(|open\([^)]*['\"][wa]")
+    skip = {"crane_env/io.py", "baselines/evaluate.py"}
+    bad = []
+    for pkg in ("crane_env", "baselines", "agents"):
+        for f in (root / pkg).rglob("*.py"):
+            rel = f.relative_to(root).as_posix()
+            if rel in skip or rel.startswith(("crane_env/envs/", "crane_env/kernel/")):
+                continue
+            for i, line in enumerate(f.read_text().splitlines(), 1):
+                if writes.search(line) and "tmp" not in line:
+                    bad.append(f"{rel}:{i}: {line.strip()}")
+    assert not bad, "\n".join(bad)
