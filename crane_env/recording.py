@@ -906,6 +906,24 @@ def _hoist_policy(spec: str, value: str, options: dict) -> Any:
                          f"name or a saved agent; {exc}") from None
 
 
+def _expand_specs(specs: Sequence[str]) -> list[str]:
+    """``--policy`` values as ``crane-env evaluate`` reads them: ``all`` is every baseline and
+    a comma-separated list is several policies (a ``NAME=`` spec is taken as it is)."""
+    import importlib.util
+
+    out: list[str] = []
+    for spec in specs:
+        if "=" in spec or ("," not in spec and spec.strip() != "all"):
+            out.append(spec)
+        elif importlib.util.find_spec("baselines") is not None:
+            from baselines.cli import policy_list
+
+            out.extend(policy_list(spec))
+        else:
+            out.extend(s.strip() for s in spec.split(",") if s.strip())
+    return out
+
+
 class HoistPolicyFn:
     """A batched hoist policy (``reset(n)``, ``act(obs (n, 25)) -> (n, 1)``) as the callable
     ``obs -> action`` of one env episode; reset for a new episode by :func:`run_env_episode`'s
@@ -997,7 +1015,7 @@ def record_main(args) -> int:
     :func:`record_env_episode`."""
     from crane_env.config import load_config
 
-    specs = args.policy or ["1.0"]
+    specs = _expand_specs(args.policy or ["1.0"])
     options = {"normalize": False} if getattr(args, "no_normalize", False) else {}
     policies: dict[str, Any] = {}
     for spec in specs:

@@ -268,6 +268,10 @@ def test_record_accepts_the_policy_specs_of_evaluate(tmp_path, capsys):
     rc = main(["record", "--env", "--policy", "tuned", "--policy", "ppo", "--max-steps", "5",
                "--out", str(out_env)])
     assert rc == 0 and _roots(out_env) == {"tuned", "ppo"}
+    out_all = tmp_path / "all.rrd"
+    assert main(["record", "--policy", "full_speed,tuned", "--fast", "--t-end", "0.5",
+                 "--out", str(out_all)]) == 0
+    assert _roots(out_all) == {"full_speed", "tuned"}
     assert main(["record", "--policy", "no_such_policy", "--out", str(tmp_path / "x.rrd")]) == 2
     err = capsys.readouterr().err
     assert "no_such_policy" in err and "baseline" in err and "Traceback" not in err
