@@ -164,8 +164,6 @@ class RopeParams(_Group):
     length has exactly ``damping``.
     """
     _section = "rope"
-    diameter: float = p(0.030, "m", "rope diameter (seed's 0.30 m is a typo)", "design", 0.005,
-                        0.2)
     metallic_area: float = p(4.10e-4, "m^2", "metallic cross-section A", "design", 1e-6, 0.05,
                              lo_open=True)
     youngs_modulus: float = p(1.0e11, "Pa", "rope modulus E (missing in the seed)", "design",
@@ -329,6 +327,9 @@ REMOVED_KEYS: dict[str, str] = {
     "motor.rated_power": "it had no effect on the model (no code path read it). The drive's "
                          "power is limited by motor.torque_limit times the motor speed (at most "
                          "motor.synchronous_speed); delete the key",
+    "rope.diameter": "it had no effect on the model (no code path read it). The falls' "
+                     "stiffness comes from rope.metallic_area and rope.youngs_modulus; delete "
+                     "the key",
 }
 
 

@@ -412,3 +412,25 @@ def test_package_code_writes_files_only_through_temporary_paths():
                 if writes.search(line) and "tmp" not in line:
                     bad.append(f"{rel}:{i}: {line.strip()}")
     assert not bad, "\n".join(bad)
+
+
+def test_every_physics_parameter_is_read_by_the_model(tmp_path):
+    """A parameter that has no effect is a defect: each field of each parameter group is read
+    somewhere outside crane_env/params.py (packing, simulation, the kernel's inputs...)."""
+    import dataclasses
+    import re
+    from pathlib import Path
+
+    from crane_env.params import GROUPS, REMOVED_KEYS
+
+    root = Path(__file__).resolve().parent.parent / "crane_env"
+    src = "\n".join(p.read_text() for p in root.rglob("*.py") if p.name != "params.py")
+    unused = [f"{sec}.{f.name}" for sec, cls in GROUPS.items() for f in dataclasses.fields(cls)
+              if not re.search(rf"\.{f.name}\b|['\"]{f.name}['\"]", src)]
+    assert not unused, unused
+    for key in REMOVED_KEYS:  # removed keys are refused with the reason
+        sec, name = key.split(".")
+        f = tmp_path / f"{name}.yaml"
+        f.write_text(f"{sec}:\n  {name}: 1.0\n")
+        with pytest.raises(ConfigError, match=rf"{key}: was removed: it had no effect"):
+            crane_env.load_config(f)

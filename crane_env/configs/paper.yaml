@@ -26,7 +26,6 @@ drum:
   friction_static: 0.006
   friction_kinetic: 0.004
 rope:
-  diameter: 0.030
   metallic_area: 4.10e-4      # m^2 -> EA = 4.1e7 N
   youngs_modulus: 1.0e11
   damping: 2.0e4              # N s/m per fall (seed Table 2)

@@ -24,7 +24,6 @@ drum:
   clearance: 2.0e-4
   bearing_stiffness: 2.0e11
 rope:
-  diameter: 0.036
   metallic_area: 5.9e-4
   youngs_modulus: 1.0e11
   damping: 3.0e4
