@@ -143,6 +143,13 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"crane-env: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"crane-env {args.command}: interrupted (outputs are written atomically: files "
+              "already there are whole, the interrupted one was not written)", file=sys.stderr)
+        return 130
+    except OSError as exc:  # a full disk, a file removed under us...
+        print(f"crane-env {args.command}: error: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -434,3 +434,18 @@ def test_every_physics_parameter_is_read_by_the_model(tmp_path):
         f.write_text(f"{sec}:\n  {name}: 1.0\n")
         with pytest.raises(ConfigError, match=rf"{key}: was removed: it had no effect"):
             crane_env.load_config(f)
+
+
+def test_cli_reports_os_errors_and_interrupts_without_a_traceback(monkeypatch, capsys):
+    import crane_env.cli as cli
+
+    def full_disk(args):
+        raise OSError(28, "No space left on device")
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    for fn, rc, words in ((full_disk, 1, "No space left"), (interrupted, 130, "interrupted")):
+        monkeypatch.setattr(cli, "_simulate", fn)
+        assert cli.main(["simulate"]) == rc
+        assert words in capsys.readouterr().err
