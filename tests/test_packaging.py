@@ -42,6 +42,9 @@ def test_wheel_contains_configs_tuned_json_and_trained_agents(wheel):
     assert shipped <= names, sorted(shipped - names)
     entry = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith("entry_points.txt")))
     assert b"crane-env = crane_env.cli:main" in entry
+    # saved agents reach baselines.base.as_policy through this entry point, not an import
+    assert b"[crane_env.policy_loaders]" in entry
+    assert b"sb3 = agents.policy:load_saved_agent" in entry
 
 
 def test_config_dir_is_inside_the_package():
