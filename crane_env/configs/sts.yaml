@@ -7,7 +7,6 @@ motor:
   lag_rate: 400.0
   slip_gain: 4000.0           # N m s/rad
   rotor_inertia: 25.0
-  rated_power: 800000.0
   torque_limit: 17000.0       # N m, ~2.2 x rated 7640 N m
   ramp_time: 1.5
 gearbox:
@@ -25,7 +24,6 @@ drum:
   clearance: 2.0e-4
   bearing_stiffness: 2.0e11
 rope:
-  diameter: 0.036
   metallic_area: 5.9e-4
   youngs_modulus: 1.0e11
   damping: 3.0e4

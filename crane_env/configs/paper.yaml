@@ -8,7 +8,6 @@ motor:
   lag_rate: 405.3             # 1/s, d_v (the paper's Table 2)
   slip_gain: 2440.0           # N m s/rad: 1.47 % slip at the 32.3 t holding torque 2829 N m
   rotor_inertia: 10.0         # kg m^2
-  rated_power: 250000.0       # W
   torque_limit: 7930.0        # N m, 2.5 x rated torque
   ramp_time: 0.7              # s, 0 -> w0
 gearbox:
@@ -28,7 +27,6 @@ drum:
   friction_static: 0.006
   friction_kinetic: 0.004
 rope:
-  diameter: 0.030
   metallic_area: 4.10e-4      # m^2 -> EA = 4.1e7 N
   youngs_modulus: 1.0e11
   damping: 2.0e4              # N s/m per fall (the paper's Table 2)
