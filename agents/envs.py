@@ -23,14 +23,19 @@ EVAL_SEED = 900_000
 TRAIN_SEED = 1_000_000
 
 #: CraneLiftSB3VecEnv arguments that a YAML config may set (all plain values)
-ENV_KEYS = ("num_envs", "config", "fidelity", "control_period", "substeps", "time_limit",
+ENV_KEYS = ("id", "num_envs", "config", "fidelity", "control_period", "substeps", "time_limit",
             "max_episode_steps", "reward_weights", "rated_load", "overload_factor",
-            "max_contact_force", "clear_margin", "parallel", "distribution")
+            "max_contact_force", "clear_margin", "parallel", "distribution",
+            # CraneLift-v1 only
+            "reward_preset", "observe_ship", "action_mode", "interpolate", "ramp_rate")
+ENV_IDS = ("CraneLift-v0", "CraneLift-v1")
+V1_KEYS = ("reward_preset", "observe_ship", "action_mode", "interpolate", "ramp_rate")
 #: arguments that change the physics or the episode (kept when evaluating; the reward weights
 #: and the batch size are not)
-PHYSICS_KEYS = ("config", "fidelity", "control_period", "substeps", "time_limit",
+PHYSICS_KEYS = ("id", "config", "fidelity", "control_period", "substeps", "time_limit",
                 "max_episode_steps", "rated_load", "overload_factor", "max_contact_force",
-                "clear_margin", "distribution")
+                "clear_margin", "distribution", "reward_preset", "observe_ship", "action_mode",
+                "interpolate", "ramp_rate")
 
 
 def scenario_set(n: int, seed: int = HELDOUT_SEED,
@@ -67,6 +72,14 @@ def env_kwargs(env_cfg: Mapping[str, Any] | None) -> dict[str, Any]:
         if key not in ENV_KEYS:
             raise ConfigError(f"env.{key}", f"unknown env argument; allowed: {', '.join(ENV_KEYS)}")
     kwargs = dict(env_cfg)
+    env_id = kwargs.get("id", "CraneLift-v0")
+    if env_id not in ENV_IDS:
+        raise ConfigError("env.id", f"{env_id!r}; allowed: {', '.join(ENV_IDS)}")
+    if env_id == "CraneLift-v0":
+        for key in V1_KEYS:
+            if key in kwargs:
+                raise ConfigError(f"env.{key}", "a CraneLift-v1 argument; set env.id: "
+                                                "CraneLift-v1")
     if "distribution" in kwargs:
         kwargs["distribution"] = _distribution(kwargs["distribution"])
     if kwargs.get("reward_weights") is not None:
@@ -80,22 +93,58 @@ def physics_kwargs(env_cfg: Mapping[str, Any] | None) -> dict[str, Any]:
     return {k: v for k, v in kw.items() if k in PHYSICS_KEYS}
 
 
-def make_vec_env(num_envs: int = 1, seed: int | None = None, **kwargs):
-    """A :class:`~crane_env.envs.sb3.CraneLiftSB3VecEnv` (SB3 imported here, lazily)."""
-    from crane_env.envs.sb3 import CraneLiftSB3VecEnv
+def _vec_class(env_id: str):
+    from crane_env.envs.sb3 import CraneLiftSB3VecEnv, CraneLiftV1SB3VecEnv
 
+    if env_id not in ENV_IDS:
+        raise ConfigError("env.id", f"{env_id!r}; allowed: {', '.join(ENV_IDS)}")
+    return CraneLiftV1SB3VecEnv if env_id == "CraneLift-v1" else CraneLiftSB3VecEnv
+
+
+#: v0's names of the episode energies (cumulative since the reset, as v0's ledger columns are)
+#: and the v1 columns that hold them
+_V0_NAMES = {"wall_friction_energy": "ep_friction_energy",
+             "wall_contact_energy": "ep_contact_energy", "motor_energy": "ep_motor_energy"}
+
+
+def _with_v0_names(venv):
+    """A v1 VecEnv whose infos also carry v0's names of the episode energies, so the training
+    monitor and the agents' reports read both versions."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class V0NamedInfos(VecEnvWrapper):
+        def reset(self):
+            return self.venv.reset()
+
+        def step_wait(self):
+            obs, rew, done, infos = self.venv.step_wait()
+            for info in infos:
+                for old, new in _V0_NAMES.items():
+                    info[old] = info[new]
+            return obs, rew, done, infos
+
+    return V0NamedInfos(venv)
+
+
+def make_vec_env(num_envs: int = 1, seed: int | None = None, id: str = "CraneLift-v0",
+                 **kwargs):
+    """A native SB3 VecEnv of ``id`` (:class:`~crane_env.envs.sb3.CraneLiftSB3VecEnv` or, for
+    ``CraneLift-v1``, :class:`~crane_env.envs.sb3.CraneLiftV1SB3VecEnv` with v0's names of the
+    episode energies added to its infos)."""
     kwargs = dict(kwargs)
     kwargs.pop("num_envs", None)
-    return CraneLiftSB3VecEnv(num_envs=int(num_envs), seed=seed, **kwargs)
+    venv = _vec_class(id)(num_envs=int(num_envs), seed=seed, **kwargs)
+    return _with_v0_names(venv) if id == "CraneLift-v1" else venv
 
 
-def make_fixed_vec_env(scenarios: Sequence[Scenario], seed: int = 0, **kwargs):
+def make_fixed_vec_env(scenarios: Sequence[Scenario], seed: int = 0, id: str = "CraneLift-v0",
+                       **kwargs):
     """An SB3 VecEnv with one sub-environment per scenario that starts every :meth:`reset`
     from exactly these scenarios (auto-resets after an episode draw from the distribution, as
     usual; an evaluation counts one episode per sub-environment)."""
-    from crane_env.envs.sb3 import CraneLiftSB3VecEnv
+    base_cls = _vec_class(id)
 
-    class FixedScenarioVecEnv(CraneLiftSB3VecEnv):
+    class FixedScenarioVecEnv(base_cls):
         def __init__(self, scenarios, **kw):
             self.fixed_scenarios = list(scenarios)
             self._fixed_seed = seed
@@ -109,7 +158,8 @@ def make_fixed_vec_env(scenarios: Sequence[Scenario], seed: int = 0, **kwargs):
 
     kwargs = dict(kwargs)
     kwargs.pop("num_envs", None)
-    return FixedScenarioVecEnv(scenarios, **kwargs)
+    venv = FixedScenarioVecEnv(scenarios, **kwargs)
+    return _with_v0_names(venv) if id == "CraneLift-v1" else venv
 
 
 def episode_metrics(infos: Sequence[Mapping[str, Any]]) -> dict[str, float]:
@@ -144,6 +194,19 @@ def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
     from baselines.profiles import PROFILE_CLASSES, TUNED_PATH
 
     name = spec.get("baseline", "tuned")
+    if name.startswith("tuned_v1_") or spec.get("family"):
+        from baselines.tuning_v1 import load_tuned_v1, make_profile
+
+        if spec.get("params") is not None and spec.get("family"):
+            params = {k: float(v) for k, v in spec["params"].items()}
+            return make_profile(spec["family"], params), params
+        preset, _, family = name[len("tuned_v1_"):].partition("_")
+        base = load_tuned_v1(preset, family or None)
+        params = {k: float(v) for k, v in base.params.items() if k in _family_keys(base)}
+        spec_family = _family_of(base)
+        if isinstance(spec, dict):
+            spec["family"] = spec_family
+        return make_profile(spec_family, params), params
     if name not in PROFILE_CLASSES:
         raise ConfigError("residual.baseline", f"expected one of {', '.join(PROFILE_CLASSES)}, "
                                                f"got {name!r}")
@@ -152,6 +215,16 @@ def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
         params = json.loads(TUNED_PATH.read_text())["params"] if name == "tuned" else {}
     params = {k: float(v) for k, v in params.items()}
     return PROFILE_CLASSES[name](**params), params
+
+
+def _family_of(profile) -> str:
+    return profile.NAME
+
+
+def _family_keys(profile) -> tuple[str, ...]:
+    from baselines.tuning_v1 import FAMILIES
+
+    return tuple(FAMILIES[profile.NAME])
 
 
 def wrap_residual(venv, spec: Mapping[str, Any] | None):
@@ -173,6 +246,9 @@ def wrap_residual(venv, spec: Mapping[str, Any] | None):
         def reset(self):
             obs = self.venv.reset()
             self.base.reset(self.num_envs)
+            task = self.venv.unwrapped.task
+            if hasattr(self.base, "set_observation_spec") and hasattr(task, "observation_spec"):
+                self.base.set_observation_spec(task.observation_spec(0))  # v1: its divisors
             self._obs = obs
             return obs
 

@@ -138,6 +138,16 @@ class SB3Policy(HoistPolicy):
         name = Path(self.model_path).parent.name
         self.name = f"{self.algo}" if name in ("", ".") else f"{self.algo}:{name}"
 
+    @property
+    def observation_space(self):
+        """The observation space the model was trained on (the harness checks the shape)."""
+        return self.model.observation_space
+
+    def set_observation_spec(self, spec) -> None:
+        """Pass a ``CraneLift-v1`` observation spec to the residual base profile."""
+        if self.base is not None and hasattr(self.base, "set_observation_spec"):
+            self.base.set_observation_spec(spec)
+
     # the HoistPolicy interface
     def reset(self, num_envs: int) -> None:
         self.num_envs = int(num_envs)

@@ -214,6 +214,12 @@ HYPERPARAMS: dict[str, Callable] = {
 }
 
 ENV: dict[str, Callable] = {
+    "id": string(("CraneLift-v0", "CraneLift-v1")),
+    "reward_preset": string(("friction", "smooth")),
+    "observe_ship": string(("full", "position", "none")),
+    "action_mode": string(("level", "ramp")),
+    "interpolate": boolean,
+    "ramp_rate": number(0.0, lo_open=True),
     "num_envs": integer(1, 4096),
     "config": string(),
     "fidelity": string(),
@@ -249,6 +255,7 @@ SCHEMA: dict[str, Callable] = {
     "prefill": optional(mapping({"steps": integer(1), "action": number(-1.0, 1.0),
                                  "sigma": number(0.0)})),
     "residual": optional(mapping({"baseline": string(), "scale": number(0.0, lo_open=True),
+                                  "family": optional(string()),
                                   "params": optional(mapping(values=number()))})),
     "tensorboard": boolean,
     "progress_bar": boolean,

@@ -137,6 +137,11 @@ def as_policy(policy: Any, **options: Any) -> HoistPolicy:
 
         if isinstance(policy, str) and policy in BASELINES:
             return make_baseline(policy)
+        if isinstance(policy, str) and policy.startswith("tuned_v1_"):
+            from baselines.tuning_v1 import load_tuned_v1
+
+            preset, _, family = policy[len("tuned_v1_"):].partition("_")
+            return load_tuned_v1(preset, family or None)
         path = Path(policy)
         if path.exists():
             loaders = _policy_loaders()

@@ -64,6 +64,27 @@ def add_parser(sub) -> None:
                         "tuned.json.bak-<k>)")
     t.set_defaults(func=run_tune)
 
+    v = sub.add_parser("tune-v1", help="tune every profile family on CraneLift-v1 (each preset)",
+                       description="CMA-ES (the cma package) of every profile family over the "
+                       "train set on CraneLift-v1, for each reward preset (baselines/tuning_v1.py"
+                       "). The result goes to OUT/tuned_v1.json in a new, numbered run directory;"
+                       " the shipped baselines/tuned_v1.json is replaced only with "
+                       "--update-shipped.")
+    v.add_argument("--presets", default="friction,smooth", help="comma-separated presets")
+    v.add_argument("--families", default="all", help="comma-separated families, or 'all'")
+    v.add_argument("--n-train", type=int, default=48, help="train scenarios")
+    v.add_argument("--popsize", type=int, default=8, help="CMA-ES population")
+    v.add_argument("--generations", type=int, default=10, help="CMA-ES generations")
+    v.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
+    v.add_argument("--n-heldout", type=int, default=64, help="held-out scenarios for the report")
+    v.add_argument("--out", type=Path, default=None,
+                   help="run directory, new or empty (default: runs/tune_v1/seed<seed>, "
+                        "numbered when taken)")
+    v.add_argument("--update-shipped", action="store_true",
+                   help="also replace the shipped baselines/tuned_v1.json (the old one is kept "
+                        "as tuned_v1.json.bak-<k>)")
+    v.set_defaults(func=run_tune_v1)
+
 
 def policy_list(spec: str) -> list[str]:
     """Expand a ``--policy`` value: comma-separated names or paths; ``all``: every baseline."""
@@ -196,4 +217,57 @@ def run_tune(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["add_parser", "policy_list", "run_evaluate", "run_tune"]
+def _replace_shipped(path: Path, text: str) -> None:
+    from crane_env.io import atomic_write_text
+
+    if path.exists():
+        k = 1
+        while (bak := path.with_name(f"{path.name}.bak-{k}")).exists():
+            k += 1
+        atomic_write_text(bak, path.read_text())
+        print(f"kept the previous {path.name} as {bak}")
+    atomic_write_text(path, text)
+    print(f"replaced the shipped {path}")
+
+
+def run_tune_v1(args: argparse.Namespace) -> int:
+    from baselines.tuning_v1 import FAMILIES, TUNED_V1_PATH, tune_v1
+    from crane_env.envs.spec import PRESETS
+    from crane_env.errors import ConfigError
+    from crane_env.io import atomic_write_text, check_writable, numbered_dir
+
+    for name in ("n_train", "popsize", "generations"):
+        _positive("--" + name.replace("_", "-"), getattr(args, name))
+    if args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
+    if args.n_heldout < 0:
+        raise ConfigError("--n-heldout", f"{args.n_heldout}: 0 or more")
+    presets = [p.strip() for p in args.presets.split(",") if p.strip()]
+    families = (list(FAMILIES) if args.families == "all"
+                else [f.strip() for f in args.families.split(",") if f.strip()])
+    for p in presets:
+        if p not in PRESETS:
+            raise ConfigError("--presets", f"{p!r}; allowed: {', '.join(PRESETS)}")
+    for f in families:
+        if f not in FAMILIES:
+            raise ConfigError("--families", f"{f!r}; allowed: all, {', '.join(FAMILIES)}")
+    if args.out is None:
+        out = numbered_dir(Path("runs") / "tune_v1" / f"seed{args.seed}")
+    else:
+        out = Path(args.out)
+        if out.is_dir() and (out / "tuned_v1.json").exists():
+            raise ConfigError("--out", f"{out / 'tuned_v1.json'} exists; choose a new directory")
+        check_writable(out)
+    if args.update_shipped:
+        check_writable(TUNED_V1_PATH.parent, "--update-shipped")
+    data = tune_v1(presets=presets, families=families, n_train=args.n_train,
+                   popsize=args.popsize, generations=args.generations, seed=args.seed,
+                   n_heldout=args.n_heldout)
+    text = json.dumps(data, indent=2) + "\n"
+    print(f"wrote {atomic_write_text(out / 'tuned_v1.json', text)}")
+    if args.update_shipped:
+        _replace_shipped(TUNED_V1_PATH, text)
+    return 0
+
+
+__all__ = ["add_parser", "policy_list", "run_evaluate", "run_tune", "run_tune_v1"]

@@ -152,11 +152,11 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
     v1 = env_cls is CraneLiftV1VectorEnv
     if v1:
         from crane_env.envs.spec import FAILURES
-
-        space = getattr(pol, "observation_space", None)
-        if space is not None and space.shape != env.single_observation_space.shape:
-            raise ValueError(f"policy {label!r} expects observations of shape {space.shape}; "
-                             f"CraneLift-v1 gives {env.single_observation_space.shape}")
+    space = getattr(pol, "observation_space", None)
+    if space is not None and space.shape != env.single_observation_space.shape:
+        raise ValueError(f"policy {label!r} expects observations of shape {space.shape}; "
+                         f"{'CraneLift-v1' if v1 else 'CraneLift-v0'} gives "
+                         f"{env.single_observation_space.shape}")
     obs, info = env.reset(seed=seed, options={"scenario": scenarios})
     if v1 and hasattr(pol, "set_observation_spec"):
         pol.set_observation_spec(env.observation_spec(0))  # the divisors of this config

@@ -142,9 +142,14 @@ class Profile(HoistPolicy):
         self._u = u
         return np.clip(u, -1.0, 1.0).astype(np.float32)[:, None]
 
+    def _rate_limits(self) -> tuple[Any, Any]:
+        """The acceleration and jerk limits (inf: none)."""
+        return self.params.get("accel", INF), self.params.get("jerk", INF)
+
     def _limit(self, target: np.ndarray, t: np.ndarray) -> np.ndarray:
-        accel = np.broadcast_to(np.asarray(self.params.get("accel", INF), float), target.shape)
-        jerk = np.broadcast_to(np.asarray(self.params.get("jerk", INF), float), target.shape)
+        acc, jrk = self._rate_limits()
+        accel = np.broadcast_to(np.asarray(acc, float), target.shape)
+        jerk = np.broadcast_to(np.asarray(jrk, float), target.shape)
         dt = t - self._t
         u0, du0 = self._u, self._du
         out = target.copy()
@@ -307,6 +312,57 @@ class Tuned(TwoPhase):
         return cls(**data["params"], **kwargs)
 
 
+class MassScheduled(TwoPhase):
+    """The two-phase profile with its parameters scheduled on the load: each parameter is
+    interpolated linearly between its ``_light`` and ``_heavy`` value by the estimated load
+    fraction ``f`` = suspended weight / rated weight (``CraneLift-v1`` only: the estimate is the
+    sum of the four fall tensions, which the v1 observation gives with its divisors). Until the
+    hook has travelled ``h_estimate / 2``, ``f`` follows the tensions; from then to
+    ``h_estimate`` it is their running mean (which averages out most of the lift-off's
+    dynamic overshoot), and after that it stays frozen for the rest of the lift."""
+
+    NAME = "mass_scheduled"
+    PARAMS = {**{f"{k}_{end}": (v, u, f"{m} ({end} load)") for end in ("light", "heavy")
+                 for k, (v, u, m) in TwoPhase.PARAMS.items()
+                 if k in ("v_slow", "h_switch", "v_fast", "accel")},
+              "v_exit": TwoPhase.PARAMS["v_exit"], "h_exit": TwoPhase.PARAMS["h_exit"],
+              "h_estimate": (1.0, "m", "hook travel after which the load estimate is frozen")}
+
+    def reset(self, num_envs: int) -> None:
+        super().reset(num_envs)
+        n = int(num_envs)
+        self._load = np.zeros(n)
+        self._sum = np.zeros(n)
+        self._count = np.zeros(n)
+
+    def _p(self, key: str) -> Any:
+        if key in ("v_slow", "h_switch", "v_fast", "accel"):
+            lo, hi = self.params[f"{key}_light"], self.params[f"{key}_heavy"]
+            return lo + (hi - lo) * self._load
+        return self.params[key]
+
+    def _rate_limits(self) -> tuple[Any, Any]:
+        return self._p("accel"), INF
+
+    def target(self, f):
+        if "load_fraction" not in f:
+            raise ValueError("mass_scheduled needs CraneLift-v1 observations (the fall "
+                             "tensions with their divisors): call set_observation_spec")
+        h, h_est = f["h"], self.params["h_estimate"]
+        load = np.clip(f["load_fraction"], 0.0, 1.0)
+        new = f["t"] <= 1e-12
+        self._sum[new] = 0.0
+        self._count[new] = 0.0
+        window = (h >= 0.5 * h_est) & (h < h_est)
+        self._sum += np.where(window, load, 0.0)
+        self._count += window
+        early = h < 0.5 * h_est
+        mean = self._sum / np.maximum(self._count, 1.0)
+        self._load = np.where(early, load, np.where(window | (self._count == 0), np.where(
+            self._count > 0, mean, load), self._load))
+        return super().target(f)
+
+
 #: name -> class of every fixed baseline (``tuned`` loads its parameters from tuned.json)
 PROFILE_CLASSES: dict[str, type[Profile]] = {
     c.NAME: c for c in (FullSpeed, LinearRamp, Trapezoid, SCurve, TwoPhase, WallAware, Tuned)}
@@ -325,5 +381,5 @@ def make_baseline(name: str, **kwargs) -> Profile:
 
 
 __all__ = ["BASELINES", "FIXED_BASELINES", "PROFILE_CLASSES", "TUNED_PATH", "FullSpeed",
-           "LinearRamp", "Profile", "SCurve", "Trapezoid", "Tuned", "TwoPhase", "WallAware",
+           "LinearRamp", "MassScheduled", "Profile", "SCurve", "Trapezoid", "Tuned", "TwoPhase", "WallAware",
            "make_baseline"]

@@ -273,11 +273,14 @@ class ObservationSpec:
     def features(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         """The features of the handcrafted profiles: ``t`` (s), ``h`` (m of hook travel),
         ``margin`` (m, 4 walls), ``ship_v`` (m/s, X and Y; 0 when not observed),
-        ``full_hook_speed`` (m/s, a scalar)."""
+        ``load_fraction`` (sum of the fall tensions / the rated weight), ``full_hook_speed``
+        (m/s, a scalar)."""
         return {"t": self.physical(obs, "time_fraction"),
                 "h": self.physical(obs, "hoist_position"),
                 "margin": self.physical(obs, "margin"),
                 "ship_v": self.physical(obs, "ship_vel"),
+                "load_fraction": self.physical(obs, "fall_tension").sum(axis=1)
+                / (4.0 * self.divisors[OBS_INDEX["fall_tension_0"]]),
                 "full_hook_speed": float(self.divisors[OBS_INDEX["hoist_speed"]])}
 
 

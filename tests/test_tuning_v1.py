@@ -1,0 +1,99 @@
+"""The v1 tuner (cma), the mass-scheduled profile and agents on CraneLift-v1."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from baselines.evaluate import evaluate
+from baselines.profiles import MassScheduled
+from baselines.scenario_sets import get_scenario_set
+from baselines.tuning_v1 import (
+    FAMILIES,
+    defaults,
+    from_unit,
+    full_speed_times,
+    load_tuned_v1,
+    to_unit,
+    tune_family,
+    tune_v1,
+)
+from crane_env.scenario import Scenario
+
+
+def test_unit_mapping_round_trips_every_family():
+    for fam in FAMILIES:
+        d = defaults(fam)
+        back = from_unit(fam, to_unit(fam, d))
+        assert back == pytest.approx(d, rel=1e-12)
+        assert set(d) == set(FAMILIES[fam])
+
+
+def test_tune_family_is_seeded_and_elitist():
+    train = get_scenario_set("train", 2)
+    t_full = full_speed_times(train, "friction")
+    a = tune_family("s_curve", "friction", train, t_full, popsize=3, generations=2, seed=4,
+                    log=lambda s: None)
+    b = tune_family("s_curve", "friction", train, t_full, popsize=3, generations=2, seed=4,
+                    log=lambda s: None)
+    assert a["params"] == b["params"] and a["objective"] == b["objective"]
+    assert a["objective"] <= min(a["history"]) + 1e-12
+    assert a["objective"] <= a["history"][0]  # generation 1 holds the default profile
+
+
+def test_tune_v1_writes_what_load_reads(tmp_path):
+    data = tune_v1(presets=["smooth"], families=["full_speed", "linear_ramp"], n_train=2,
+                   popsize=2, generations=1, n_heldout=0, log=lambda s: None)
+    best = data["presets"]["smooth"]["best"]
+    fams = data["presets"]["smooth"]["families"]
+    assert fams[best]["objective"] == min(f["objective"] for f in fams.values())
+    path = tmp_path / "tuned_v1.json"
+    path.write_text(json.dumps(data))
+    pol = load_tuned_v1("smooth", path=path)
+    assert pol.NAME == best and pol.name == "tuned_v1_smooth"
+    assert pol.params == pytest.approx(fams[best]["params"])
+    with pytest.raises(ValueError, match="preset"):
+        load_tuned_v1("friction", path=path)
+    with pytest.raises(ValueError, match="family"):
+        tune_v1(families=["zigzag"])
+
+
+def test_mass_scheduled_reads_the_load_from_the_tensions():
+    heavy = Scenario(cargo_mass=30000.0)
+    light = Scenario(cargo_mass=3000.0)
+    pol = MassScheduled(v_fast_light=1.0, v_fast_heavy=0.6, v_slow_light=1.0,
+                        v_slow_heavy=0.6, h_switch_light=0.0, h_switch_heavy=0.0)
+    # one lift at a time: the policy's state after the lift is that lift's estimate
+    # (suspended weight / rated weight: (30 t + 0.3 t) / 40.3 t and (3 + 0.3) / 40.3)
+    res = []
+    for sc, expect in ((heavy, 30300 / 40300), (light, 3300 / 40300)):
+        res += evaluate(pol, [sc], env_id="CraneLift-v1", progress=False)
+        assert pol._load[0] == pytest.approx(expect, abs=0.05)
+    assert res[0]["lift_time"] > res[1]["lift_time"] + 3.0  # the heavy lift ran slower
+    with pytest.raises(ValueError, match="CraneLift-v1"):
+        evaluate(MassScheduled(), [light], progress=False)
+
+
+def test_agent_trains_and_evaluates_on_v1(tmp_path):
+    from conftest import TINY_PPO
+
+    from agents.train import load_train_config, train
+    from baselines.evaluate import paired
+
+    cfg = copy.deepcopy(TINY_PPO)
+    cfg["env"] = {"id": "CraneLift-v1", "num_envs": 4, "max_episode_steps": 200,
+                  "reward_preset": "friction"}
+    cfg["residual"] = {"baseline": "two_phase", "scale": 0.3}
+    cfg["initial_action"] = 0.0
+    run = train(load_train_config(None, "ppo", cfg), seed=1, out=tmp_path / "run", verbose=0)
+    scen = get_scenario_set("heldout", 3)
+    res = (evaluate("two_phase", scen, env_id="CraneLift-v1", progress=False)
+           + evaluate(str(run), scen, env_id="CraneLift-v1", progress=False, name="agent"))
+    assert all(np.isfinite(r["fc_energy"]) for r in res)
+    rows = paired(res, "two_phase", ("fc_energy",))
+    assert rows[0]["policy"] == "agent" and rows[0]["lifts"] == 3
+    with pytest.raises(ValueError, match="expects observations"):
+        evaluate(str(run), scen, progress=False)  # a v1 agent on v0 observations
