@@ -231,7 +231,7 @@ def _replace_shipped(path: Path, text: str) -> None:
 
 
 def run_tune_v1(args: argparse.Namespace) -> int:
-    from baselines.tuning_v1 import FAMILIES, TUNED_V1_PATH, tune_v1
+    from baselines.tuning_v1 import FAMILIES, TUNED_V1_PATH, merge_presets, tune_v1
     from crane_env.envs.spec import PRESETS
     from crane_env.errors import ConfigError
     from crane_env.io import atomic_write_text, check_writable, numbered_dir
@@ -265,8 +265,9 @@ def run_tune_v1(args: argparse.Namespace) -> int:
                    n_heldout=args.n_heldout)
     text = json.dumps(data, indent=2) + "\n"
     print(f"wrote {atomic_write_text(out / 'tuned_v1.json', text)}")
-    if args.update_shipped:
-        _replace_shipped(TUNED_V1_PATH, text)
+    if args.update_shipped:  # the presets not retuned here are kept
+        old = json.loads(TUNED_V1_PATH.read_text()) if TUNED_V1_PATH.exists() else None
+        _replace_shipped(TUNED_V1_PATH, json.dumps(merge_presets(old, data), indent=2) + "\n")
     return 0
 
 

@@ -199,11 +199,21 @@ def tune_v1(*, presets: Sequence[str] = PRESETS, families: Sequence[str] = tuple
                                                      preset)[0])
             out[fam] = r
         best = min(out, key=lambda f: out[f]["objective"])
-        data["presets"][preset] = {"best": best, "families": out}
+        data["presets"][preset] = {"best": best, "families": out,
+                                   "settings": dict(data["settings"])}
         log(f"[{preset}] best family on the training set: {best} "
             f"({out[best]['objective']:.4f})")
     data["wall_time_s"] = round(time.perf_counter() - t0, 1)
     return data
+
+
+def merge_presets(old: Mapping[str, Any] | None, new: Mapping[str, Any]) -> dict[str, Any]:
+    """``new`` with the presets of ``old`` that ``new`` does not retune (each preset keeps its
+    own settings), so presets can be tuned in separate runs."""
+    out = dict(new)
+    if old and old.get("env") == new.get("env"):
+        out["presets"] = {**old.get("presets", {}), **new["presets"]}
+    return out
 
 
 def load_tuned_v1(preset: str, family: str | None = None, path: str | Path = TUNED_V1_PATH):
@@ -225,5 +235,5 @@ def load_tuned_v1(preset: str, family: str | None = None, path: str | Path = TUN
 
 __all__ = ["FAILURE_PENALTY", "FAMILIES", "TIME_FACTOR", "TIME_PENALTY", "TUNED_V1_PATH",
            "batch_objective", "defaults", "episode_objective_v1", "from_unit",
-           "full_speed_times", "load_tuned_v1", "make_profile", "to_unit", "tune_family",
+           "full_speed_times", "load_tuned_v1", "make_profile", "merge_presets", "to_unit", "tune_family",
            "tune_v1"]

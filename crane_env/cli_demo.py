@@ -53,4 +53,4 @@ def _section(module: str):
 
 
 _SECTIONS = (_section("baselines.demo"), _section("agents.demo"),
-             _section("crane_env.recording"))
+             _section("agents.demo_v1"), _section("crane_env.recording"))

@@ -97,3 +97,13 @@ def test_agent_trains_and_evaluates_on_v1(tmp_path):
     assert rows[0]["policy"] == "agent" and rows[0]["lifts"] == 3
     with pytest.raises(ValueError, match="expects observations"):
         evaluate(str(run), scen, progress=False)  # a v1 agent on v0 observations
+
+
+def test_presets_tuned_in_separate_runs_are_merged():
+    from baselines.tuning_v1 import merge_presets
+
+    old = {"env": "CraneLift-v1", "presets": {"friction": {"best": "a"}, "smooth": {"best": "b"}}}
+    new = {"env": "CraneLift-v1", "presets": {"smooth": {"best": "c"}}}
+    out = merge_presets(old, new)
+    assert out["presets"] == {"friction": {"best": "a"}, "smooth": {"best": "c"}}
+    assert merge_presets(None, new) == new
