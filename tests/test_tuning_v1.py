@@ -107,3 +107,26 @@ def test_presets_tuned_in_separate_runs_are_merged():
     out = merge_presets(old, new)
     assert out["presets"] == {"friction": {"best": "a"}, "smooth": {"best": "c"}}
     assert merge_presets(None, new) == new
+
+
+def test_shipped_v1_training_configs_are_valid():
+    from agents.train import build_hyperparams, load_train_config
+    from crane_env.config import CONFIG_DIR
+
+    for preset in ("friction", "smooth"):
+        cfg = load_train_config(CONFIG_DIR / "agents" / f"ppo_v1_{preset}.yaml", "ppo")
+        assert cfg["env"]["id"] == "CraneLift-v1" and cfg["env"]["reward_preset"] == preset
+        assert cfg["residual"]["baseline"] == f"tuned_v1_{preset}"
+        build_hyperparams("ppo", cfg["hyperparams"])
+
+
+@pytest.mark.slow
+def test_v1_demo_section_records_the_comparison(tmp_path):
+    pytest.importorskip("rerun")
+    from agents.demo_v1 import comparison
+
+    rows, path = comparison(tmp_path)
+    names = [r[0] for r in rows]
+    assert names[0] == "tuned_v1_friction" and names[-1] == "planner_oracle"
+    assert all(ok for _, ok, *_ in rows)
+    assert path is not None and path.stat().st_size > 10_000
