@@ -30,7 +30,6 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -41,9 +40,7 @@ from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistributi
 from crane_env.envs.lift import (
     DEFAULT_CONTROL_PERIOD,
     PARALLEL_THRESHOLD,
-    as_actions,
-    as_scenario,
-    check_options,
+    CraneLiftEnv,
     choose_substeps,
     resolve_config,
 )
@@ -310,7 +307,7 @@ _CONSTANT_COLS = np.array(
 
 
 # ------------------------------------------------------------------ the Gymnasium env
-class CraneLiftV1Env(gym.Env):
+class CraneLiftV1Env(CraneLiftEnv):
     __doc__ = (r"""Lift a container out of a ship's cell guide: the hoist speed reference is the
     action; the reward penalises wall friction and contact energy (``"friction"`` preset) or
     peak power, rope-tension and acceleration peaks (``"smooth"`` preset).
@@ -403,47 +400,12 @@ class CraneLiftV1Env(gym.Env):
         self.observation_structure = S.observation_structure()
         self._started = False
 
-    @property
-    def scenario(self) -> Scenario | None:
-        return self.task.scenarios[0]
-
-    @property
-    def config(self) -> CraneConfig:
-        return self.task.config
+    # reset() and step() are CraneLiftEnv's: the task (its observation, reward and info) is
+    # what differs
 
     def observation_spec(self) -> S.ObservationSpec:
         """Indices and divisors of the current lift's observation."""
         return self.task.observation_spec(0)
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        opts = check_options(options)
-        if "config" in opts:
-            self.task.set_config(opts["config"])
-        if opts.get("scenario") is not None:
-            sc = as_scenario(opts["scenario"])
-        else:
-            sc = self.task.distribution.sample(self.np_random)
-        self.task.reset([0], [sc])
-        self._started = True
-        return self.task.obs[0].copy(), self.task.info_row(0)
-
-    def step(self, action):
-        if not self._started:
-            raise RuntimeError("call reset() before step()")
-        task = self.task
-        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
-            a = float(action[0])
-            if not math.isfinite(a):
-                as_actions(action, 1, ((1,), ()))
-        else:
-            a = float(as_actions(action, 1, ((1,), ()))[0])
-        clipped = -1.0 if a < -1.0 else (1.0 if a > 1.0 else a)
-        if clipped != a:
-            task.action_clipped[0] += 1
-        terminated = task.step_one(clipped)
-        return (task.obs[0].copy(), float(task.reward[0]), bool(terminated), False,
-                task.info_row(0))
 
     def get_state(self) -> dict[str, Any]:
         """A copy of the env's state (the lift's physics, the task's counters and running
