@@ -17,6 +17,7 @@ directory that must not hold an earlier report (``--force`` replaces one).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from baselines.evaluate import evaluate, paired, summarize, write_table
 from baselines.scenario_sets import get_scenario_set
-from baselines.tuning_v1 import FAMILIES
+from baselines.tuning_v1 import FAMILIES, TUNED_V1_PATH
 from crane_env.io import atomic_dir, atomic_path
 
 METRICS = ("fc_energy", "lift_time", "peak_power_1ms", "peak_tension_factor", "peak_acc_z",
@@ -74,7 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     scen = get_scenario_set("heldout", args.n, seed=args.seed)
     kw = {"reward_preset": args.preset}
     ref = f"tuned_v1_{args.preset}"
-    policies = ["full_speed", "tuned", ref] + [f"{ref}_{f}" for f in FAMILIES]
+    best = json.loads(TUNED_V1_PATH.read_text())["presets"][args.preset]["best"]
+    # the best family is the reference itself
+    policies = ["full_speed", "tuned", ref] + [f"{ref}_{f}" for f in FAMILIES if f != best]
     policies += [a for a in args.agents.split(",") if a]
     results = []
     for pol in policies:
