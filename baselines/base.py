@@ -45,6 +45,7 @@ from crane_env.envs.lift import (
     OBS_HIGH,
     OBS_LOW,
 )
+from crane_env.kernel import geometry as G
 from crane_env.kernel import layout as L
 from crane_env.params import GRAVITY
 
@@ -192,10 +193,7 @@ def observation_from_measurement(m, p: np.ndarray, *, rated_share: float, time_l
     raw[O_SHIP:O_SHIP + 2] = np.asarray(m.ship_position)[:2] / 0.05
     raw[O_SHIPV:O_SHIPV + 2] = np.asarray(m.ship_velocity)[:2] / 0.1
     # corners relative to the cell centre (x, y) from the geometric centre and the rotation
-    c1, c2, c3 = np.cos(tilt)
-    s1, s2, s3 = np.sin(tilt)
-    rot = np.array([[c2 * c3, -c2 * s3, s2],
-                    [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2]])
+    rot = G.rotation_matrices(tilt[None].astype(np.float64))[0, :2]
     half = np.array([p[L.P_LX], p[L.P_LY], p[L.P_LZ]])
     corners = (np.array(L.CORNER_SIGNS, dtype=float) * half) @ rot.T + off  # (8, 2)
     wall_x, wall_y = p[L.P_LX] + p[L.P_GAPX], p[L.P_LY] + p[L.P_GAPY]

@@ -5,10 +5,9 @@ This is the only place that knows both the parameter dataclasses and the kernel 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from crane_env.kernel import geometry as G
 from crane_env.kernel import layout as L
 from crane_env.params import GRAVITY, CraneConfig
 from crane_env.scenario import Scenario
@@ -131,6 +130,9 @@ def pack_params(cfg: CraneConfig, sc: Scenario, t0: float = 0.0) -> np.ndarray:
     p[L.P_SHIP_PH:L.P_SHIP_PH + 3] = sc.ship_phase
     p[L.P_CHAMFER] = h.entry_chamfer
     p[L.P_EQUALISED] = 1.0 if cfg.model.reeving == "equalised" else 0.0
+    if cfg.model.fall_layout == "mass_centre":  # the falls' pattern centred on the CoM
+        p[L.P_FALL_DX] = sc.com_offset[0]
+        p[L.P_FALL_DY] = sc.com_offset[1]
     # the falls' unstretched lengths equal their geometric length at rest (+ slack); the rest
     # state does not depend on them
     y_geom = fall_lengths(p, _rest_state(sc, p, t0))
@@ -192,21 +194,19 @@ def _rest_state(sc: Scenario, p: np.ndarray, t0: float) -> np.ndarray:
 
 
 def fall_lengths(p: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Geometric lengths (m) of the four falls at state ``y`` (python mirror of the kernel)."""
-    th1, th2, th3 = y[L.S_ANG:L.S_ANG + 3]
-    c1, s1, c2, s2, c3, s3 = (math.cos(th1), math.sin(th1), math.cos(th2), math.sin(th2),
-                              math.cos(th3), math.sin(th3))
-    a = np.array([[c2 * c3, -c2 * s3, s2],
-                  [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2],
-                  [s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2]])
-    com = p[L.P_COM:L.P_COM + 3]
+    """Geometric lengths (m) of the four falls at state ``y`` (python mirror of the kernel).
+
+    The rotation and the fall ends are the kernel's (:mod:`crane_env.kernel.geometry`); the
+    product ``A r`` is numpy's, which rounds differently from the kernel's sums by an ulp: the
+    unstretched lengths of every lift were computed this way, so it stays.
+    """
+    a = G.rotation_matrices(y[None, L.S_ANG:L.S_ANG + 3])[0]
+    ends = G.fall_attachments(p)
     pos = y[L.S_POS:L.S_POS + 3]
     drum = np.array([y[L.S_DX], 0.0, y[L.S_DZ]]) if p[L.P_RIGID_DRUM] < 0.5 else np.zeros(3)
     out = np.zeros(4)
-    for r, xs in enumerate((p[L.P_AX_L], p[L.P_AX_R])):
-        for j, ys in enumerate((-p[L.P_AY], p[L.P_AY])):
-            local = np.array([xs, ys, p[L.P_AZ]]) - com
-            q = pos + a @ local
-            top = np.array([xs, ys, p[L.P_ZTOP]]) + (drum if j == 0 else 0.0)
-            out[2 * r + j] = float(np.linalg.norm(top - q))
+    for f in range(4):
+        q = pos + a @ ends[f, 0]
+        top = ends[f, 1] + (drum if f % 2 == 0 else 0.0)
+        out[f] = float(np.linalg.norm(top - q))
     return out

@@ -253,6 +253,12 @@ class ModelParams(_Group):
                           "paper's Fig. 4); 'equalised': a left-right equaliser gives all four "
                           "falls one tension, so a centre-of-mass offset tilts the box "
                           "(needs sheaves: massless)")
+    fall_layout: str = choice("geometric_centre", ("geometric_centre", "mass_centre"),
+                              "where the falls' pattern (a1, a2, b) is centred: "
+                              "'geometric_centre': on the container's geometric centre, so a "
+                              "centre-of-mass offset loads the left and right ropes unequally "
+                              "(the paper's Fig. 4 text); 'mass_centre': on the centre of mass, "
+                              "the trolley above it, so the load hangs balanced")
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ import numpy as np
 from crane_env import kernel as K
 from crane_env.config import load_config
 from crane_env.errors import ConfigError
+from crane_env.kernel import geometry as G
 from crane_env.kernel import layout as L
 from crane_env.numerics import check_dt
 from crane_env.packing import default_dt, initial_state, pack_params
@@ -184,8 +185,7 @@ class Trajectory:
     # -- geometry
     def corner_positions(self) -> np.ndarray:
         """World positions of the 8 corners (n, 8, 3) (m), order of layout.CORNER_SIGNS."""
-        half = self.params[[L.P_LX, L.P_LY, L.P_LZ]]
-        local = np.array(L.CORNER_SIGNS) * half - self.params[L.P_COM:L.P_COM + 3]
+        local = G.corner_offsets(self.params)
         return self.position[:, None, :] + np.einsum("nij,kj->nki", self.rotation(), local)
 
     def rotation(self) -> np.ndarray:
@@ -198,15 +198,13 @@ class Trajectory:
         n = len(self.t)
         out = np.zeros((n, 4, 2, 3))
         rot = self.rotation()
-        com = p[L.P_COM:L.P_COM + 3]
-        for r, xs in enumerate((p[L.P_AX_L], p[L.P_AX_R])):
-            for j, ys in enumerate((-p[L.P_AY], p[L.P_AY])):
-                local = np.array([xs, ys, p[L.P_AZ]]) - com
-                out[:, 2 * r + j, 0] = self.position + rot @ local
-                out[:, 2 * r + j, 1] = (xs, ys, p[L.P_ZTOP])
-                if j == 0:
-                    out[:, 2 * r, 1, 0] += self.states[:, L.S_DX]
-                    out[:, 2 * r, 1, 2] += self.states[:, L.S_DZ]
+        ends = G.fall_attachments(p)  # the kernel's fall geometry
+        for f in range(4):
+            out[:, f, 0] = self.position + rot @ ends[f, 0]
+            out[:, f, 1] = ends[f, 1]
+            if f % 2 == 0:  # fall A's upper end moves with the drum centre
+                out[:, f, 1, 0] += self.states[:, L.S_DX]
+                out[:, f, 1, 2] += self.states[:, L.S_DZ]
         return out
 
     # -- events and figures
@@ -263,14 +261,9 @@ class Trajectory:
 
 
 def rotation_matrices(ang: np.ndarray) -> np.ndarray:
-    """A = Rx(th1) Ry(th2) Rz(th3) for each row of ``ang`` (n, 3) -> (n, 3, 3)."""
-    c1, c2, c3 = np.cos(ang).T
-    s1, s2, s3 = np.sin(ang).T
-    return np.stack([
-        np.stack([c2 * c3, -c2 * s3, s2], -1),
-        np.stack([c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2], -1),
-        np.stack([s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2], -1),
-    ], -2)
+    """A = Rx(th1) Ry(th2) Rz(th3) for each row of ``ang`` (n, 3) -> (n, 3, 3) (the kernel's,
+    :func:`crane_env.kernel.geometry.rotation_matrices`)."""
+    return G.rotation_matrices(np.ascontiguousarray(ang, dtype=np.float64))
 
 
 def energy_ledger(states: np.ndarray, aux: np.ndarray) -> dict[str, np.ndarray]:

@@ -55,6 +55,7 @@ model:
   drum_support: bearing
   sheaves: inertial
   reeving: independent        # left and right ropes carry their own tension (the paper's Fig. 4)
+  fall_layout: geometric_centre  # the falls about the geometric centre: "If the center of mass ... does not coincide with its geometric center ..., the tension forces on the left and right of the ropes are different" (the paper, sec. 3.1)
 numerics:
   dt: 0.0                     # 0: the default step, 1e-3 s for every fidelity
   control_period: 0.05

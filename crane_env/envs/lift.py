@@ -27,12 +27,14 @@ from crane_env.envs import task_kernel as TK
 from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
 from crane_env.errors import ConfigError
 from crane_env.kernel import (
+    STATUS_CARDAN,
     STATUS_LEDGER,
     STATUS_OK,
     batch_advance,
     batch_advance_parallel,
     evaluate,
 )
+from crane_env.kernel import geometry as G
 from crane_env.kernel import layout as L
 from crane_env.numerics import stability_limit
 from crane_env.packing import default_dt, initial_state, pack_params
@@ -100,8 +102,9 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
 }
 
 #: ``info["failure"]`` values; index = internal failure code
-FAILURES = ("", "numerical", "rope_overload", "contact_force", "energy_ledger")
-F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER = 0, 1, 2, 3, 4
+FAILURES = ("", "numerical", "rope_overload", "contact_force", "energy_ledger",
+            "cardan_singularity")
+F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER, F_CARDAN = 0, 1, 2, 3, 4, 5
 
 INFO_KEYS = (tuple(f"reward_{k}" for k in REWARD_TERMS) + (
     "motor_power", "friction_power", "motor_energy", "wall_friction_energy",
@@ -479,20 +482,7 @@ class LiftTask:
         ys, aux = self.ys, self.aux
         n = self.n
         th = ys[:, L.S_ANG:L.S_ANG + 3]
-        c = np.cos(th)
-        s = np.sin(th)
-        c1, c2, c3 = c[:, 0], c[:, 1], c[:, 2]
-        s1, s2, s3 = s[:, 0], s[:, 1], s[:, 2]
-        a = np.empty((n, 3, 3))
-        a[:, 0, 0] = c2 * c3
-        a[:, 0, 1] = -c2 * s3
-        a[:, 0, 2] = s2
-        a[:, 1, 0] = c1 * s3 + s1 * s2 * c3
-        a[:, 1, 1] = c1 * c3 - s1 * s2 * s3
-        a[:, 1, 2] = -s1 * c2
-        a[:, 2, 0] = s1 * s3 - c1 * s2 * c3
-        a[:, 2, 1] = s1 * c3 + c1 * s2 * s3
-        a[:, 2, 2] = c1 * c2
+        a = G.rotation_matrices(np.ascontiguousarray(th))
         pos = ys[:, L.S_POS:L.S_POS + 3]
         at = a.transpose(0, 2, 1)
         corners = pos[:, None, :] + self._local @ at  # (n, 8, 3) world
@@ -571,6 +561,7 @@ class LiftTask:
         failure[t_max > self.tension_limit] = F_OVERLOAD
         failure[bad] = F_NUMERICAL
         failure[self.status == STATUS_LEDGER] = F_LEDGER
+        failure[self.status == STATUS_CARDAN] = F_CARDAN
         failed = failure != F_NONE
         success = (self._clearance > self.clear_margin) & ~failed
         self.failure[:] = failure

@@ -14,6 +14,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from crane_env.envs import spec as S
+from crane_env.kernel import geometry as G
 from crane_env.kernel import layout as L
 
 WIDTH, HEIGHT = 480, 360
@@ -22,11 +23,7 @@ _CORNERS = np.array(L.CORNER_SIGNS, dtype=np.float64)
 
 
 def _rot(th1: float, th2: float, th3: float) -> np.ndarray:
-    c1, c2, c3 = np.cos((th1, th2, th3))
-    s1, s2, s3 = np.sin((th1, th2, th3))
-    return np.array([[c2 * c3, -c2 * s3, s2],
-                     [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2],
-                     [s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2]])
+    return G.rotation_matrices(np.array([[th1, th2, th3]], dtype=np.float64))[0]
 
 
 def _hull(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -66,7 +63,7 @@ def render_frame(task, i: int, width: int = WIDTH, height: int = HEIGHT) -> np.n
     img = Image.new("RGB", (width, height), (245, 245, 240))
     d = ImageDraw.Draw(img)
     depth = p[L.P_DEPTH]
-    lx, ly, lz = p[L.P_LX], p[L.P_LY], p[L.P_LZ]
+    lx, lz = p[L.P_LX], p[L.P_LZ]
     wall_x = lx + p[L.P_GAPX]
     ship = ax[L.A_SHIP_POS:L.A_SHIP_POS + 3]
     panel = int(_PANEL * width / WIDTH)
@@ -84,17 +81,16 @@ def render_frame(task, i: int, width: int = WIDTH, height: int = HEIGHT) -> np.n
         d.line([px(sgn * wall_x, depth), px(sgn * x_half, depth)], fill=(40, 70, 160), width=3)
     # container: corners relative to the hold
     a = _rot(*y[L.S_ANG:L.S_ANG + 3])
-    com = p[L.P_COM:L.P_COM + 3]
-    local = _CORNERS * np.array([lx, ly, lz]) - com
+    local = G.corner_offsets(p)
     pos = y[L.S_POS:L.S_POS + 3] - ship
     corners = pos + local @ a.T
     outline = _hull([px(c[0], c[2]) for c in corners])
     d.polygon(outline, fill=(215, 120, 40), outline=(90, 45, 10))
     # falls: from the attachments to the top of the frame (the trolley is above it)
-    for xs in (p[L.P_AX_L], p[L.P_AX_R]):
-        for ys_ in (-p[L.P_AY], p[L.P_AY]):
-            q = pos + (np.array([xs, ys_, p[L.P_AZ]]) - com) @ a.T
-            d.line([px(q[0], q[2]), px(xs, z_hi)], fill=(30, 30, 30), width=1)
+    ends = G.fall_attachments(p)
+    for f in range(4):
+        q = pos + ends[f, 0] @ a.T
+        d.line([px(q[0], q[2]), px(ends[f, 1, 0], z_hi)], fill=(30, 30, 30), width=1)
     # contact markers
     for k in range(8):
         if ax[L.A_CORNER_FN + k] > 0.0:

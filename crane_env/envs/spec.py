@@ -357,7 +357,8 @@ EP = {m.name: i for i, m in enumerate(EPISODE)}
 N_EP = len(EPISODE)
 
 #: ``info["failure"]`` integer codes -> names (0: none)
-FAILURES = ("", "numerical", "rope_overload", "contact_force", "energy_ledger")
+FAILURES = ("", "numerical", "rope_overload", "contact_force", "energy_ledger",
+            "cardan_singularity")
 
 #: every info key, in order: reward terms, measurements, episode figures, then the flags and
 #: counters (``is_success`` bool; ``failure``, ``action_clipped``, ``obs_clipped`` int)

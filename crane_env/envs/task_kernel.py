@@ -32,7 +32,8 @@ import numba
 from numba import njit, prange
 
 from crane_env import kernel as _kernel_pkg
-from crane_env.kernel.integrator import STATUS_LEDGER, STATUS_OK, advance
+from crane_env.kernel.geometry import rot_matrix
+from crane_env.kernel.integrator import STATUS_CARDAN, STATUS_LEDGER, STATUS_OK, advance
 from crane_env.kernel.layout import (
     A_CORNER_FN,
     A_FALL_T,
@@ -70,7 +71,7 @@ _HIGH = (2.0, 2.0, 3.0, 3.0, 3.0, 3.0, 2.0, 1.5, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2
          2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 1.0)
 
 # failure codes (lift.F_*)
-F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER = 0, 1, 2, 3, 4
+F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER, F_CARDAN = 0, 1, 2, 3, 4, 5
 
 # ---------------------------------------------------------------- fs columns (float64)
 F_PREV_MOTOR = 0  # ledger motor work at the end of the previous step (J)
@@ -142,22 +143,8 @@ try:
         th1 = y[S_ANG]
         th2 = y[S_ANG + 1]
         th3 = y[S_ANG + 2]
-        c1 = math.cos(th1)
-        c2 = math.cos(th2)
-        c3 = math.cos(th3)
-        s1 = math.sin(th1)
-        s2 = math.sin(th2)
-        s3 = math.sin(th3)
         # rows of A (body -> world); corners = pos + local @ A^T
-        a00 = c2 * c3
-        a01 = -c2 * s3
-        a02 = s2
-        a10 = c1 * s3 + s1 * s2 * c3
-        a11 = c1 * c3 - s1 * s2 * s3
-        a12 = -s1 * c2
-        a20 = s1 * s3 - c1 * s2 * c3
-        a21 = s1 * c3 + c1 * s2 * s3
-        a22 = c1 * c2
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = rot_matrix(th1, th2, th3)
         px = y[S_POS]
         py = y[S_POS + 1]
         pz = y[S_POS + 2]
@@ -330,7 +317,8 @@ try:
         if ax[A_PEAK_FALL_T] > f[F_TLIM]:
             failure = F_OVERLOAD
         if bad:
-            failure = F_LEDGER if st == STATUS_LEDGER else F_NUMERICAL
+            failure = (F_LEDGER if st == STATUS_LEDGER
+                       else F_CARDAN if st == STATUS_CARDAN else F_NUMERICAL)
         failed = failure != F_NONE
         success = f[F_CLEAR] > f[F_CLEARM] and not failed
         ist[e, I_FAILURE] = failure

@@ -29,7 +29,8 @@ from numba import njit, prange
 
 from crane_env import kernel as _kernel_pkg
 from crane_env.envs import spec as S
-from crane_env.kernel.integrator import STATUS_LEDGER, STATUS_OK, advance_ramp
+from crane_env.kernel.geometry import rot_matrix
+from crane_env.kernel.integrator import STATUS_CARDAN, STATUS_LEDGER, STATUS_OK, advance_ramp
 from crane_env.kernel.layout import (
     A_FALL_T,
     A_MOTOR_POWER,
@@ -128,8 +129,9 @@ W_COLS = max(N_STATE, N_AUX)
 _W_YS = 5
 _W_AUX = 6
 
-F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER = range(5)
+F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER, F_CARDAN = range(6)
 assert S.FAILURES[F_LEDGER] == "energy_ledger" and S.FAILURES[F_OVERLOAD] == "rope_overload"
+assert S.FAILURES[F_CARDAN] == "cardan_singularity"
 DIVERGENCE_LIMIT = 1.0e3
 
 # the spec, frozen into the compiled code
@@ -206,21 +208,7 @@ try:
         th1 = y[S_ANG]
         th2 = y[S_ANG + 1]
         th3 = y[S_ANG + 2]
-        c1 = math.cos(th1)
-        c2 = math.cos(th2)
-        c3 = math.cos(th3)
-        s1 = math.sin(th1)
-        s2 = math.sin(th2)
-        s3 = math.sin(th3)
-        a00 = c2 * c3
-        a01 = -c2 * s3
-        a02 = s2
-        a10 = c1 * s3 + s1 * s2 * c3
-        a11 = c1 * c3 - s1 * s2 * s3
-        a12 = -s1 * c2
-        a20 = s1 * s3 - c1 * s2 * c3
-        a21 = s1 * c3 + c1 * s2 * s3
-        a22 = c1 * c2
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = rot_matrix(th1, th2, th3)
         px = y[S_POS]
         py = y[S_POS + 1]
         pz = y[S_POS + 2]
@@ -419,7 +407,8 @@ try:
         if peak_t > f[F_TLIM]:
             failure = F_OVERLOAD
         if bad:
-            failure = F_LEDGER if st == STATUS_LEDGER else F_NUMERICAL
+            failure = (F_LEDGER if st == STATUS_LEDGER
+                       else F_CARDAN if st == STATUS_CARDAN else F_NUMERICAL)
         failed = failure != F_NONE
         success = m[M_CLEAR] > f[F_CLEARM] and not failed
         ist[e, I_FAILURE] = failure

@@ -42,6 +42,7 @@ numba.config.CACHE_DIR = str(CACHE_DIR)
 try:
     from crane_env.kernel import layout  # noqa: E402
     from crane_env.kernel.integrator import (  # noqa: E402
+        STATUS_CARDAN,
         STATUS_LEDGER,
         STATUS_NONFINITE,
         STATUS_OK,
@@ -59,6 +60,6 @@ try:
 finally:
     numba.config.CACHE_DIR = _previous
 
-__all__ = ["CACHE_DIR", "KERNEL_HASH", "STATUS_LEDGER", "STATUS_NONFINITE", "STATUS_OK", "advance", "advance_ramp",
+__all__ = ["CACHE_DIR", "KERNEL_HASH", "STATUS_CARDAN", "STATUS_LEDGER", "STATUS_NONFINITE", "STATUS_OK", "advance", "advance_ramp",
            "batch_advance", "batch_advance_parallel", "evaluate", "layout", "new_work", "record",
            "rhs", "rk4_step", "sheave_damping"]

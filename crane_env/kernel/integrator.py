@@ -14,6 +14,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from crane_env.kernel.geometry import (
+    PITCH_LIMIT,
+    angular_velocity,
+    body_point,
+    corner_offset,
+    normal_force,
+    rot_matrix,
+    stribeck_ratio,
+    wall_penetration,
+)
 from crane_env.kernel.layout import (
     A_CORNER_FN,
     A_FALL_T,
@@ -29,7 +39,6 @@ from crane_env.kernel.layout import (
     A_U_CONTACT,
     A_U_ROPE,
     A_U_SHAFT,
-    CORNER_SIGNS,
     N_DYN,
     N_STATE,
     P_CHIW,
@@ -71,20 +80,15 @@ from crane_env.kernel.layout import (
     S_SHEAVE_W,
     S_VEL,
 )
-from crane_env.kernel.physics import (
-    body_point,
-    hertz_power,
-    rhs,
-    rhs_ship,
-    rot_matrix,
-    ship_motion,
-    stribeck_ratio,
-)
+from crane_env.kernel.physics import rhs, rhs_ship, ship_motion
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
 #: the energy ledger stopped closing over one advance() call (the state is finite)
 STATUS_LEDGER = 2
+#: the container's pitch passed geometry.PITCH_LIMIT (80 degrees): the Cardan angles are
+#: singular at 90 degrees (eq. 34), so the run ends here, at the end of the step that passed it
+STATUS_CARDAN = 3
 #: advance() reports STATUS_LEDGER when the call's ledger residual exceeds
 #: LEDGER_REL_TOL x (the call's gross energy flow) + LEDGER_ABS_TOL. A healthy integration
 #: stays orders of magnitude below: ~1e-4 of the flow in a full-speed drop on the floor
@@ -491,23 +495,20 @@ def _peaks(aux, dy, peak_fn, peak_t, peak_p, peak_a):
 
 
 @njit(cache=True, inline="always")
-def _contact_rate(gap, vn, vt, k, n, chi, mu_ratio, m_c, h):
+def _contact_rate(pen, vn, k, n, chi, mu_ratio, m_c, h):
     """The fastest rate (1/s) of one corner's contact with one surface, in units of the step's
     allowance: its normal travel (``|vn| / REFINE_TRAVEL``, counted when it is in contact or
     approaches within the zone plus one step's travel), and, in contact, the Hertz stiffness
     ``omega = sqrt(n F / (pen m_c))``, the Hunt-Crossley damping ``chi F / m_c`` and the
     regularised friction's slope ``mu(vt) F_N / (sqrt(vt^2 + eps^2) m_c)`` (``mu_ratio`` times
-    ``F_N``), each divided by :data:`REFINE_RATE`. ``gap`` (m) is negative in contact, ``vn``
-    (m/s) positive towards the surface."""
-    if gap >= 0.0:
-        if vn > 0.0 and gap < REFINE_ZONE + vn * h:
+    ``F_N``), each divided by :data:`REFINE_RATE`. ``pen`` (m) is the penetration, positive
+    in contact (the contact law is the kernel's, :func:`~crane_env.kernel.geometry.normal_force`),
+    ``vn`` (m/s) positive towards the surface."""
+    if pen <= 0.0:
+        if vn > 0.0 and -pen < REFINE_ZONE + vn * h:
             return vn / REFINE_TRAVEL
         return 0.0
-    pen = -gap
-    f_el = k * hertz_power(pen, n)
-    fn = f_el * (1.0 + chi * vn)
-    if fn < 0.0:
-        fn = 0.0
+    f_el, fn = normal_force(k, n, chi, pen, vn)
     r = abs(vn) / REFINE_TRAVEL
     w = math.sqrt(n * f_el / (pen * m_c)) / REFINE_RATE
     if w > r:
@@ -576,12 +577,8 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
     a = rot_matrix(y[S_ANG], y[S_ANG + 1], y[S_ANG + 2])
     c2, s2 = math.cos(y[S_ANG + 1]), math.sin(y[S_ANG + 1])
     c3, s3 = math.cos(y[S_ANG + 2]), math.sin(y[S_ANG + 2])
-    td1, td2, td3 = y[S_ANGD], y[S_ANGD + 1], y[S_ANGD + 2]
-    om1 = c2 * c3 * td1 + s3 * td2
-    om2 = -c2 * s3 * td1 + c3 * td2
-    om3 = s2 * td1 + td3
-    lx, ly, lz = p[P_LX], p[P_LY], p[P_LZ]
-    cx, cy, cz = p[P_COM], p[P_COM + 1], p[P_COM + 2]
+    om1, om2, om3 = angular_velocity(c2, s2, c3, s3, y[S_ANGD], y[S_ANGD + 1], y[S_ANGD + 2])
+    lx, ly = p[P_LX], p[P_LY]
     wall_x = lx + p[P_GAPX]
     wall_y = ly + p[P_GAPY]
     rim = sz + p[P_DEPTH]
@@ -591,31 +588,30 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
     kf, muf, epsf = p[P_KF], p[P_MUF], p[P_EPSF]
     rate = 0.0
     for k in range(8):
-        sg = CORNER_SIGNS[k]
+        rx, ry, rz = corner_offset(p, k)
         qx, qy, qz, ux, uy, uz = body_point(a, y[S_POS], y[S_POS + 1], y[S_POS + 2],
                                             y[S_VEL], y[S_VEL + 1], y[S_VEL + 2],
-                                            om1, om2, om3, sg[0] * lx - cx, sg[1] * ly - cy,
-                                            sg[2] * lz - cz)
+                                            om1, om2, om3, rx, ry, rz)
         rvx = ux - svx
         rvy = uy - svy
         rvz = uz - svz
         if k < 4:  # the floor, under the bottom corners
             vt = math.sqrt(rvx * rvx + rvy * rvy)
-            r = _contact_rate(qz - sz, -rvz, vt, kf, nw, chi,
+            r = _contact_rate(sz - qz, -rvz, kf, nw, chi,
                               muf / math.sqrt(vt * vt + epsf * epsf), m_c, h)
             if r > rate:
                 rate = r
         if qz < rim:  # the walls of the cell
-            relx = qx - sx
+            pen, sgn = wall_penetration(qx - sx, wall_x)
             vt = math.sqrt(rvy * rvy + rvz * rvz)
-            r = _contact_rate(wall_x - abs(relx), rvx if relx > 0.0 else -rvx, vt, kw, nw,
-                              chi, stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
+            r = _contact_rate(pen, -sgn * rvx, kw, nw, chi,
+                              stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
             if r > rate:
                 rate = r
-            rely = qy - sy
+            pen, sgn = wall_penetration(qy - sy, wall_y)
             vt = math.sqrt(rvx * rvx + rvz * rvz)
-            r = _contact_rate(wall_y - abs(rely), rvy if rely > 0.0 else -rvy, vt, kw, nw,
-                              chi, stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
+            r = _contact_rate(pen, -sgn * rvy, kw, nw, chi,
+                              stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
             if r > rate:
                 rate = r
     if rate * h <= 1.0:
@@ -641,7 +637,10 @@ def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
     evaluated at every RK4 stage: a reference interpolated linearly across the call.
 
     Each step is one RK4 step, or several equal ones during a fast impact (:func:`refinement`).
-    Status: :data:`STATUS_NONFINITE` when the state or outputs are not finite at the end,
+    Status: :data:`STATUS_CARDAN` as soon as a step ends with ``|th2|`` beyond
+    :data:`~crane_env.kernel.geometry.PITCH_LIMIT` (the call stops there: the state is that
+    step's, ``aux`` is not refreshed), :data:`STATUS_NONFINITE` when the state or outputs are
+    not finite at the end,
     :data:`STATUS_LEDGER` when the energy ledger's residual over the call exceeds
     :data:`LEDGER_REL_TOL` of the call's gross energy flow plus :data:`LEDGER_ABS_TOL` (an
     integration that went wrong while staying finite), else :data:`STATUS_OK`.
@@ -678,6 +677,8 @@ def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
                                aux)
                 peak_fn, peak_t, peak_p, peak_a = _peaks(aux, work[3], peak_fn, peak_t,
                                                          peak_p, peak_a)
+        if abs(y[S_ANG + 1]) > PITCH_LIMIT:
+            return STATUS_CARDAN
     for i in range(N_STATE):
         if not math.isfinite(y[i]):
             return STATUS_NONFINITE
@@ -750,6 +751,6 @@ def new_work(n: int | None = None) -> np.ndarray:
 
 
 __all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
-           "STATUS_LEDGER", "STATUS_NONFINITE",
+           "STATUS_CARDAN", "STATUS_LEDGER", "STATUS_NONFINITE",
            "STATUS_OK", "advance", "advance_ramp", "refinement", "batch_advance",
            "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step", "sheave_damping"]

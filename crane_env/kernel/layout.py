@@ -155,6 +155,9 @@ PARAM_FIELDS = (
      "height of the entry chamfer below the rim over which the walls fade out (m)"),
     ("P_EQUALISED", 1,
      "1.0: both ropes joined by an equaliser (one tension; massless sheaves only)"),
+    ("P_FALL_DX", 1, "X shift of the fall attachments from the pattern about the geometric "
+                     "centre, body frame (m): 0, or the CoM offset (model.fall_layout)"),
+    ("P_FALL_DY", 1, "Y shift of the same (m)"),
 )
 
 # ---------------------------------------------------------------- auxiliary outputs

@@ -32,6 +32,19 @@ import math
 
 from numba import njit
 
+from crane_env.kernel.geometry import (
+    angular_velocity,
+    body_moment,
+    body_point,
+    corner_at,
+    fall_ends_of,
+    fall_geometry,
+    fall_pattern,
+    normal_force,
+    rot_matrix,
+    stribeck_ratio,
+    wall_penetration,
+)
 from crane_env.kernel.layout import (
     A_BEARING_FN,
     A_BEARING_FRICTION_POWER,
@@ -53,11 +66,6 @@ from crane_env.kernel.layout import (
     A_WALL_FN,
     A_WALL_FORCE,
     A_WALL_FRICTION_POWER,
-    CORNER_SIGNS,
-    P_AX_L,
-    P_AX_R,
-    P_AY,
-    P_AZ,
     P_BETA,
     P_C2,
     P_C10,
@@ -118,7 +126,6 @@ from crane_env.kernel.layout import (
     P_TAU_ROPE,
     P_U,
     P_VS,
-    P_ZTOP,
     S_ANG,
     S_ANGD,
     S_D_BEARING_CONTACT,
@@ -153,20 +160,6 @@ from crane_env.kernel.layout import (
 
 
 @njit(cache=True, inline="always")
-def hertz_power(d, n):
-    """``d**n`` for a penetration ``d > 0``, fast for the Hertz exponent 1.5."""
-    if n == 1.5:
-        return d * math.sqrt(d)
-    return d**n
-
-
-@njit(cache=True, inline="always")
-def stribeck_ratio(speed, mu0, mu1, vs, eps):
-    """``mu(|v|) / sqrt(|v|^2 + eps^2)``: times ``F_N v`` gives the friction force (N)."""
-    return (mu1 + (mu0 - mu1) * math.exp(-speed / vs)) / math.sqrt(speed * speed + eps * eps)
-
-
-@njit(cache=True, inline="always")
 def rope_segment(ea, tau, l, ldot, e, edot):
     """Tension-only spring-damper of unstretched length ``l`` (m) and stretch ``e`` (m).
 
@@ -181,53 +174,6 @@ def rope_segment(ea, tau, l, ldot, e, edot):
     if f < 0.0:
         f = 0.0
     return f, (f - k * e) * edot, 0.5 * k * e * e * ldot / l, 0.5 * k * e * e
-
-
-@njit(cache=True, inline="always")
-def rot_matrix(th1, th2, th3):
-    """Rows of A = Rx(th1) Ry(th2) Rz(th3) as a 9-tuple (body -> world)."""
-    c1, s1 = math.cos(th1), math.sin(th1)
-    c2, s2 = math.cos(th2), math.sin(th2)
-    c3, s3 = math.cos(th3), math.sin(th3)
-    return (c2 * c3, -c2 * s3, s2,
-            c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
-            s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2)
-
-
-@njit(cache=True, inline="always")
-def body_point(a, px, py, pz, vx, vy, vz, w1, w2, w3, rx, ry, rz):
-    """World position and velocity of the body point at ``r`` from the centre of mass (body)."""
-    ox = a[0] * rx + a[1] * ry + a[2] * rz
-    oy = a[3] * rx + a[4] * ry + a[5] * rz
-    oz = a[6] * rx + a[7] * ry + a[8] * rz
-    cx = w2 * rz - w3 * ry
-    cy = w3 * rx - w1 * rz
-    cz = w1 * ry - w2 * rx
-    return (px + ox, py + oy, pz + oz,
-            vx + a[0] * cx + a[1] * cy + a[2] * cz,
-            vy + a[3] * cx + a[4] * cy + a[5] * cz,
-            vz + a[6] * cx + a[7] * cy + a[8] * cz)
-
-
-@njit(cache=True, inline="always")
-def fall_geometry(a, px, py, pz, vx, vy, vz, w1, w2, w3, rx, ry, rz, tx, ty, tz, tvx, tvz):
-    """A fall from body point ``r`` (from the CoM, body frame) to its upper end ``T`` (world),
-    which moves with velocity (tvx, 0, tvz): returns (T - R, its length, length rate)."""
-    qx, qy, qz, ux, uy, uz = body_point(a, px, py, pz, vx, vy, vz, w1, w2, w3, rx, ry, rz)
-    dx = tx - qx
-    dy = ty - qy
-    dz = tz - qz
-    length = math.sqrt(dx * dx + dy * dy + dz * dz)
-    return dx, dy, dz, length, (dx * (tvx - ux) - dy * uy + dz * (tvz - uz)) / length
-
-
-@njit(cache=True, inline="always")
-def body_moment(a, rx, ry, rz, fx, fy, fz):
-    """Moment (body frame) of the world force ``f`` applied at body point ``r``."""
-    bx = a[0] * fx + a[3] * fy + a[6] * fz
-    by = a[1] * fx + a[4] * fy + a[7] * fz
-    bz = a[2] * fx + a[5] * fy + a[8] * fz
-    return ry * bz - rz * by, rz * bx - rx * bz, rx * by - ry * bx
 
 
 @njit(cache=True, inline="always")
@@ -290,13 +236,20 @@ def rhs(t, y, p, w_cmd, dy, aux):
     rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz)
 
 
-@njit(cache=True, _nrt=False)
-def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
-    """:func:`rhs` with the hold's motion given (:func:`ship_motion` at the time of ``y``):
-    the integrator evaluates it once per distinct stage time."""
-    g = p[P_G]
+# ---------------------------------------------------------------- components of rhs_ship
+#
+# Each component computes one subsystem's forces and derivatives. They are inlined into
+# rhs_ship (numba's inline="always", at the IR level), so the split costs no calls; the
+# accumulators of forces, moments, torques and energy rates are passed through them in the
+# order in which the single function summed them, so the results are bit for bit those of the
+# monolithic right-hand side.
 
-    # ------------------------------------------------------------ drive and shafts
+
+@njit(cache=True, inline="always")
+def _drive(y, p, w_cmd, dy):
+    """The drive (eq. 4, errata): the speed reference's ramp
+    ``dw_ref/dt = clip(K_r (w_cmd - w_ref), +-alpha)`` and the torque lag
+    ``dM/dt = d_v (clip(beta (w_ref - w1), +-M_max) - M)``. Returns the motor torque (N m)."""
     w_ref = y[S_WREF]
     ramp = p[P_RAMP]
     dw = p[P_RAMP_GAIN] * (w_cmd - w_ref)
@@ -306,17 +259,25 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
         dw = -ramp
     dy[S_WREF] = dw
     m_mot = y[S_M]
-    w1 = y[S_W1]
-    w2 = y[S_W2]
-    w10 = y[S_W10]
     mmax = p[P_MMAX]
-    m_target = p[P_BETA] * (w_ref - w1)
+    m_target = p[P_BETA] * (w_ref - y[S_W1])
     if m_target > mmax:
         m_target = mmax
     elif m_target < -mmax:
         m_target = -mmax
     dy[S_M] = p[P_DV] * (m_target - m_mot)
+    return m_mot
 
+
+@njit(cache=True, inline="always")
+def _shafts(y, p, m_mot, dy):
+    """Rotor, gearbox and the two elastic shafts (eqs. 1-3, 5-6, errata: one twist
+    ``D12 = phi1 - u_R phi2`` in both equations, ``D910 = phi2 - phi10``). Returns the shaft's
+    torque on the drum less its viscous loss (N m), the viscous dissipation rate of shafts,
+    gearbox and drum (W) and the shafts' elastic energy (J)."""
+    w1 = y[S_W1]
+    w2 = y[S_W2]
+    w10 = y[S_W10]
     u = p[P_U]
     d12 = y[S_PHI1] - u * y[S_PHI2]
     d12d = w1 - u * w2
@@ -332,184 +293,151 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     d_shaft = (p[P_C12] * d12d * d12d + p[P_C910] * d910d * d910d + p[P_C2] * w2 * w2
                + p[P_C10] * w10 * w10)
     u_shaft = 0.5 * p[P_K12] * d12 * d12 + 0.5 * p[P_K910] * d910 * d910
+    return drum_torque, d_shaft, u_shaft
 
-    # ------------------------------------------------------------ container kinematics
-    px, py, pz = y[S_POS], y[S_POS + 1], y[S_POS + 2]
-    vx, vy, vz = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
-    th1, th2, th3 = y[S_ANG], y[S_ANG + 1], y[S_ANG + 2]
-    td1, td2, td3 = y[S_ANGD], y[S_ANGD + 1], y[S_ANGD + 2]
-    a = rot_matrix(th1, th2, th3)
-    c2, s2 = math.cos(th2), math.sin(th2)
-    c3, s3 = math.cos(th3), math.sin(th3)
-    om1 = c2 * c3 * td1 + s3 * td2  # body angular velocity w = G2 th_dot (eq. 35)
-    om2 = -c2 * s3 * td1 + c3 * td2
-    om3 = s2 * td1 + td3
-    cx, cy, cz = p[P_COM], p[P_COM + 1], p[P_COM + 2]
-    mass = p[P_MASS]
 
-    fx = 0.0
-    fy = 0.0
-    fz = -mass * g
-    mb1 = 0.0
-    mb2 = 0.0
-    mb3 = 0.0
-
-    # ------------------------------------------------------------ ropes and sheaves
-    rigid = p[P_RIGID_DRUM] > 0.5
-    if rigid:
-        ddx = 0.0
-        ddz = 0.0
-        ddvx = 0.0
-        ddvz = 0.0
-    else:
-        ddx, ddz, ddvx, ddvz = y[S_DX], y[S_DZ], y[S_DVX], y[S_DVZ]
+@njit(cache=True, inline="always")
+def _rope(y, p, r, pat, equalised, massless, a, px, py, pz, vx, vy, vz, om1, om2, om3, ddx, ddz,
+          ddvx, ddvz, f_eq, d_rope, s_rope, u_rope, d_shaft, ke_sheaves, dy, aux):
+    """Rope ``r``'s two falls and its sheaves (eqs. 42-63, errata): fall A from the spreader to
+    the drum (moving with the drum centre), three spreader sheaves with inertia coupled by
+    short segments, fall B to the trolley anchor; or one tension for the rope (massless
+    sheaves), or the equaliser's tension ``f_eq``. Writes the sheave derivatives and the
+    segment and fall tensions. Returns the falls' spreader ends (body frame, from the CoM),
+    vectors to their upper ends, lengths and tensions
+    ``(rxa, rya, rza, dax, day, daz, la, fa, rxb, ryb, rzb, dbx, dby, dbz, lb, fb)`` and the
+    accumulators updated:
+    the ropes' dissipation, paid-energy and strain-energy rates, the viscous losses (the
+    sheaves' added; W) and the sheaves' kinetic energy (J)."""
     r10 = p[P_R10]
     rs = p[P_RS]
     ea = p[P_EA]
     tau = p[P_TAU_ROPE]
     lseg = p[P_LSEG]
-    ztop = p[P_ZTOP]
-    ay = p[P_AY]
-    az = p[P_AZ] - cz
     phi10 = y[S_PHI10]
-    massless = p[P_MASSLESS] > 0.5
-    f_drum_x = 0.0
-    f_drum_z = 0.0
-    d_rope = 0.0
-    s_rope = 0.0
-    u_rope = 0.0
-    ke_sheaves = 0.0
-    equalised = p[P_EQUALISED] > 0.5
-    f_eq = 0.0
+    w10 = y[S_W10]
+    rxa, rya, rza, txa, tya, tza = fall_ends_of(pat, r, 0)
+    rxb, ryb, rzb, txb, tyb, tzb = fall_ends_of(pat, r, 1)
+    # fall A: spreader (xs, -b) -> drum (moves with the drum centre)
+    dax, day, daz, la, lda = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                           rxa, rya, rza, txa + ddx, tya, tza + ddz,
+                                           ddvx, ddvz)
+    # fall B: spreader (xs, +b) -> trolley anchor (fixed)
+    dbx, dby, dbz, lb, ldb = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                           rxb, ryb, rzb, txb, tyb, tzb, 0.0, 0.0)
+    base = S_SHEAVE_PHI + 3 * r
+    wbase = S_SHEAVE_W + 3 * r
     if equalised:
-        # one rope over all four falls (left-right equaliser): one tension
-        sum_l = 0.0
-        sum_ld = 0.0
-        for r in range(2):
-            xw = p[P_AX_L] if r == 0 else p[P_AX_R]
-            _, _, _, la, lda = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                             xw - cx, -ay - cy, az, xw + ddx, -ay, ztop + ddz,
-                                             ddvx, ddvz)
-            _, _, _, lb, ldb = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                             xw - cx, ay - cy, az, xw, ay, ztop, 0.0, 0.0)
-            sum_l += la + lb + 2.0 * lseg
-            sum_ld += lda + ldb
-        l_tot = 0.0
-        for i in range(4):
-            l_tot += p[P_L0 + i]
-        l_tot += 4.0 * lseg - 2.0 * r10 * phi10
-        ld_tot = -2.0 * r10 * w10
-        f_eq, dr, sr, ur = rope_segment(ea, tau, l_tot, ld_tot, sum_l - l_tot, sum_ld - ld_tot)
+        fa = f_eq
+        fb = f_eq
+        aux[A_SEG_T + 2 * r] = fa
+        aux[A_SEG_T + 2 * r + 1] = fa
+        for j in range(3):
+            dy[base + j] = 0.0
+            dy[wbase + j] = 0.0
+    elif massless:
+        l_tot = p[P_L0 + 2 * r] + p[P_L0 + 2 * r + 1] + 2.0 * lseg - r10 * phi10
+        ld_tot = -r10 * w10
+        e = la + lb + 2.0 * lseg - l_tot
+        ed = lda + ldb - ld_tot
+        fa, dr, sr, ur = rope_segment(ea, tau, l_tot, ld_tot, e, ed)
+        fb = fa
         d_rope += dr
         s_rope += sr
         u_rope += ur
-    for r in range(2):
-        xw = p[P_AX_L] if r == 0 else p[P_AX_R]
-        xs = xw - cx
-        # fall A: spreader (xs, -b) -> drum (moves with the drum centre)
-        rya = -ay - cy
-        dax, day, daz, la, lda = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                               xs, rya, az, xw + ddx, -ay, ztop + ddz,
-                                               ddvx, ddvz)
-        # fall B: spreader (xs, +b) -> trolley anchor (fixed)
-        ryb = ay - cy
-        dbx, dby, dbz, lb, ldb = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                               xs, ryb, az, xw, ay, ztop, 0.0, 0.0)
-        base = S_SHEAVE_PHI + 3 * r
-        wbase = S_SHEAVE_W + 3 * r
-        if equalised:
-            fa = f_eq
-            fb = f_eq
-            aux[A_SEG_T + 2 * r] = fa
-            aux[A_SEG_T + 2 * r + 1] = fa
-            for j in range(3):
-                dy[base + j] = 0.0
-                dy[wbase + j] = 0.0
-        elif massless:
-            l_tot = p[P_L0 + 2 * r] + p[P_L0 + 2 * r + 1] + 2.0 * lseg - r10 * phi10
-            ld_tot = -r10 * w10
-            e = la + lb + 2.0 * lseg - l_tot
-            ed = lda + ldb - ld_tot
-            fa, dr, sr, ur = rope_segment(ea, tau, l_tot, ld_tot, e, ed)
-            fb = fa
-            d_rope += dr
-            s_rope += sr
-            u_rope += ur
-            aux[A_SEG_T + 2 * r] = fa
-            aux[A_SEG_T + 2 * r + 1] = fa
-            for j in range(3):
-                dy[base + j] = 0.0
-                dy[wbase + j] = 0.0
-        else:
-            ph0, ph1, ph2 = y[base], y[base + 1], y[base + 2]
-            ws0, ws1, ws2 = y[wbase], y[wbase + 1], y[wbase + 2]
-            l_a = p[P_L0 + 2 * r] - r10 * phi10 + rs * ph0
-            ld_a = -r10 * w10 + rs * ws0
-            fa, dr, sr, ur = rope_segment(ea, tau, l_a, ld_a, la - l_a, lda - ld_a)
-            d_rope += dr
-            s_rope += sr
-            u_rope += ur
-            l_1 = lseg - rs * ph0 + rs * ph1
-            ld_1 = -rs * ws0 + rs * ws1
-            f1, dr, sr, ur = rope_segment(ea, tau, l_1, ld_1, lseg - l_1, -ld_1)
-            d_rope += dr
-            s_rope += sr
-            u_rope += ur
-            l_2 = lseg - rs * ph1 + rs * ph2
-            ld_2 = -rs * ws1 + rs * ws2
-            f2, dr, sr, ur = rope_segment(ea, tau, l_2, ld_2, lseg - l_2, -ld_2)
-            d_rope += dr
-            s_rope += sr
-            u_rope += ur
-            l_b = p[P_L0 + 2 * r + 1] - rs * ph2
-            ld_b = -rs * ws2
-            fb, dr, sr, ur = rope_segment(ea, tau, l_b, ld_b, lb - l_b, ldb - ld_b)
-            d_rope += dr
-            s_rope += sr
-            u_rope += ur
-            inv_is = 1.0 / p[P_IS]
-            cs = p[P_CS]
-            dy[base] = ws0
-            dy[base + 1] = ws1
-            dy[base + 2] = ws2
-            dy[wbase] = (rs * (fa - f1) - cs * ws0) * inv_is
-            dy[wbase + 1] = (rs * (f1 - f2) - cs * ws1) * inv_is
-            dy[wbase + 2] = (rs * (f2 - fb) - cs * ws2) * inv_is
-            d_shaft += cs * (ws0 * ws0 + ws1 * ws1 + ws2 * ws2)
-            ke_sheaves += 0.5 * p[P_IS] * (ws0 * ws0 + ws1 * ws1 + ws2 * ws2)
-            aux[A_SEG_T + 2 * r] = f1
-            aux[A_SEG_T + 2 * r + 1] = f2
-        aux[A_FALL_T + 2 * r] = fa
-        aux[A_FALL_T + 2 * r + 1] = fb
-        # forces on the spreader pull towards the upper ends; fall A pulls the drum down
-        ka = fa / la
-        kb = fb / lb
-        fx += ka * dax + kb * dbx
-        fy += ka * day + kb * dby
-        fz += ka * daz + kb * dbz
-        m1, m2, m3 = body_moment(a, xs, rya, az, ka * dax, ka * day, ka * daz)
-        mb1 += m1
-        mb2 += m2
-        mb3 += m3
-        m1, m2, m3 = body_moment(a, xs, ryb, az, kb * dbx, kb * dby, kb * dbz)
-        mb1 += m1
-        mb2 += m2
-        mb3 += m3
-        f_drum_x -= ka * dax
-        f_drum_z -= ka * daz
-        drum_torque -= r10 * fa
+        aux[A_SEG_T + 2 * r] = fa
+        aux[A_SEG_T + 2 * r + 1] = fa
+        for j in range(3):
+            dy[base + j] = 0.0
+            dy[wbase + j] = 0.0
+    else:
+        ph0, ph1, ph2 = y[base], y[base + 1], y[base + 2]
+        ws0, ws1, ws2 = y[wbase], y[wbase + 1], y[wbase + 2]
+        l_a = p[P_L0 + 2 * r] - r10 * phi10 + rs * ph0
+        ld_a = -r10 * w10 + rs * ws0
+        fa, dr, sr, ur = rope_segment(ea, tau, l_a, ld_a, la - l_a, lda - ld_a)
+        d_rope += dr
+        s_rope += sr
+        u_rope += ur
+        l_1 = lseg - rs * ph0 + rs * ph1
+        ld_1 = -rs * ws0 + rs * ws1
+        f1, dr, sr, ur = rope_segment(ea, tau, l_1, ld_1, lseg - l_1, -ld_1)
+        d_rope += dr
+        s_rope += sr
+        u_rope += ur
+        l_2 = lseg - rs * ph1 + rs * ph2
+        ld_2 = -rs * ws1 + rs * ws2
+        f2, dr, sr, ur = rope_segment(ea, tau, l_2, ld_2, lseg - l_2, -ld_2)
+        d_rope += dr
+        s_rope += sr
+        u_rope += ur
+        l_b = p[P_L0 + 2 * r + 1] - rs * ph2
+        ld_b = -rs * ws2
+        fb, dr, sr, ur = rope_segment(ea, tau, l_b, ld_b, lb - l_b, ldb - ld_b)
+        d_rope += dr
+        s_rope += sr
+        u_rope += ur
+        inv_is = 1.0 / p[P_IS]
+        cs = p[P_CS]
+        dy[base] = ws0
+        dy[base + 1] = ws1
+        dy[base + 2] = ws2
+        dy[wbase] = (rs * (fa - f1) - cs * ws0) * inv_is
+        dy[wbase + 1] = (rs * (f1 - f2) - cs * ws1) * inv_is
+        dy[wbase + 2] = (rs * (f2 - fb) - cs * ws2) * inv_is
+        d_shaft += cs * (ws0 * ws0 + ws1 * ws1 + ws2 * ws2)
+        ke_sheaves += 0.5 * p[P_IS] * (ws0 * ws0 + ws1 * ws1 + ws2 * ws2)
+        aux[A_SEG_T + 2 * r] = f1
+        aux[A_SEG_T + 2 * r + 1] = f2
+    aux[A_FALL_T + 2 * r] = fa
+    aux[A_FALL_T + 2 * r + 1] = fb
+    return (rxa, rya, rza, dax, day, daz, la, fa, rxb, ryb, rzb, dbx, dby, dbz, lb, fb, d_rope,
+            s_rope, u_rope, d_shaft, ke_sheaves)
 
-    # ------------------------------------------------------------ drum journal bearing
-    u_contact = 0.0
+
+@njit(cache=True, inline="always")
+def _equaliser(y, p, pat, a, px, py, pz, vx, vy, vz, om1, om2, om3, ddx, ddz, ddvx, ddvz):
+    """The left-right equaliser (``model.reeving: equalised``): one rope over all four falls,
+    one tension (eqs. 42-57 for the whole rope). Returns ``(F, dissipation, paid, strain)``."""
+    lseg = p[P_LSEG]
+    r10 = p[P_R10]
+    sum_l = 0.0
+    sum_ld = 0.0
+    for r in range(2):
+        rxa, rya, rza, txa, tya, tza = fall_ends_of(pat, r, 0)
+        rxb, ryb, rzb, txb, tyb, tzb = fall_ends_of(pat, r, 1)
+        _, _, _, la, lda = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                         rxa, rya, rza, txa + ddx, tya, tza + ddz, ddvx, ddvz)
+        _, _, _, lb, ldb = fall_geometry(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                         rxb, ryb, rzb, txb, tyb, tzb, 0.0, 0.0)
+        sum_l += la + lb + 2.0 * lseg
+        sum_ld += lda + ldb
+    l_tot = 0.0
+    for i in range(4):
+        l_tot += p[P_L0 + i]
+    l_tot += 4.0 * lseg - 2.0 * r10 * y[S_PHI10]
+    ld_tot = -2.0 * r10 * y[S_W10]
+    return rope_segment(p[P_EA], p[P_TAU_ROPE], l_tot, ld_tot, sum_l - l_tot, sum_ld - ld_tot)
+
+
+@njit(cache=True, inline="always")
+def _bearing(y, p, f_drum_x, f_drum_z, drum_torque, u_contact, dy):
+    """The drum in its journal bearing (eqs. 7-27, errata): the centre's translation under
+    gravity, the ropes' reactions ``f_drum`` and the Hunt-Crossley journal contact with
+    Stribeck friction, and the drum's rotation under ``drum_torque``. Writes the drum's
+    derivatives. Returns the updated ``u_contact`` (J), the journal's normal force (N), its
+    friction power (W) and its contact hysteresis rate (W)."""
     fn_b = 0.0
     p_bf = 0.0
     d_bc = 0.0
-    if rigid:
+    w10 = y[S_W10]
+    if p[P_RIGID_DRUM] > 0.5:
         dy[S_DX] = 0.0
         dy[S_DZ] = 0.0
         dy[S_DVX] = 0.0
         dy[S_DVZ] = 0.0
     else:
+        ddx, ddz, ddvx, ddvz = y[S_DX], y[S_DZ], y[S_DVX], y[S_DVZ]
         ecc = math.sqrt(ddx * ddx + ddz * ddz)
         pen = ecc - p[P_CLEAR]
         if pen > 0.0 and ecc > 0.0:
@@ -517,10 +445,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
             nz = ddz / ecc
             pend = nx * ddvx + nz * ddvz
             nb = p[P_NB]
-            f_el = p[P_KB] * hertz_power(pen, nb)
-            fn_b = f_el * (1.0 + p[P_CHIB] * pend)
-            if fn_b < 0.0:
-                fn_b = 0.0
+            f_el, fn_b = normal_force(p[P_KB], nb, p[P_CHIB], pen, pend)
             d_bc = (fn_b - f_el) * pend
             u_contact += f_el * pen / (nb + 1.0)
             tx = -nz
@@ -535,12 +460,37 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
         dy[S_DX] = ddvx
         dy[S_DZ] = ddvz
         dy[S_DVX] = f_drum_x * inv_m10
-        dy[S_DVZ] = f_drum_z * inv_m10 - g
+        dy[S_DVZ] = f_drum_z * inv_m10 - p[P_G]
     dy[S_PHI10] = w10
     dy[S_W10] = drum_torque / p[P_I10]
+    return u_contact, fn_b, p_bf, d_bc
 
-    # ------------------------------------------------------------ hold walls and floor
+
+@njit(cache=True, inline="always")
+def _wall(pen, sgn, rvn, fade, kw, nw, chiw, mu_ratio):
+    """One corner in contact with a wall (eqs. 64-73, errata): penetration ``pen > 0`` and
+    inward normal sign ``sgn`` (:func:`wall_penetration`), ``rvn`` the corner's velocity
+    relative to the hold along the normal axis, ``fade`` the chamfer's factor on the
+    stiffness, ``mu_ratio`` the friction's :func:`stribeck_ratio` at the sliding speed.
+    Returns ``(pend, f_el, F_N, mu_ratio F_N)``."""
+    pend = -sgn * rvn
+    f_el, fn = normal_force(fade * kw, nw, chiw, pen, pend)
+    return pend, f_el, fn, mu_ratio * fn
+
+
+@njit(cache=True, inline="always")
+def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, svy, svz,
+                  fx, fy, fz, mb1, mb2, mb3, u_contact, aux):
+    """The 8 corners against the hold's moving walls (eqs. 64-77, errata) and the 4 bottom
+    corners on the floor (not in the paper): Hunt-Crossley normal forces, vector-regularised
+    Stribeck friction, the walls fading out over the entry chamfer below the rim. Adds the
+    contact forces and moments to the container's ``f`` and ``mb`` and the contacts' elastic
+    energy to ``u_contact``; writes the corner, floor and wall forces. Returns the updated
+    accumulators and the rates (W) of wall hysteresis, wall friction, rim release, floor
+    hysteresis and floor friction, the power of the moving hold on the container (W), the
+    number of wall contacts and the total contact force (N)."""
     lx, ly, lz = p[P_LX], p[P_LY], p[P_LZ]
+    cx, cy, cz = p[P_COM], p[P_COM + 1], p[P_COM + 2]
     wall_x = lx + p[P_GAPX]
     wall_y = ly + p[P_GAPY]
     rim = sz + p[P_DEPTH]
@@ -563,10 +513,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     for i in range(4):
         aux[A_WALL_FN + i] = 0.0
     for k in range(8):
-        sg = CORNER_SIGNS[k]
-        rx = sg[0] * lx - cx
-        ry = sg[1] * ly - cy
-        rz = sg[2] * lz - cz
+        rx, ry, rz = corner_at(k, lx, ly, lz, cx, cy, cz)
         qx, qy, qz, ux, uy, uz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3, rx, ry, rz)
         rvx = ux - svx
         rvy = uy - svy
@@ -585,21 +532,11 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
                 fade = below / chamfer
                 dfade = -rvz / chamfer
             # X walls: normal along X, friction in the Y-Z plane
-            relx = qx - sx
-            if relx > 0.0:
-                pen = relx - wall_x
-                sgn = -1.0
-            else:
-                pen = -relx - wall_x
-                sgn = 1.0
+            pen, sgn = wall_penetration(qx - sx, wall_x)
             if pen > 0.0:
-                pend = -sgn * rvx
-                f_el = fade * kw * hertz_power(pen, nw)
-                fn = f_el * (1.0 + chiw * pend)
-                if fn < 0.0:
-                    fn = 0.0
                 vt = math.sqrt(rvy * rvy + rvz * rvz)
-                mr = stribeck_ratio(vt, muw0, muw1, vs, eps) * fn
+                pend, f_el, fn, mr = _wall(pen, sgn, rvx, fade, kw, nw, chiw,
+                                           stribeck_ratio(vt, muw0, muw1, vs, eps))
                 kfx += sgn * fn
                 kfy -= mr * rvy
                 kfz -= mr * rvz
@@ -612,21 +549,11 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
                 n_contacts += 1.0
                 aux[A_WALL_FN + (0 if sgn < 0.0 else 1)] += fn
             # Y walls: normal along Y, friction in the X-Z plane
-            rely = qy - sy
-            if rely > 0.0:
-                pen = rely - wall_y
-                sgn = -1.0
-            else:
-                pen = -rely - wall_y
-                sgn = 1.0
+            pen, sgn = wall_penetration(qy - sy, wall_y)
             if pen > 0.0:
-                pend = -sgn * rvy
-                f_el = fade * kw * hertz_power(pen, nw)
-                fn = f_el * (1.0 + chiw * pend)
-                if fn < 0.0:
-                    fn = 0.0
                 vt = math.sqrt(rvx * rvx + rvz * rvz)
-                mr = stribeck_ratio(vt, muw0, muw1, vs, eps) * fn
+                pend, f_el, fn, mr = _wall(pen, sgn, rvy, fade, kw, nw, chiw,
+                                           stribeck_ratio(vt, muw0, muw1, vs, eps))
                 kfy += sgn * fn
                 kfx -= mr * rvx
                 kfz -= mr * rvz
@@ -645,10 +572,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
             fn = 0.0
             if pen > 0.0:
                 pend = -rvz
-                f_el = kf * hertz_power(pen, nw)
-                fn = f_el * (1.0 + chiw * pend)
-                if fn < 0.0:
-                    fn = 0.0
+                f_el, fn = normal_force(kf, nw, chiw, pen, pend)
                 vt2 = rvx * rvx + rvy * rvy
                 mr = muf * fn / math.sqrt(vt2 + epsf * epsf)
                 kfz += fn
@@ -670,12 +594,17 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
             mb1 += m1
             mb2 += m2
             mb3 += m3
+    return (fx, fy, fz, mb1, mb2, mb3, u_contact, d_wc, d_wf, d_rim, d_fc, d_ff, e_wall,
+            n_contacts, fcx, fcy, fcz)
 
-    # ------------------------------------------------------------ rigid-body dynamics
-    inv_m = 1.0 / mass
-    dy[S_POS] = vx
-    dy[S_POS + 1] = vy
-    dy[S_POS + 2] = vz
+
+@njit(cache=True, inline="always")
+def _container(p, fx, fy, fz, mb1, mb2, mb3, om1, om2, om3, c2, s2, c3, s3, td1, td2, td3,
+               dy):
+    """The container and spreader as one rigid body about its centre of mass (eqs. 28-41,
+    errata): ``m a = F``, Euler's ``I w_dot = M - w x I w`` and
+    ``th_ddot = G2^-1 (w_dot - G2_dot th_dot)``. Writes the body's derivatives."""
+    inv_m = 1.0 / p[P_MASS]
     dy[S_VEL] = fx * inv_m
     dy[S_VEL + 1] = fy * inv_m
     dy[S_VEL + 2] = fz * inv_m
@@ -698,6 +627,95 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     dy[S_ANGD + 1] = s3 * b1 + c3 * b2
     dy[S_ANGD + 2] = b3 - s2 * tdd1
 
+
+@njit(cache=True, _nrt=False)
+def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
+    """:func:`rhs` with the hold's motion given (:func:`ship_motion` at the time of ``y``):
+    the integrator evaluates it once per distinct stage time. The subsystems are the inlined
+    components above: drive, shafts, ropes (and equaliser), drum bearing, hold contact,
+    container."""
+    g = p[P_G]
+    m_mot = _drive(y, p, w_cmd, dy)
+    drum_torque, d_shaft, u_shaft = _shafts(y, p, m_mot, dy)
+    w1 = y[S_W1]
+    w2 = y[S_W2]
+    w10 = y[S_W10]
+
+    # ------------------------------------------------------------ container kinematics
+    px, py, pz = y[S_POS], y[S_POS + 1], y[S_POS + 2]
+    vx, vy, vz = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+    th2, th3 = y[S_ANG + 1], y[S_ANG + 2]
+    td1, td2, td3 = y[S_ANGD], y[S_ANGD + 1], y[S_ANGD + 2]
+    a = rot_matrix(y[S_ANG], th2, th3)
+    c2, s2 = math.cos(th2), math.sin(th2)
+    c3, s3 = math.cos(th3), math.sin(th3)
+    om1, om2, om3 = angular_velocity(c2, s2, c3, s3, td1, td2, td3)
+    mass = p[P_MASS]
+    fx = 0.0
+    fy = 0.0
+    fz = -mass * g
+    mb1 = 0.0
+    mb2 = 0.0
+    mb3 = 0.0
+
+    # ------------------------------------------------------------ ropes and sheaves
+    if p[P_RIGID_DRUM] > 0.5:
+        ddx = 0.0
+        ddz = 0.0
+        ddvx = 0.0
+        ddvz = 0.0
+    else:
+        ddx, ddz, ddvx, ddvz = y[S_DX], y[S_DZ], y[S_DVX], y[S_DVZ]
+    r10 = p[P_R10]
+    f_drum_x = 0.0
+    f_drum_z = 0.0
+    d_rope = 0.0
+    s_rope = 0.0
+    u_rope = 0.0
+    ke_sheaves = 0.0
+    f_eq = 0.0
+    equalised = p[P_EQUALISED] > 0.5
+    massless = p[P_MASSLESS] > 0.5
+    pat = fall_pattern(p)
+    if equalised:
+        f_eq, dr, sr, ur = _equaliser(y, p, pat, a, px, py, pz, vx, vy, vz, om1, om2, om3, ddx, ddz,
+                                      ddvx, ddvz)
+        d_rope += dr
+        s_rope += sr
+        u_rope += ur
+    for r in range(2):
+        (rxa, rya, rza, dax, day, daz, la, fa, rxb, ryb, rzb, dbx, dby, dbz, lb, fb, d_rope,
+         s_rope, u_rope, d_shaft, ke_sheaves) = _rope(
+            y, p, r, pat, equalised, massless, a, px, py, pz, vx, vy, vz, om1, om2, om3, ddx, ddz,
+            ddvx, ddvz, f_eq, d_rope, s_rope, u_rope, d_shaft, ke_sheaves, dy, aux)
+        # forces on the spreader pull towards the upper ends; fall A pulls the drum down
+        ka = fa / la
+        kb = fb / lb
+        fx += ka * dax + kb * dbx
+        fy += ka * day + kb * dby
+        fz += ka * daz + kb * dbz
+        m1, m2, m3 = body_moment(a, rxa, rya, rza, ka * dax, ka * day, ka * daz)
+        mb1 += m1
+        mb2 += m2
+        mb3 += m3
+        m1, m2, m3 = body_moment(a, rxb, ryb, rzb, kb * dbx, kb * dby, kb * dbz)
+        mb1 += m1
+        mb2 += m2
+        mb3 += m3
+        f_drum_x -= ka * dax
+        f_drum_z -= ka * daz
+        drum_torque -= r10 * fa
+
+    # ------------------------------------------------------------ drum, hold, container
+    u_contact, fn_b, p_bf, d_bc = _bearing(y, p, f_drum_x, f_drum_z, drum_torque, 0.0, dy)
+    (fx, fy, fz, mb1, mb2, mb3, u_contact, d_wc, d_wf, d_rim, d_fc, d_ff, e_wall, n_contacts,
+     fcx, fcy, fcz) = _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz,
+                                    svx, svy, svz, fx, fy, fz, mb1, mb2, mb3, u_contact, aux)
+    dy[S_POS] = vx
+    dy[S_POS + 1] = vy
+    dy[S_POS + 2] = vz
+    _container(p, fx, fy, fz, mb1, mb2, mb3, om1, om2, om3, c2, s2, c3, s3, td1, td2, td3, dy)
+
     # ------------------------------------------------------------ ledger and outputs
     dy[S_E_MOTOR] = m_mot * w1
     dy[S_E_WALL] = e_wall
@@ -712,6 +730,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     dy[S_D_FLOOR_FRICTION] = d_ff
     dy[S_D_RIM] = d_rim
 
+    i1, i2, i3 = p[P_IXX], p[P_IYY], p[P_IZZ]
     aux[A_MOTOR_TORQUE] = m_mot
     aux[A_MOTOR_POWER] = m_mot * w1
     aux[A_WALL_FRICTION_POWER] = d_wf
