@@ -28,7 +28,8 @@ def run(args) -> int:
     h = headline(cfg)
     for line in summary_lines(h):
         print("  " + line)
-    print(f"  ({time.time() - t0:.1f} s wall for two lifts of 18-22 s)\n")
+    print(f"  ({time.time() - t0:.1f} s wall for two lifts of 18-22 s and Table 3's 28 t case "
+          "at 8 ship phases)\n")
     print("  paper vs model for every figure and Table 3: docs/reproduction/reproduction.md")
     print("  regenerate with: crane-env reproduce --out docs/reproduction\n")
 

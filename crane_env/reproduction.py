@@ -47,7 +47,23 @@ class Table3Row:
     ours_kw: dict[str, tuple[float, float]]  # variant -> (mean, std over ship phases)
 
 
-def table3(cfg: CraneConfig, phases: int = 8, t_end: float = LIFT_TIME,
+TABLE3_SHIP_AMPLITUDE = (0.01, 0.0, 0.0)  # m: Table 3's ship motion, along X only (0.30 Hz)
+TABLE3_PHASES = 8  # ship phases each Table 3 value is averaged over
+
+
+def table3_case(cfg: CraneConfig, mass: float, gap: float, phases: int = TABLE3_PHASES,
+                t_end: float = LIFT_TIME) -> np.ndarray:
+    """Wall-friction power in the hold (kW) of one Table 3 case at ``phases`` equally spaced
+    ship phases: cargo ``mass`` (kg), ``gap`` per side (m), the ship along X only
+    (:data:`TABLE3_SHIP_AMPLITUDE`), full-speed lifts."""
+    return np.array([simulate(cfg, Scenario(cargo_mass=mass, gap_x=gap, gap_y=gap,
+                                            ship_amplitude=TABLE3_SHIP_AMPLITUDE,
+                                            ship_phase=(ph, 0.0, 0.0)),
+                              1.0, t_end=t_end).mean_wall_friction_power() / 1e3
+                     for ph in np.linspace(0.0, 2 * np.pi, phases, endpoint=False)])
+
+
+def table3(cfg: CraneConfig, phases: int = TABLE3_PHASES, t_end: float = LIFT_TIME,
            rows=PAPER_TABLE3) -> list[Table3Row]:
     """Average wall-friction power in the hold for the paper's six cases.
 
@@ -60,18 +76,18 @@ def table3(cfg: CraneConfig, phases: int = 8, t_end: float = LIFT_TIME,
     for mass, gap, paper in rows:
         ours = {}
         for name, c in vs.items():
-            vals = [simulate(c, Scenario(cargo_mass=mass, gap_x=gap, gap_y=gap,
-                                         ship_amplitude=(0.01, 0.0, 0.0),
-                                         ship_phase=(ph, 0.0, 0.0)),
-                             1.0, t_end=t_end).mean_wall_friction_power() / 1e3
-                    for ph in np.linspace(0.0, 2 * np.pi, phases, endpoint=False)]
+            vals = table3_case(c, mass, gap, phases, t_end)
             ours[name] = (float(np.mean(vals)), float(np.std(vals)))
         out.append(Table3Row(mass, gap, paper, ours))
     return out
 
 
 def headline(cfg: CraneConfig) -> dict[str, float | Trajectory]:
-    """The paper's headline figures computed by the model (full-speed lift)."""
+    """The paper's headline figures computed by the model (full-speed lift).
+
+    ``friction_28t`` is the 28 t reference lift's own (ship along X and Y, one phase; Fig. 12);
+    ``table3_28t`` is Table 3's 28 t / 10 mm case as the report computes it (ship along X
+    only, :data:`TABLE3_PHASES` phases): ``(mean, standard deviation, min, max)`` in kW."""
     t32 = simulate(cfg, Scenario(cargo_mass=32000.0), 1.0, t_end=LIFT_TIME)
     t28 = simulate(cfg, Scenario(cargo_mass=28000.0), 1.0, t_end=LIFT_TIME + 4.0)
     hold = t28.in_hold()
@@ -89,7 +105,13 @@ def headline(cfg: CraneConfig) -> dict[str, float | Trajectory]:
         "x_max_hold_28t": float(np.abs(rel[hold, 0]).max()),
         "x_max_after_28t": float(np.abs(rel[~hold & (t28.t > t28.hold_exit_time()), 0]).max()),
         "friction_28t": t28.mean_wall_friction_power(),
+        "table3_28t": _spread(table3_case(cfg, 28000.0, 0.010)),
     }
+
+
+def _spread(vals: np.ndarray) -> tuple[float, float, float, float]:
+    return (float(np.mean(vals)), float(np.std(vals)), float(np.min(vals)),
+            float(np.max(vals)))
 
 
 PAPER_MASSES = np.arange(2000.0, 32001.0, 2000.0)  # kg, Fig. 13's range
@@ -293,10 +315,21 @@ def summary_lines(h: dict) -> list[str]:
         f"max Y velocity, 28 t       {h['vy_max_28t']:7.3f} m/s  (paper within +-0.08)",
         f"max X in the hold, 28 t    {h['x_max_hold_28t']:7.3f} m    (paper about +-0.02)",
         f"max Z accel. after lift-off {h['az_max_settled_28t']:6.2f} m/s^2 (paper within +-2)",
-        f"wall friction power, 28 t  {h['friction_28t'] / 1e3:7.3f} kW   (paper 1.506 kW)",
+        *table3_lines(h["table3_28t"]),
         f"energy closure, 32 t lift  {h['closure_32t']:9.1e}",
     ]
 
 
-__all__ = ["PAPER_TABLE3", "headline", "power_vs_mass", "summary_lines", "table3",
+def table3_lines(spread: tuple[float, float, float, float]) -> list[str]:
+    """Console lines of Table 3's 28 t / 10 mm case: ``spread`` is ``headline()['table3_28t']``
+    (kW)."""
+    mean, std, lo, hi = spread
+    return [f"Table 3, 28 t / 10 mm gap  {mean:7.3f} kW   (paper 1.506 kW): wall friction in the "
+            "hold,",
+            f"  ship 0.01 m along X at 0.30 Hz; sd {std:.3f} kW, range {lo:.3f}-{hi:.3f} over "
+            f"{TABLE3_PHASES} ship phases"]
+
+
+__all__ = ["PAPER_TABLE3", "TABLE3_PHASES", "headline", "power_vs_mass", "summary_lines",
+           "table3", "table3_case", "table3_lines",
            "write_report"]
