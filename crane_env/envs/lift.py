@@ -781,6 +781,9 @@ class CraneLiftEnv(gym.Env):
       1 J (:data:`crane_env.kernel.integrator.LEDGER_REL_TOL`, ``LEDGER_ABS_TOL``; a healthy
       integration stays below 1e-4 of the flow even in a full-speed drop on the floor). The
       state before the step is kept, as for ``"numerical"``.
+    * failure ``"cardan_singularity"``: the container's pitch passed 80 degrees
+      (:data:`crane_env.kernel.geometry.PITCH_LIMIT`; the Cardan angles are singular at 90);
+      the state before the step is kept, as for ``"numerical"``.
 
     ``info["failure"]`` is the failure's name, ``""`` when there is none. Truncation: after
     ``max_episode_steps`` (400 steps = 40 s) by Gymnasium's ``TimeLimit`` wrapper that
