@@ -112,7 +112,6 @@ INFO_KEYS = (tuple(f"reward_{k}" for k in REWARD_TERMS) + (
     "contact_force", "contact_force_max", "fall_tension_max", "n_wall_contacts", "time",
     "is_success", "failure", "action_clipped", "obs_clipped", "scenario"))
 
-_CORNERS = np.array(L.CORNER_SIGNS, dtype=np.float64)  # (8, 3)
 # the task kernel's info block holds INFO_KEYS[:N_INFO] (n_wall_contacts and time as floats)
 _INFO_FLOAT_KEYS = INFO_KEYS[:TK.N_INFO - 2]
 _I_NWALL = TK.N_INFO - 2
@@ -410,10 +409,8 @@ class LiftTask:
             inv[O_MARGIN:O_MARGIN + 4] = 1.0 / 0.1
             inv[O_TIME] = 1.0 / self.time_limit
             self._inv_scale[i] = inv
-            half = np.array([p[L.P_LX], p[L.P_LY], p[L.P_LZ]])
-            com = p[L.P_COM:L.P_COM + 3]
-            self._com[i] = com
-            self._local[i] = _CORNERS * half - com
+            self._com[i] = p[L.P_COM:L.P_COM + 3]
+            self._local[i] = G.corner_offsets(p)  # the kernel's corners, from the CoM
             self._wall[i] = (p[L.P_LX] + p[L.P_GAPX], p[L.P_LY] + p[L.P_GAPY])
         rows = np.asarray(rows, dtype=np.int64)
         self._sync_constants()

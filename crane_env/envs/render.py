@@ -19,7 +19,6 @@ from crane_env.kernel import layout as L
 
 WIDTH, HEIGHT = 480, 360
 _PANEL = 330  # width of the side view (px)
-_CORNERS = np.array(L.CORNER_SIGNS, dtype=np.float64)
 
 
 def _rot(th1: float, th2: float, th3: float) -> np.ndarray:
