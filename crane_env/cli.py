@@ -54,6 +54,8 @@ STOP_REASONS = {
     2: "energy-ledger failure: the work done on the system no longer matches its stored "
        "energy plus dissipation (typically the box reaching the trolley, or a step above the "
        "stability limit)",
+    3: "Cardan singularity: the container's pitch passed 80 degrees (the angles are singular "
+       "at 90; crane_env.kernel.geometry.PITCH_LIMIT)",
 }
 
 

@@ -88,6 +88,17 @@ class ViewerUnavailable(RuntimeError):
 
 
 # ------------------------------------------------------------------ rerun import
+def _status_text(status: int) -> str:
+    """The summary's status line for ``Trajectory.status``."""
+    from crane_env.kernel import STATUS_CARDAN, STATUS_OK
+
+    if status == STATUS_OK:
+        return "ok"
+    if status == STATUS_CARDAN:
+        return "integration stopped (Cardan singularity: pitch past 80 degrees)"
+    return "integration stopped (non-finite)"
+
+
 def _rerun():
     """``(rerun, rerun.blueprint)``, or an ImportError with the install hint."""
     try:
@@ -320,7 +331,7 @@ def _summary(name: str, traj: Trajectory, ep: EnvEpisode | None) -> str:
     e = traj.energy
     lines = [f"# {name}", "", f"* samples: {len(traj.t)}, duration {traj.t[-1]:.2f} s, "
              f"control period {traj.control_period:g} s, RK4 step {traj.dt:g} s",
-             f"* status: {'ok' if traj.status == 0 else 'integration stopped (non-finite)'}"]
+             f"* status: {_status_text(traj.status)}"]
     if len(traj.t) > 1:
         rows = [
             ("lift-off", f(traj.lift_off_time(), "s")),

@@ -130,6 +130,10 @@ def test_pitch_beyond_the_limit_is_a_named_kernel_status():
     st = K.advance(0.0, y, p, 0.0, 1e-3, 50, K.new_work(), np.zeros(L.N_AUX))
     assert st == K.STATUS_CARDAN
     assert abs(y[L.S_ANG + 1]) > G.PITCH_LIMIT and np.all(np.isfinite(y))
+    from crane_env.cli import STOP_REASONS
+    from crane_env.recording import _status_text
+
+    assert "Cardan" in STOP_REASONS[K.STATUS_CARDAN] and "Cardan" in _status_text(st)
     p, y = _hanging(0.5, 0.0)  # well inside the range: no such status
     assert K.advance(0.0, y, p, 0.0, 1e-3, 50, K.new_work(), np.zeros(L.N_AUX)) != \
         K.STATUS_CARDAN
