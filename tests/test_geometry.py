@@ -134,6 +134,11 @@ def test_pitch_beyond_the_limit_is_a_named_kernel_status():
     from crane_env.recording import _status_text
 
     assert "Cardan" in STOP_REASONS[K.STATUS_CARDAN] and "Cardan" in _status_text(st)
+    # tipping fast through the singularity: formerly a non-finite state, now named, finite
+    p, y = _hanging(1.2, 20.0)
+    assert K.advance(0.0, y, p, 0.0, 1e-3, 100, K.new_work(), np.zeros(L.N_AUX)) == \
+        K.STATUS_CARDAN
+    assert np.all(np.isfinite(y))
     p, y = _hanging(0.5, 0.0)  # well inside the range: no such status
     assert K.advance(0.0, y, p, 0.0, 1e-3, 50, K.new_work(), np.zeros(L.N_AUX)) != \
         K.STATUS_CARDAN

@@ -1,6 +1,6 @@
 r"""Geometry and contact laws of the model: the one place they are written.
 
-Everything here is an allocation-free numba function, inlined into the kernel's right-hand
+Every scalar function here is an allocation-free numba function, inlined into the kernel's right-hand
 side (:mod:`crane_env.kernel.physics`), the integrator's contact-aware refinement
 (:mod:`crane_env.kernel.integrator`), the task kernels (:mod:`crane_env.envs`), and called
 from Python by the mirrors that post-process a lift (packing, simulation, baselines, render)
@@ -46,9 +46,10 @@ from crane_env.kernel.layout import (
 )
 
 #: the largest |pitch| th2 (rad) of the Cardan angles a run may reach: 80 degrees. At 90
-#: degrees ``G2`` is singular (eq. 34); beyond this limit the angle rates blow up as
-#: 1 / cos th2 and the integration loses the energy ledger before the state turns non-finite,
-#: so a run ends with a named failure instead (the kernel's STATUS_CARDAN).
+#: degrees ``G2`` is singular (eq. 34): near it the angle accelerations grow as 1 / cos th2,
+#: and a box tipping through it ended as a non-finite state or a broken energy ledger that did
+#: not say why (a 1.2 rad pitch at 20 rad/s: non-finite within 0.1 s); a run that passes this
+#: limit ends with a named failure instead (the kernel's STATUS_CARDAN), its state finite.
 PITCH_LIMIT = 80.0 * math.pi / 180.0
 
 
