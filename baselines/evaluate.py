@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from baselines.base import HoistPolicy, as_policy
+from crane_env.envs.spec import FAILURES
 from crane_env.envs.vector import CraneLiftV1VectorEnv, CraneLiftVectorEnv
 from crane_env.scenario import Scenario
 
@@ -151,8 +152,6 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
     env = env_cls(num_envs=n, **kwargs)
     v1 = env_cls is CraneLiftV1VectorEnv
     if v1:
-        from crane_env.envs.spec import FAILURES
-
         space = getattr(pol, "observation_space", None)
         if space is not None and space.shape != env.single_observation_space.shape:
             raise ValueError(f"policy {label!r} expects observations of shape {space.shape}; "
@@ -188,7 +187,7 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
         done = (term | trunc) & active
         for i in np.flatnonzero(done):
             ok = bool(info["is_success"][i])
-            fail = FAILURES[int(info["failure"][i])] if v1 else str(info["failure"][i])
+            fail = FAILURES[int(info["failure"][i])]  # the same integer codes in v0 and v1
             final[i] = {
                 "success": ok, "failure": fail or ("" if ok else "time_limit"),
                 "time": float(info["time"][i]),

@@ -313,6 +313,15 @@ def _series_colors(k: int, policy_index: int) -> np.ndarray:
     return base.round().astype(np.uint8)
 
 
+def _failure_text(code) -> str:
+    """``info["failure"]`` (an integer code of v0 and v1; a name in older records) as text."""
+    from crane_env.envs.spec import FAILURES
+
+    if isinstance(code, str):
+        return code or "none"
+    return FAILURES[int(code)] or "none"
+
+
 def _summary(name: str, traj: Trajectory, ep: EnvEpisode | None) -> str:
     def f(x, unit, scale=1.0, fmt=".3g"):
         return "n/a" if x is None or not math.isfinite(x) else f"{x * scale:{fmt}} {unit}"
@@ -348,7 +357,7 @@ def _summary(name: str, traj: Trajectory, ep: EnvEpisode | None) -> str:
                   f"* terminated: {ep.terminated}, truncated: {ep.truncated}"
                   + (", interrupted" if ep.interrupted else ""),
                   f"* success: {last.get('is_success', 'n/a')}, failure: "
-                  f"{last.get('failure', '') or 'none'}", "",
+                  f"{_failure_text(last.get('failure', 0))}", "",
                   "| reward term | sum |", "|---|---|"]
         lines += [f"| {k} | {float(v.sum()):.4g} |" for k, v in ep.reward_terms.items()]
     lines += ["", "## scenario", "", "| field | value |", "|---|---|"]

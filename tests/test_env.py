@@ -23,6 +23,8 @@ from crane_env.envs.lift import (
     REWARD_TERMS,
     CraneLiftEnv,
     LiftTask,
+    failure_name,
+    scenario_from_info,
 )
 from crane_env.errors import ConfigError
 from crane_env.kernel import layout as L
@@ -68,6 +70,8 @@ def test_gymnasium_check_env_strict():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.filterwarnings("ignore", message=V0_OUT_OF_DATE)  # v1 exists (Gymnasium says so)
+        # check_env renders every mode; "human" on this headless machine warns (by design)
+        warnings.filterwarnings("ignore", message="render_mode='human': no display")
         env = gym.make(ENV_ID).unwrapped
         check_env(env)
         check_env(gym.make(ENV_ID, fidelity="full", control_period=0.02).unwrapped)
@@ -115,8 +119,10 @@ def test_determinism_and_seed_dependence():
     c = run(gym.make(ENV_ID), seed=4, n=40)
     assert np.array_equal(np.array(a["obs"]), np.array(b["obs"]))
     assert a["rew"] == b["rew"]
-    assert a["info"][0]["scenario"] == b["info"][0]["scenario"]
-    assert a["info"][0]["scenario"] != c["info"][0]["scenario"]
+    assert scenario_from_info(a["info"][0]["scenario"]) == scenario_from_info(
+        b["info"][0]["scenario"])
+    assert scenario_from_info(a["info"][0]["scenario"]) != scenario_from_info(
+        c["info"][0]["scenario"])
     assert not np.array_equal(np.array(a["obs"]), np.array(c["obs"]))
 
 
@@ -146,14 +152,17 @@ def test_reward_is_exact_sum_of_terms_and_info_keys():
         assert isinstance(r, float)
         assert r == sum(info[f"reward_{k}"] for k in REWARD_TERMS)
         assert set(INFO_KEYS) <= set(info)
-        assert info["failure"] in FAILURES
+        assert type(info["failure"]) is int and 0 <= info["failure"] < len(FAILURES)
     reset_info = out["info"][0]
     assert all(reset_info[f"reward_{k}"] == 0.0 for k in REWARD_TERMS)
-    assert reset_info["is_success"] is False and reset_info["failure"] == ""
+    assert reset_info["is_success"] is False and reset_info["failure"] == 0
     last = out["info"][-1]
     assert last["motor_energy"] > 0.0 and last["motor_power"] != 0.0
     assert isinstance(last["scenario"], dict)
-    assert Scenario.from_dict(last["scenario"]) == Scenario.from_dict(reset_info["scenario"])
+    assert scenario_from_info(last["scenario"]) == scenario_from_info(reset_info["scenario"])
+    assert last["scenario"]["com_offset"].shape == (3,)
+    assert not np.shares_memory(last["scenario"]["com_offset"],
+                                reset_info["scenario"]["com_offset"])
 
 
 def test_reward_weights_are_arguments():
@@ -178,7 +187,7 @@ def test_full_speed_hoisting_succeeds_within_time_limit(scenario):
     out = run(env, seed=21, actions=FULL, options=opts)
     info = out["info"][-1]
     assert out["term"][-1] and not out["trunc"][-1]
-    assert info["is_success"] is True and info["failure"] == ""
+    assert info["is_success"] is True and info["failure"] == 0
     assert info["clearance"] > 0.1
     assert 100 < len(out["rew"]) < DEFAULT_MAX_EPISODE_STEPS
     assert out["info"][-1]["reward_success"] == 10.0
@@ -189,7 +198,7 @@ def test_action_zero_truncates_at_time_limit():
     out = run(gym.make(ENV_ID), seed=2, actions=ZERO)
     assert len(out["rew"]) == DEFAULT_MAX_EPISODE_STEPS
     assert out["trunc"][-1] and not any(out["term"])
-    assert out["info"][-1]["failure"] == "" and not out["info"][-1]["is_success"]
+    assert out["info"][-1]["failure"] == 0 and not out["info"][-1]["is_success"]
     assert out["obs"][-1][OBS_NAMES.index("time_fraction")] == pytest.approx(1.0)
 
 
@@ -197,7 +206,8 @@ def test_rope_overload_failure():
     env = gym.make(ENV_ID, overload_factor=0.3)  # 0.3 x rated share < a 28 t container's share
     out = run(env, seed=0, actions=FULL, options={"scenario": Scenario(cargo_mass=28000.0)})
     info = out["info"][-1]
-    assert out["term"][-1] and info["failure"] == "rope_overload" and not info["is_success"]
+    assert out["term"][-1] and failure_name(info["failure"]) == "rope_overload"
+    assert not info["is_success"]
     assert info["reward_failure"] == -10.0
     assert info["fall_tension_max"] > 0.3 * (40000 + 300) * 9.81 / 4
 
@@ -207,7 +217,7 @@ def test_contact_force_failure():
     sc = Scenario(cargo_mass=3000.0, com_offset=(0.15, 0.05, 0.0), ship_amplitude=(0.02, 0.02, 0))
     out = run(env, seed=0, actions=FULL, options={"scenario": sc})
     info = out["info"][-1]
-    assert out["term"][-1] and info["failure"] == "contact_force"
+    assert out["term"][-1] and failure_name(info["failure"]) == "contact_force"
     assert info["contact_force_max"] > 1.0
 
 
@@ -222,14 +232,15 @@ def test_numerical_failure_keeps_a_finite_observation():
     task.substeps, task.dt = 1, task.control_period
     task._sync_constants()
     out = run(env, seed=0, actions=FULL)
-    assert out["term"][-1] and out["info"][-1]["failure"] in ("numerical", "energy_ledger")
+    assert out["term"][-1] and failure_name(out["info"][-1]["failure"]) in ("numerical",
+                                                                             "energy_ledger")
     assert np.isfinite(out["obs"][-1]).all() and np.isfinite(out["rew"][-1])
     # a non-finite state from the kernel (NaN parameter injected)
     env = CraneLiftEnv()
     env.reset(seed=0)
     env.task.ps[0, L.P_MASS] = np.nan
     obs, r, term, trunc, info = env.step(FULL)
-    assert term and info["failure"] == "numerical" and np.isfinite(obs).all()
+    assert term and failure_name(info["failure"]) == "numerical" and np.isfinite(obs).all()
     assert env.observation_space.contains(obs)
 
 
@@ -262,7 +273,8 @@ def test_reset_options_scenario_and_config(tmp_path):
     env = CraneLiftEnv()
     o1, i1 = env.reset(seed=0, options={"scenario": sc})
     o2, i2 = env.reset(seed=1, options={"scenario": sc.to_dict()})
-    assert np.array_equal(o1, o2) and i1["scenario"] == i2["scenario"]
+    assert np.array_equal(o1, o2)
+    assert scenario_from_info(i1["scenario"]) == scenario_from_info(i2["scenario"]) == sc
     assert i1["scenario"]["cargo_mass"] == 12000.0 and env.scenario == sc
     env.reset(options={"config": "sts"})
     assert env.config.name == "sts"

@@ -298,7 +298,7 @@ def test_checkers_and_sb3_make_vec_env():
 
 def test_bad_arguments_are_named():
     for kw, word in ((dict(reward_preset="fast"), "friction"), (dict(observe_ship="imu"), "full"),
-                     (dict(action_mode="torque"), "ramp"), (dict(render_mode="human"), "rgb"),
+                     (dict(action_mode="torque"), "ramp"), (dict(render_mode="video"), "human"),
                      (dict(reward_weights={"speed": 1.0}), "terms"),
                      (dict(reward_weights={"time": float("nan")}), "finite"),
                      (dict(ramp_rate=-1.0), "positive")):

@@ -16,7 +16,7 @@ import pytest
 
 from crane_env import kernel as K
 from crane_env.envs.distribution import DEFAULT_DISTRIBUTION
-from crane_env.envs.lift import INFO_KEYS, LiftTask
+from crane_env.envs.lift import F_NUMERICAL, FAILURES, INFO_KEYS, LiftTask
 from crane_env.kernel import layout as L
 from crane_env.packing import initial_state, pack_params
 from crane_env.scenario import Scenario
@@ -62,12 +62,19 @@ def test_task_kernel_matches_numpy_reference(fidelity, steps, parallel):
                 assert type(a[key]) is type(b[key]), key
                 if key == "clearance":
                     assert a[key] == pytest.approx(b[key], rel=0, abs=1e-12)
+                elif key == "scenario":
+                    assert list(a[key]) == list(b[key])
+                    for f in a[key]:
+                        assert np.array_equal(a[key][f], b[key][f]), f
                 else:
                     assert a[key] == b[key], key
         cols_a, cols_b = fast.info_columns(), ref.info_columns()
         assert list(cols_a) == list(cols_b) == list(INFO_KEYS)
         for key in INFO_KEYS:
-            assert cols_a[key].dtype == cols_b[key].dtype, key
+            if key == "scenario":
+                assert all(cols_a[key][f].dtype == np.float64 for f in cols_a[key])
+            else:
+                assert cols_a[key].dtype == cols_b[key].dtype, key
         if da.any():
             rows = np.flatnonzero(da)
             ended += len(rows)
@@ -95,8 +102,8 @@ def test_task_kernel_matches_reference_on_failures():
             assert fast.info_list()[0]["failure"] == ref.info_list()[0]["failure"]
             np.testing.assert_array_max_ulp(fast.obs, ref.obs, maxulp=1)
             if da[0]:
-                assert fast.info_list()[0]["failure"] in ("numerical", "energy_ledger",
-                                                          "contact_force")
+                assert FAILURES[fast.info_list()[0]["failure"]] in ("numerical", "energy_ledger",
+                                                                    "contact_force")
                 break
         else:
             pytest.fail("no failure")
@@ -107,7 +114,7 @@ def test_task_kernel_matches_reference_on_failures():
     fast.ps[0, L.P_MASS] = ref.ps[0, L.P_MASS] = np.nan
     assert fast.step(np.ones(1))[0] and ref.step(np.ones(1))[0]
     assert np.array_equal(fast.obs, ref.obs) and np.isfinite(fast.obs).all()
-    assert fast.info_row(0)["failure"] == ref.info_row(0)["failure"] == "numerical"
+    assert fast.info_row(0)["failure"] == ref.info_row(0)["failure"] == F_NUMERICAL
 
 
 def _rk4_plain(t, y, p, w, h, n):

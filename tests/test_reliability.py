@@ -11,6 +11,7 @@ import crane_env  # noqa: F401
 from crane_env import Scenario
 from crane_env import kernel as K
 from crane_env.envs import task_kernel as TK
+from crane_env.envs.lift import FAILURES
 from crane_env.envs.sb3 import CraneLiftSB3VecEnv
 from crane_env.envs.vector import CraneLiftVectorEnv
 from crane_env.kernel import layout as L
@@ -69,7 +70,7 @@ def test_fault_in_one_sub_env_ends_only_that_episode():
     oa, ra, ta, tra, ia = a.step(act)
     ob, rb, tb, trb, ib = b.step(act)
     assert np.isfinite(oa).all()
-    assert ta[1] and ia["failure"][1] == "numerical"
+    assert ta[1] and FAILURES[ia["failure"][1]] == "numerical"
     assert not ta[0] and not ta[2]
     np.testing.assert_array_equal(oa[[0, 2]], ob[[0, 2]])
     np.testing.assert_array_equal(ra[[0, 2]], rb[[0, 2]])
@@ -97,7 +98,7 @@ def test_ledger_that_stops_closing_ends_only_that_episode():
         np.testing.assert_array_equal(ra[[0, 2]], rb[[0, 2]])
         if ta[1]:
             break
-    assert ta[1] and ia["failure"][1] == "energy_ledger"
+    assert ta[1] and FAILURES[ia["failure"][1]] == "energy_ledger"
     assert not ta[0] and not ta[2]
     assert np.isfinite(a.task.ys).all()
 

@@ -45,6 +45,10 @@ def test_make_vec_64():
     assert rew.shape == (64,) and term.dtype == np.bool_ and trunc.dtype == np.bool_
     assert envs.observation_space.contains(obs)
     for k in INFO_KEYS:
+        if k == "scenario":  # a dict of the fields, batched
+            assert infos[k]["cargo_mass"].shape == (64,) and infos["_scenario"].all()
+            assert infos[k]["com_offset"].shape == (64, 3) and infos[k]["_com_offset"].all()
+            continue
         assert infos[k].shape == (64,) and infos[f"_{k}"].all()
     total = sum(infos[f"reward_{k}"] for k in REWARD_TERMS)
     assert np.array_equal(total, rew)
@@ -80,8 +84,8 @@ def test_partial_reset_options_and_bad_actions():
     envs = CraneLiftVectorEnv(num_envs=3)
     sc = Scenario(cargo_mass=5000.0)
     obs, info = envs.reset(seed=0, options={"scenario": [sc, None, sc.to_dict()]})
-    assert info["scenario"][0]["cargo_mass"] == info["scenario"][2]["cargo_mass"] == 5000.0
-    assert info["scenario"][1]["cargo_mass"] != 5000.0
+    mass = info["scenario"]["cargo_mass"]
+    assert mass[0] == mass[2] == 5000.0 and mass[1] != 5000.0
     for _ in range(3):
         envs.step(np.ones((3, 1)))
     obs, info = envs.reset(options={"reset_mask": np.array([False, True, False])})
@@ -189,7 +193,7 @@ def test_full_fidelity_vector_env_lifts_every_box():
             assert np.isfinite(obs).all()
             new = (term | trunc) & ~done
             success |= new & infos["is_success"]
-            assert not (new & (infos["failure"] != "")).any(), infos["failure"][new]
+            assert not (new & (infos["failure"] != 0)).any(), infos["failure"][new]
             done |= new
             trace.append(obs)
             if done.all():

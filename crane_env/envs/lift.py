@@ -12,7 +12,9 @@ adapters over it, so the three produce identical trajectories for the same seeds
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,12 @@ from crane_env.config import load_config
 from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs import task_kernel as TK
 from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
+from crane_env.envs.viewing import (
+    RENDER_MODES,
+    SingleEnvRendering,
+    check_render_mode,
+    render_metadata,
+)
 from crane_env.errors import ConfigError
 from crane_env.kernel import (
     STATUS_LEDGER,
@@ -99,9 +107,44 @@ DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
     "failure": 10.0,  # once, at failure
 }
 
-#: ``info["failure"]`` values; index = internal failure code
+#: ``info["failure"]`` integer codes -> names (0: none); the same table as ``CraneLift-v1``'s
+#: :data:`crane_env.envs.spec.FAILURES`
 FAILURES = ("", "numerical", "rope_overload", "contact_force", "energy_ledger")
 F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER = 0, 1, 2, 3, 4
+
+
+def failure_name(code: Any) -> str:
+    """The name of ``info["failure"]``'s integer code (``""``: none)."""
+    return FAILURES[int(code)]
+
+
+#: ``info["scenario"]``: the Scenario's fields as numbers, ``(name, width)``; width 0: a float,
+#: else a float64 array of that length (batched: ``(n,)`` and ``(n, width)``)
+SCENARIO_FIELDS: tuple[tuple[str, int], ...] = tuple(
+    (f.name, len(f.default) if isinstance(f.default, tuple) else 0)
+    for f in dataclasses.fields(Scenario))
+_SC_SLICES: tuple[tuple[str, int, int], ...] = tuple(
+    (name, sum(max(w, 1) for _, w in SCENARIO_FIELDS[:j]), w)
+    for j, (name, w) in enumerate(SCENARIO_FIELDS))
+SC_WIDTH = sum(max(w, 1) for _, w in SCENARIO_FIELDS)
+
+
+def scenario_values(sc: Scenario) -> np.ndarray:
+    """The scenario's fields as one float64 vector (the layout of :data:`SCENARIO_FIELDS`)."""
+    out = np.empty(SC_WIDTH)
+    for name, j, w in _SC_SLICES:
+        v = getattr(sc, name)
+        if w:
+            out[j:j + w] = v
+        else:
+            out[j] = v
+    return out
+
+
+def scenario_from_info(info_scenario: Mapping) -> Scenario:
+    """The :class:`Scenario` of an ``info["scenario"]`` dict (one env's: floats and arrays)."""
+    return Scenario(**{k: (tuple(float(x) for x in v) if np.ndim(v) else float(v))
+                       for k, v in info_scenario.items() if not k.startswith("_")})
 
 INFO_KEYS = (tuple(f"reward_{k}" for k in REWARD_TERMS) + (
     "motor_power", "friction_power", "motor_energy", "wall_friction_energy",
@@ -115,7 +158,6 @@ _INFO_FLOAT_KEYS = INFO_KEYS[:TK.N_INFO - 2]
 _I_NWALL = TK.N_INFO - 2
 assert INFO_KEYS[_I_NWALL:TK.N_INFO] == ("n_wall_contacts", "time")
 assert INFO_KEYS[:7] == tuple(f"reward_{k}" for k in REWARD_TERMS)
-_FAILURES_OBJ = np.array(FAILURES, dtype=object)
 _OPTION_KEYS = ("scenario", "config")
 
 
@@ -215,6 +257,38 @@ def choose_substeps(cfg: CraneConfig, control_period: float, substeps: int | Non
     return substeps
 
 
+def _wrapping_time_limit(env: Any) -> int | None:
+    """``max_episode_steps`` of the ``TimeLimit`` wrapper whose ``reset`` is calling ``env``'s
+    (None when there is none). ``gymnasium.make`` gives the env itself a spec without
+    ``max_episode_steps`` and adds the wrapper outside it, so the override of
+    ``gymnasium.make(id, max_episode_steps=k)`` is only seen on the call stack of ``reset``."""
+    frame = sys._getframe(2)
+    for _ in range(16):
+        if frame is None:
+            return None
+        owner = frame.f_locals.get("self")
+        if (isinstance(owner, gym.wrappers.TimeLimit)
+                and getattr(owner, "unwrapped", None) is env):
+            return int(owner._max_episode_steps)
+        frame = frame.f_back
+    return None
+
+
+def spec_time_limit(env: Any, time_limit: float | None) -> float:
+    """The ``time_fraction`` divisor of a single env at a reset: ``time_limit`` when given,
+    else the truncation of the ``TimeLimit`` wrapping it (``gymnasium.make(...,
+    max_episode_steps=k)``) or of its spec, times the control period, as the vector envs
+    derive it from their ``max_episode_steps``; else 400 x the control period."""
+    if time_limit is not None:
+        return float(time_limit)
+    steps = _wrapping_time_limit(env)
+    if steps is None:
+        steps = getattr(getattr(env, "spec", None), "max_episode_steps", None)
+    if steps is None or steps <= 0:
+        steps = DEFAULT_MAX_EPISODE_STEPS
+    return steps * env.task.control_period
+
+
 # ------------------------------------------------------------------ the batched task
 class LiftTask:
     """``n`` lifts advanced together: state, observation, reward and termination, batched.
@@ -294,7 +368,7 @@ class LiftTask:
         self._bind_views()
         self._inv_scale[:] = 1.0
         self.scenarios: list[Scenario | None] = [None] * n
-        self._scenario_dicts: list[dict] = [{} for _ in range(n)]
+        self._sc_values = np.zeros((n, SC_WIDTH))  # info["scenario"], see SCENARIO_FIELDS
         self.obs = np.zeros((n, OBS_DIM), dtype=np.float32)
         self._diverged = np.zeros(n, dtype=bool)
         self.set_config(config)
@@ -392,7 +466,7 @@ class LiftTask:
             self.aux[i, L.A_PEAK_CORNER_FN] = self.aux[i, L.A_CORNER_FN:L.A_CORNER_FN + 8].max()
             self.aux[i, L.A_PEAK_FALL_T] = self.aux[i, L.A_FALL_T:L.A_FALL_T + 4].max()
             self.scenarios[i] = sc
-            self._scenario_dicts[i] = scenario_dict(sc)
+            self._sc_values[i] = scenario_values(sc)
             inv = np.ones(OBS_DIM)
             inv[O_HOIST] = 1.0 / p[L.P_DEPTH]
             inv[O_HSPEED] = p[L.P_U] / p[L.P_W0]
@@ -606,28 +680,34 @@ class LiftTask:
         out["n_wall_contacts"] = fs[:, TK.F_N_WALL_CONTACTS].astype(np.int64)
         out["time"] = fs[:, TK.F_T].copy()
         out["is_success"] = ist[:, TK.I_SUCCESS] != 0
-        out["failure"] = _FAILURES_OBJ[ist[:, TK.I_FAILURE]]
+        out["failure"] = ist[:, TK.I_FAILURE].copy()
         out["action_clipped"] = ist[:, TK.I_ACLIP].copy()
         out["obs_clipped"] = ist[:, TK.I_OCLIP].copy()
-        sc = np.empty(self.n, dtype=object)
-        for i, d in enumerate(self._scenario_dicts):
-            sc[i] = dict(d)
-        out["scenario"] = sc
+        vals = self._sc_values
+        out["scenario"] = {name: (vals[:, j:j + w].copy() if w else vals[:, j].copy())
+                           for name, j, w in _SC_SLICES}
         return out
 
     def info_row(self, i: int) -> dict:
         """``info`` of env ``i`` as a dict of Python scalars (keys :data:`INFO_KEYS`)."""
         return _info_dict(self._fs[i, _INFO_SLICE].tolist(), self._is[i].tolist(),
-                          self._scenario_dicts[i])
+                          self._sc_values[i])
 
     def info_list(self) -> list[dict]:
         """``info`` of every env as a list of dicts of Python scalars."""
         return [_info_dict(v, r, d) for v, r, d in zip(self._fs[:, _INFO_SLICE].tolist(),
-                                                       self._is.tolist(), self._scenario_dicts,
+                                                       self._is.tolist(), self._sc_values,
                                                        strict=True)]
 
 
-def _info_dict(v: list, r: list, scenario: dict) -> dict:
+def _scenario_info(values: np.ndarray) -> dict:
+    """One env's ``info["scenario"]``: floats and fresh float64 arrays (:data:`SCENARIO_FIELDS`)."""
+    row = values.copy()
+    flat = row.tolist()
+    return {name: (row[j:j + w] if w else flat[j]) for name, j, w in _SC_SLICES}
+
+
+def _info_dict(v: list, r: list, scenario: np.ndarray) -> dict:
     """One env's ``info`` from its numeric block ``v`` (``fs[F_INFO:F_INFO + N_INFO]`` as a
     list) and its integer row ``r`` (``ist``). A dict display: twice as fast as
     ``dict(zip(INFO_KEYS, ...))``; the import-time check below keeps it in step with
@@ -640,20 +720,20 @@ def _info_dict(v: list, r: list, scenario: dict) -> dict:
         "floor_friction_energy": v[12], "hoist_height": v[13], "clearance": v[14],
         "contact_force": v[15], "contact_force_max": v[16], "fall_tension_max": v[17],
         "n_wall_contacts": int(v[18]), "time": v[19],
-        "is_success": r[5] != 0, "failure": FAILURES[r[2]], "action_clipped": r[3],
-        "obs_clipped": r[4], "scenario": dict(scenario),
+        "is_success": r[5] != 0, "failure": r[2], "action_clipped": r[3],
+        "obs_clipped": r[4], "scenario": _scenario_info(scenario),
     }
 
 
 _INFO_SLICE = slice(TK.F_INFO, TK.F_INFO + TK.N_INFO)
 assert (TK.I_SUCCESS, TK.I_FAILURE, TK.I_ACLIP, TK.I_OCLIP) == (5, 2, 3, 4)
-assert tuple(_info_dict(list(range(TK.N_INFO)), [0] * TK.NI, {})) == INFO_KEYS
+assert tuple(_info_dict(list(range(TK.N_INFO)), [0] * TK.NI, np.zeros(SC_WIDTH))) == INFO_KEYS
 assert [TK.F_INFO + j for j in (7, 14, 18, 19)] == [TK.F_MOTOR_POWER, TK.F_CLEAR,
                                                     TK.F_N_WALL_CONTACTS, TK.F_T]
 
 
 # ------------------------------------------------------------------ the Gymnasium env
-class CraneLiftEnv(gym.Env):
+class CraneLiftEnv(SingleEnvRendering, gym.Env):
     r"""Lift a container out of a ship's cell guide with a ship-to-shore crane's hoist.
 
     Description
@@ -791,7 +871,9 @@ class CraneLiftEnv(gym.Env):
       integration stays below 1e-4 of the flow even in a full-speed drop on the floor). The
       state before the step is kept, as for ``"numerical"``.
 
-    ``info["failure"]`` is the failure's name, ``""`` when there is none. Truncation: after
+    ``info["failure"]`` is the failure's integer code: 0 none, 1 ``numerical``, 2
+    ``rope_overload``, 3 ``contact_force``, 4 ``energy_ledger`` (names: :data:`FAILURES`,
+    :func:`failure_name`; the same codes as ``CraneLift-v1``). Truncation: after
     ``max_episode_steps`` (400 steps = 40 s) by Gymnasium's ``TimeLimit`` wrapper that
     ``gymnasium.make`` adds. A full-speed lift takes about 15 s.
 
@@ -816,14 +898,18 @@ class CraneLiftEnv(gym.Env):
                                      step is control_period / substeps and may not exceed
                                      the fidelity's stability limit (``ConfigError``)
     time_limit          None         s, the divisor of ``time_fraction``; None:
-                                     400 x control_period
+                                     the spec's ``max_episode_steps`` (400 unless
+                                     ``gymnasium.make`` is given another) x control_period
     distribution        None         :class:`ScenarioDistribution` of the reset scenarios
     reward_weights      None         dict overriding :data:`DEFAULT_REWARD_WEIGHTS`
     rated_load          40000        kg, the crane's rated load under the spreader
     overload_factor     2.5          rope overload limit, x the rated static fall share
     max_contact_force   1e6          N, corner wall-force failure limit
     clear_margin        0.1          m above the rim for success
-    render_mode         None         no rendering is implemented
+    render_mode         None         ``"rgb_array"``: ``render()`` returns a side view of
+                                     the hold (walls, tilted container, falls, contacts)
+                                     and a power/tension strip; ``"human"``: shown live in
+                                     a matplotlib window (headless: one warning, no window)
     ==================  ===========  =========================================================
 
     ``info`` (every step and reset): ``reward_<term>`` for each term (0 at reset),
@@ -834,15 +920,21 @@ class CraneLiftEnv(gym.Env):
     the step), ``contact_force_max`` and ``fall_tension_max`` (N, the largest corner-wall
     normal force and fall tension at any RK4 step of the step: the failure criteria),
     ``n_wall_contacts``, ``time`` (s), ``is_success``, ``failure``, ``action_clipped`` and
-    ``obs_clipped`` (counts since the reset), ``scenario`` (dict of the Scenario's fields).
+    ``obs_clipped`` (counts since the reset), ``scenario`` (dict of the Scenario's fields as
+    numbers: floats, and float64 arrays for the vectors such as ``com_offset`` (3,);
+    :func:`scenario_from_info` turns it back into a Scenario). Every value is numeric, so the
+    vector envs batch them: ``(n,)`` arrays, ``info["scenario"]["com_offset"]`` ``(n, 3)``.
 
     Version History
     ---------------
     * v0: initial version (pre-release; the kernel's contact-aware step refinement changed
       trajectories with fast impacts, and the golden rollout was regenerated with it).
+      Later, with the same trajectories: ``info["failure"]`` an integer code and
+      ``info["scenario"]`` numeric (were a name and a dict with tuples); render modes
+      ``"rgb_array"`` and ``"human"``; ``time_fraction`` from the spec's truncation.
     """
 
-    metadata = {"render_modes": [], "render_fps": 10}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, *,
                  config: CraneConfig | str | Path | None = None, fidelity: str | None = None,
@@ -852,15 +944,15 @@ class CraneLiftEnv(gym.Env):
                  reward_weights: Mapping[str, float] | None = None,
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1):
-        if render_mode is not None:
-            raise ValueError(f"render_mode {render_mode!r} is not supported (no rendering)")
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.task = LiftTask(1, config=config, fidelity=fidelity, control_period=control_period,
                              substeps=substeps, time_limit=time_limit,
                              distribution=distribution, reward_weights=reward_weights,
                              rated_load=rated_load, overload_factor=overload_factor,
                              max_contact_force=max_contact_force, clear_margin=clear_margin,
                              parallel=False)
+        self._time_limit_arg = time_limit
+        self.metadata = render_metadata(self.metadata, self.task.control_period)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = spaces.Box(OBS_LOW.copy(), OBS_HIGH.copy(), dtype=np.float32)
         self._started = False
@@ -884,8 +976,11 @@ class CraneLiftEnv(gym.Env):
             sc = as_scenario(opts["scenario"])
         else:
             sc = self.task.distribution.sample(self.np_random)
+        self.task.time_limit = spec_time_limit(self, self._time_limit_arg)
         self.task.reset([0], [sc])
         self._started = True
+        if self.render_mode == "human":
+            self._show_human()
         return self.task.obs[0].copy(), self._info()
 
     def step(self, action):
@@ -903,17 +998,17 @@ class CraneLiftEnv(gym.Env):
         if clipped != a:
             task.action_clipped[0] += 1
         terminated = task.step_one(clipped)
+        if self.render_mode == "human":
+            self._show_human()
         return (task.obs[0].copy(), float(task.reward[0]), bool(terminated), False,
                 task.info_row(0))
 
     def _info(self) -> dict:
         return self.task.info_row(0)
 
-    def render(self):
-        return None
-
 
 __all__ = ["DEFAULT_CONTROL_PERIOD", "PARALLEL_THRESHOLD", "choose_substeps", "DEFAULT_REWARD_WEIGHTS", "FAILURES", "INFO_KEYS",
            "OBS_DIM", "OBS_HIGH", "OBS_LOW", "OBS_NAMES", "OBS_TABLE", "REWARD_TERMS",
            "CraneLiftEnv", "LiftTask", "as_actions", "as_scenario", "check_options",
-           "resolve_config", "scenario_dict"]
+           "resolve_config", "scenario_dict", "failure_name", "scenario_from_info",
+           "scenario_values", "SCENARIO_FIELDS", "spec_time_limit"]

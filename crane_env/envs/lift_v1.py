@@ -46,6 +46,13 @@ from crane_env.envs.lift import (
     check_options,
     choose_substeps,
     resolve_config,
+    spec_time_limit,
+)
+from crane_env.envs.viewing import (
+    RENDER_MODES,
+    SingleEnvRendering,
+    check_render_mode,
+    render_metadata,
 )
 from crane_env.kernel import evaluate
 from crane_env.kernel import layout as L
@@ -310,7 +317,7 @@ _CONSTANT_COLS = np.array(
 
 
 # ------------------------------------------------------------------ the Gymnasium env
-class CraneLiftV1Env(gym.Env):
+class CraneLiftV1Env(SingleEnvRendering, gym.Env):
     __doc__ = (r"""Lift a container out of a ship's cell guide: the hoist speed reference is the
     action; the reward penalises wall friction and contact energy (``"friction"`` preset) or
     peak power, rope-tension and acceleration peaks (``"smooth"`` preset).
@@ -377,8 +384,11 @@ class CraneLiftV1Env(gym.Env):
     ``rated_load``, ``overload_factor``, ``max_contact_force``, ``clear_margin``) and
     ``reward_preset`` ("friction"), ``reward_weights`` (None), ``observe_ship`` ("full"),
     ``action_mode`` ("level"), ``interpolate`` (True), ``ramp_rate`` (None: the drive's),
-    ``render_mode`` (None or "rgb_array": a side view of the hold, the container, the falls,
-    the contacts and a power/tension strip).
+    ``render_mode`` (None, "rgb_array": a side view of the hold, the container, the falls,
+    the contacts and a power/tension strip, or "human": the same shown live in a matplotlib
+    window, one warning and no window on a headless machine). ``time_limit`` None: the
+    truncation of ``gymnasium.make`` (``max_episode_steps``, 400 registered) x
+    ``control_period``.
 
     Version History
     ---------------
@@ -387,16 +397,14 @@ class CraneLiftV1Env(gym.Env):
       with two presets; numeric infos with episode metrics.
     """)
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode {render_mode!r} is not supported; modes: None, "
-                             + ", ".join(map(repr, self.metadata["render_modes"])))
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         kwargs.pop("parallel", None)
+        self._time_limit_arg = kwargs.get("time_limit")
         self.task = LiftTaskV1(1, parallel=False, **kwargs)
-        self.metadata = {**self.metadata, "render_fps": 1.0 / self.task.control_period}
+        self.metadata = render_metadata(self.metadata, self.task.control_period)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = spaces.Box(self.task.obs_low.copy(), self.task.obs_high.copy(),
                                             dtype=np.float32)
@@ -424,8 +432,11 @@ class CraneLiftV1Env(gym.Env):
             sc = as_scenario(opts["scenario"])
         else:
             sc = self.task.distribution.sample(self.np_random)
+        self.task.time_limit = spec_time_limit(self, self._time_limit_arg)
         self.task.reset([0], [sc])
         self._started = True
+        if self.render_mode == "human":
+            self._show_human()
         return self.task.obs[0].copy(), self.task.info_row(0)
 
     def step(self, action):
@@ -442,6 +453,8 @@ class CraneLiftV1Env(gym.Env):
         if clipped != a:
             task.action_clipped[0] += 1
         terminated = task.step_one(clipped)
+        if self.render_mode == "human":
+            self._show_human()
         return (task.obs[0].copy(), float(task.reward[0]), bool(terminated), False,
                 task.info_row(0))
 
@@ -458,13 +471,6 @@ class CraneLiftV1Env(gym.Env):
         self.task.set_state(0, state)
         self.np_random.bit_generator.state = state["np_random"]
         self._started = bool(state["started"])
-
-    def render(self):
-        if self.render_mode != "rgb_array":
-            return None
-        from crane_env.envs.render import render_frame
-
-        return render_frame(self.task, 0)
 
 
 __all__ = ["ACTION_MODES", "CraneLiftV1Env", "LiftTaskV1"]

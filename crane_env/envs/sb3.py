@@ -5,7 +5,12 @@ All sub-environments are rows of one :class:`~crane_env.envs.lift.LiftTask`, adv
 kernel call per step. SB3 conventions: a sub-environment that terminates or truncates is reset
 in the same step; the returned observation is the new episode's first one, the final one is in
 ``infos[i]["terminal_observation"]``; ``infos[i]["TimeLimit.truncated"]`` is true when the
-episode ended by the time limit and not by termination. Rewards are float32, dones bool.
+episode ended by the time limit and not by termination; at an episode's end
+``infos[i]["episode"]`` is SB3's record (``r``: return, ``l``: length, ``t``: wall time since
+the VecEnv was made), so SB3 logs ``ep_rew_mean`` without a ``VecMonitor`` (wrapping one
+anyway is harmless: it keeps its own). Rewards are float32, dones bool.
+``render_mode="rgb_array"``: ``get_images()`` / ``render()`` give the frames (SB3's
+``VecVideoRecorder`` records them).
 ``seed(s)`` seeds sub-environment ``i`` with ``s + i`` at the next :meth:`reset`, which makes it
 identical to a :class:`~crane_env.envs.lift.CraneLiftEnv` reset with ``seed = s + i``.
 
@@ -19,6 +24,7 @@ Usage::
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -36,6 +42,7 @@ from crane_env.envs.lift import (
     check_options,
     scenario_dict,
 )
+from crane_env.envs.viewing import RenderMixin, check_render_mode
 
 
 class _SubEnv:
@@ -74,7 +81,7 @@ class _SubEnv:
         return getattr(self._owner, name)
 
 
-class CraneLiftSB3VecEnv(VecEnv):
+class CraneLiftSB3VecEnv(RenderMixin, VecEnv):
     """``num_envs`` lifts as an SB3 ``VecEnv`` (spaces, reward and episode end: see
     :class:`~crane_env.envs.lift.CraneLiftEnv`).
 
@@ -88,6 +95,8 @@ class CraneLiftSB3VecEnv(VecEnv):
         Truncation after this many steps (default 400, as registered); None: never.
     parallel : bool or None
         Multi-threaded kernel; None: from :data:`~crane_env.envs.lift.PARALLEL_THRESHOLD` (4) envs on.
+    render_mode : None or "rgb_array"
+        ``"rgb_array"``: :meth:`get_images` returns one frame per sub-environment.
     **kwargs
         The other arguments of :class:`~crane_env.envs.lift.CraneLiftEnv`.
 
@@ -101,7 +110,9 @@ class CraneLiftSB3VecEnv(VecEnv):
     def __init__(self, num_envs: int = 1, *, seed: int | None = None,
                  max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
                  parallel: bool | None = None, time_limit: float | None = None,
-                 control_period: float = DEFAULT_CONTROL_PERIOD, **kwargs: Any):
+                 control_period: float = DEFAULT_CONTROL_PERIOD,
+                 render_mode: str | None = None, **kwargs: Any):
+        render_mode = check_render_mode(render_mode, ("rgb_array",))
         if max_episode_steps is not None and max_episode_steps <= 0:
             max_episode_steps = None
         self.max_episode_steps = max_episode_steps
@@ -110,7 +121,7 @@ class CraneLiftSB3VecEnv(VecEnv):
         self.task = self.task_class(num_envs, time_limit=time_limit,
                                     control_period=control_period, parallel=parallel, **kwargs)
         n = self.task.n
-        self.render_mode = None  # before super().__init__, which reads it via get_attr
+        self.render_mode = render_mode  # before super().__init__, which reads it via get_attr
         self._subs = [_SubEnv(self, i) for i in range(n)]
         self.rngs: list[np.random.Generator] | None = None
         self._actions: np.ndarray | None = None
@@ -118,6 +129,9 @@ class CraneLiftSB3VecEnv(VecEnv):
                                dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         super().__init__(n, obs_space, act_space)
+        self._t_start = time.time()
+        self._ep_return = np.zeros(n)
+        self._ep_len = np.zeros(n, dtype=np.int64)
         if seed is not None:
             self.seed(seed)
 
@@ -147,6 +161,8 @@ class CraneLiftSB3VecEnv(VecEnv):
         self.reset_infos = self.task.info_list()
         self._reset_seeds()
         self._reset_options()
+        self._ep_return[:] = 0.0
+        self._ep_len[:] = 0
         return self.task.obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -175,10 +191,17 @@ class CraneLiftSB3VecEnv(VecEnv):
         trunc_list = truncated.tolist()
         for i, info in enumerate(infos):
             info["TimeLimit.truncated"] = trunc_list[i]
+        self._ep_return += self.task_reward_last
+        self._ep_len += 1
         if dones.any():
             rows = np.flatnonzero(dones)
+            now = round(time.time() - self._t_start, 6)
             for i in rows:
                 infos[i]["terminal_observation"] = obs[i].copy()
+                infos[i]["episode"] = {"r": float(self._ep_return[i]),
+                                       "l": int(self._ep_len[i]), "t": now}
+            self._ep_return[rows] = 0.0
+            self._ep_len[rows] = 0
             self.task.reset(rows, [task.distribution.sample(self.rngs[i]) for i in rows])
             obs[rows] = task.obs[rows]
             reset_infos = task.info_list()
@@ -220,50 +243,22 @@ class CraneLiftSB3VecEnv(VecEnv):
         return [False for _ in self._indices(indices)]
 
     def get_images(self):
+        if self.render_mode == "rgb_array":
+            return self._frames(range(self.num_envs))
         return [None for _ in range(self.num_envs)]
 
 
 class CraneLiftV1SB3VecEnv(CraneLiftSB3VecEnv):
     """``CraneLift-v1`` as an SB3 ``VecEnv``: :class:`CraneLiftSB3VecEnv` over
     :class:`~crane_env.envs.lift_v1.LiftTaskV1` (the extra arguments of
-    :class:`~crane_env.envs.lift_v1.CraneLiftV1Env` pass through). At an episode's end its
-    info also carries SB3's ``"episode"`` record (``r``: return, ``l``: length, ``t``: wall
-    time since the VecEnv was made), so SB3 logs ``ep_rew_mean`` without a ``VecMonitor``."""
+    :class:`~crane_env.envs.lift_v1.CraneLiftV1Env` pass through), with the same
+    ``"episode"`` records at episode ends."""
 
     @property
     def task_class(self):
         from crane_env.envs.lift_v1 import LiftTaskV1
 
         return LiftTaskV1
-
-    def __init__(self, num_envs: int = 1, **kwargs: Any):
-        import time
-
-        super().__init__(num_envs, **kwargs)
-        self._t_start = time.time()
-        self._ep_return = np.zeros(self.num_envs)
-        self._ep_len = np.zeros(self.num_envs, dtype=np.int64)
-
-    def reset(self) -> np.ndarray:
-        obs = super().reset()
-        self._ep_return[:] = 0.0
-        self._ep_len[:] = 0
-        return obs
-
-    def step_wait(self):
-        import time
-
-        obs, rewards, dones, infos = super().step_wait()
-        self._ep_return += self.task_reward_last
-        self._ep_len += 1
-        if dones.any():
-            now = round(time.time() - self._t_start, 6)
-            for i in np.flatnonzero(dones):
-                infos[i]["episode"] = {"r": float(self._ep_return[i]), "l": int(self._ep_len[i]),
-                                       "t": now}
-            self._ep_return[dones] = 0.0
-            self._ep_len[dones] = 0
-        return obs, rewards, dones, infos
 
 
 __all__ = ["CraneLiftSB3VecEnv", "CraneLiftV1SB3VecEnv"]

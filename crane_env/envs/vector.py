@@ -5,15 +5,26 @@ call of the numba kernel per step (``batch_advance``; ``batch_advance_parallel``
 Sub-environment ``i`` behaves exactly like a :class:`~crane_env.envs.lift.CraneLiftEnv` that
 was reset with ``seed + i`` and wrapped in ``TimeLimit(max_episode_steps)``.
 
-Autoreset: :attr:`gymnasium.vector.AutoresetMode.NEXT_STEP` (Gymnasium's default). The step
-on which a sub-environment terminates or truncates returns its final observation and info;
-the next :meth:`step` ignores its action, resets it (drawing the next scenario from its own
-generator) and returns the first observation of the new episode with reward 0,
-``terminated=False`` and ``truncated=False``.
+Autoreset (``autoreset_mode=``, the attribute ``autoreset_mode`` and
+``metadata["autoreset_mode"]``, as Gymnasium's sync and async vector envs):
 
-``infos`` is a dict of arrays of shape ``(num_envs,)`` with the keys of
-:data:`~crane_env.envs.lift.INFO_KEYS` and, for each, a boolean mask ``"_<key>"`` (all true:
-every sub-environment reports every key on every step).
+* :attr:`~gymnasium.vector.AutoresetMode.NEXT_STEP` (default, Gymnasium's): the step on
+  which a sub-environment terminates or truncates returns its final observation and info; the
+  next :meth:`step` ignores its action, resets it (drawing the next scenario from its own
+  generator) and returns the first observation of the new episode with reward 0,
+  ``terminated=False`` and ``truncated=False``;
+* :attr:`~gymnasium.vector.AutoresetMode.SAME_STEP`: that step resets it at once and returns
+  the new episode's first observation and reset info, with the final observation in
+  ``infos["final_obs"]`` (an object array, None for the others) and the final info in
+  ``infos["final_info"]`` (the info dict, masked to the finished sub-environments), each with
+  its mask ``"_final_obs"``, ``"_final_info"``;
+* :attr:`~gymnasium.vector.AutoresetMode.DISABLED`: no autoreset; reset finished
+  sub-environments with ``reset(options={"reset_mask": ...})`` before stepping them again.
+
+``infos`` is a dict of numeric arrays with the keys of :data:`~crane_env.envs.lift.INFO_KEYS`
+(``(num_envs,)``; ``infos["scenario"]`` a dict of the scenario's fields, ``(num_envs,)`` or
+``(num_envs, 3)``) and, for each, a boolean mask ``"_<key>"``: the layout
+``SyncVectorEnv`` and ``AsyncVectorEnv`` give, value for value.
 """
 
 from __future__ import annotations
@@ -37,8 +48,40 @@ from crane_env.envs.lift import (
     as_scenario,
     check_options,
 )
+from crane_env.envs.viewing import RENDER_MODES, RenderMixin, check_render_mode, render_metadata
 from crane_env.params import CraneConfig
 from crane_env.scenario import Scenario
+
+
+def as_autoreset_mode(mode: Any) -> AutoresetMode:
+    """An :class:`~gymnasium.vector.AutoresetMode` from itself or its value (``"SameStep"``,
+    ...); ``ValueError`` listing the modes."""
+    if isinstance(mode, AutoresetMode):
+        return mode
+    for m in AutoresetMode:
+        if isinstance(mode, str) and mode.lower() in (m.value.lower(), m.name.lower()):
+            return m
+    raise ValueError(f"autoreset_mode {mode!r} is not supported; modes: "
+                     + ", ".join(f"AutoresetMode.{m.name}" for m in AutoresetMode))
+
+
+def with_masks(cols: Mapping[str, Any], n: int, mask: np.ndarray | None = None) -> dict:
+    """The info dict of a vector env from columns (arrays with the batch first, dicts of
+    them): each key with its boolean mask ``"_<key>"``, as ``VectorEnv._add_info`` builds it.
+    ``mask``: only these rows report (the others' values are zeroed, as Gymnasium leaves
+    them)."""
+    out: dict[str, Any] = {}
+    for k, v in cols.items():
+        if isinstance(v, Mapping):
+            out[k] = with_masks(v, n, mask)
+        elif mask is None:
+            out[k] = v
+        else:
+            v = v.copy()
+            v[~mask] = 0
+            out[k] = v
+        out[f"_{k}"] = np.ones(n, dtype=bool) if mask is None else mask.copy()
+    return out
 
 
 def _per_env_scenarios(value: Any, n: int) -> list[Scenario | None]:
@@ -57,7 +100,7 @@ def _per_env_scenarios(value: Any, n: int) -> list[Scenario | None]:
                      f"{type(value).__name__}")
 
 
-class CraneLiftVectorEnv(VectorEnv):
+class CraneLiftVectorEnv(RenderMixin, VectorEnv):
     """``num_envs`` lifts stepped together (see the module docstring and
     :class:`~crane_env.envs.lift.CraneLiftEnv` for spaces, reward and episode end).
 
@@ -73,6 +116,11 @@ class CraneLiftVectorEnv(VectorEnv):
     time_limit : float or None
         Divisor of the ``time_fraction`` observation (s); None:
         ``max_episode_steps * control_period`` (40 s by default).
+    autoreset_mode : AutoresetMode or str
+        ``NEXT_STEP`` (default), ``SAME_STEP`` or ``DISABLED`` (module docstring).
+    render_mode : str or None
+        ``"rgb_array"``: :meth:`render` returns one frame per sub-environment (a list);
+        ``"human"``: sub-environment 0 shown live (:mod:`crane_env.envs.viewing`).
     **kwargs
         The other arguments of :class:`~crane_env.envs.lift.CraneLiftEnv` (``config``,
         ``fidelity``, ``control_period``, ``substeps``, ``distribution``, ``reward_weights``,
@@ -84,13 +132,15 @@ class CraneLiftVectorEnv(VectorEnv):
     and ``"reset_mask"`` (boolean ``(num_envs,)``: reset only these sub-environments).
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": list(RENDER_MODES),
+                "render_fps": 10}
     #: the batched task (``CraneLift-v1``: :class:`~crane_env.envs.lift_v1.LiftTaskV1`)
     task_class: type = LiftTask
 
     def __init__(self, num_envs: int = 1, *,
                  max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
                  parallel: bool | None = None, render_mode: str | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  config: CraneConfig | str | Path | None = None, fidelity: str | None = None,
                  control_period: float = DEFAULT_CONTROL_PERIOD, substeps: int | None = None,
                  time_limit: float | None = None,
@@ -99,11 +149,8 @@ class CraneLiftVectorEnv(VectorEnv):
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
                  **task_kwargs: Any):
-        modes = self.metadata["render_modes"]
-        if render_mode is not None and render_mode not in modes:
-            raise ValueError(f"render_mode {render_mode!r} is not supported; modes: None"
-                             + "".join(f", {m!r}" for m in modes))
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
+        self.autoreset_mode = as_autoreset_mode(autoreset_mode)
         if max_episode_steps is not None and max_episode_steps <= 0:
             max_episode_steps = None
         self.max_episode_steps = max_episode_steps
@@ -117,6 +164,8 @@ class CraneLiftVectorEnv(VectorEnv):
                              max_contact_force=max_contact_force, clear_margin=clear_margin,
                              parallel=parallel, **task_kwargs)
         self.num_envs = self.task.n
+        self.metadata = {**render_metadata(self.metadata, self.task.control_period),
+                         "autoreset_mode": self.autoreset_mode}
         self.single_observation_space = spaces.Box(self.task.obs_low.copy(),
                                                    self.task.obs_high.copy(), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
@@ -165,6 +214,8 @@ class CraneLiftVectorEnv(VectorEnv):
         self._reset_rows(rows, given)
         self._autoreset[rows] = False
         self._started = True
+        if self.render_mode == "human":
+            self._show_human()
         return self.task.obs.copy(), self._infos()
 
     def _reset_rows(self, rows: np.ndarray, given: list[Scenario | None] | None = None) -> None:
@@ -180,6 +231,12 @@ class CraneLiftVectorEnv(VectorEnv):
             raise RuntimeError("call reset() before step()")
         task = self.task
         a = as_actions(actions, self.num_envs, self._action_shapes)
+        mode = self.autoreset_mode
+        ar = self._autoreset
+        if mode is AutoresetMode.DISABLED and ar.any():
+            raise RuntimeError(f"sub-environments {np.flatnonzero(ar).tolist()} have finished "
+                               "their episode (autoreset_mode=DISABLED): reset them first, "
+                               "reset(options={'reset_mask': mask})")
         clipped = np.clip(a, -1.0, 1.0)
         task.action_clipped += clipped != a
         terminated = task.step(clipped)
@@ -187,24 +244,34 @@ class CraneLiftVectorEnv(VectorEnv):
             truncated = task.steps >= self.max_episode_steps
         else:
             truncated = np.zeros(self.num_envs, dtype=bool)
-        ar = self._autoreset
-        if ar.any():  # NEXT_STEP: these finished on the previous step; start their next episode
+        if mode is AutoresetMode.NEXT_STEP and ar.any():
+            # these finished on the previous step; start their next episode
             rows = np.flatnonzero(ar)
             self._reset_rows(rows)
             terminated[rows] = False
             truncated[rows] = False
-        self._autoreset = terminated | truncated
-        return (task.obs.copy(), task.reward.copy(), terminated, truncated, self._infos())
+        done = terminated | truncated
+        self._autoreset = done
+        rewards = task.reward.copy()
+        final = None
+        if mode is AutoresetMode.SAME_STEP and done.any():
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            rows = np.flatnonzero(done)
+            for i in rows:
+                final_obs[i] = task.obs[i].copy()
+            final = {"final_obs": final_obs, "_final_obs": done.copy(),
+                     "final_info": self._infos(done), "_final_info": done.copy()}
+            self._reset_rows(rows)
+            self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        infos = self._infos()
+        if final is not None:
+            infos = {**final, **infos}
+        if self.render_mode == "human":
+            self._show_human()
+        return (task.obs.copy(), rewards, terminated, truncated, infos)
 
-    def _infos(self) -> dict[str, np.ndarray]:
-        cols = self.task.info_columns()
-        # the masks: rows of one fresh all-true array (one allocation instead of one per key)
-        masks = np.ones((len(cols), self.num_envs), dtype=bool)
-        out: dict[str, np.ndarray] = {}
-        for j, (k, v) in enumerate(cols.items()):
-            out[k] = v
-            out[f"_{k}"] = masks[j]
-        return out
+    def _infos(self, mask: np.ndarray | None = None) -> dict[str, Any]:
+        return with_masks(self.task.info_columns(), self.num_envs, mask)
 
     # ---------------------------------------------------------------- misc
     @property
@@ -213,20 +280,20 @@ class CraneLiftVectorEnv(VectorEnv):
         return list(self.task.scenarios)
 
     def render(self):
+        """``"rgb_array"``: a list of one frame per sub-environment; else None."""
+        if self.render_mode == "rgb_array":
+            return self._frames(range(self.num_envs))
         return None
 
     def close_extras(self, **kwargs):
-        pass
+        self._close_view()
 
 
 class CraneLiftV1VectorEnv(CraneLiftVectorEnv):
     """``CraneLift-v1`` natively batched (``gymnasium.make_vec("CraneLift-v1", n)``): as
     :class:`CraneLiftVectorEnv` over :class:`~crane_env.envs.lift_v1.LiftTaskV1`; the extra
     arguments of :class:`~crane_env.envs.lift_v1.CraneLiftV1Env` (``reward_preset``,
-    ``observe_ship``, ``action_mode``, ...) pass through. ``render()`` gives one
-    ``rgb_array`` frame per sub-environment (a list) when ``render_mode="rgb_array"``."""
-
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
+    ``observe_ship``, ``action_mode``, ...) pass through."""
 
     @property
     def task_class(self):  # imported late: v0 users never load the v1 kernel
@@ -239,13 +306,6 @@ class CraneLiftV1VectorEnv(CraneLiftVectorEnv):
         from crane_env.envs.spec import observation_structure
 
         self.observation_structure = observation_structure()
-
-    def render(self):
-        if self.render_mode != "rgb_array":
-            return None
-        from crane_env.envs.render import render_frame
-
-        return [render_frame(self.task, i) for i in range(self.num_envs)]
 
     def observation_spec(self, i: int = 0):
         """Indices and divisors of sub-environment ``i``'s observation."""
