@@ -35,8 +35,36 @@ def add_parser(sub) -> None:
                         "zip (its VecNormalize pkl beside it)")
     p.add_argument("--export", type=Path, default=None, metavar="DIR",
                    help="afterwards copy the best model + normaliser + config + curve to DIR")
+    p.add_argument("--entry", default=None,
+                   help="the entry of a keyed config file (one config per env id or variant, "
+                        "sharing values through YAML anchors, as rl-zoo's); default "
+                        "CraneLift-v0")
+    p.add_argument("--hyperparams", nargs="+", default=None, metavar="KEY=VALUE",
+                   help="override SB3 hyperparameters, values in YAML: n_steps=128 "
+                        "learning_rate=3e-4 policy_kwargs.net_arch=[64,64]")
+    p.add_argument("--eval-freq", type=int, default=None, metavar="STEPS",
+                   help="evaluate on the evaluation set every STEPS steps (the config's "
+                        "eval.freq)")
+    p.add_argument("--save-freq", type=int, default=None, metavar="STEPS",
+                   help="checkpoint every STEPS steps (the config's checkpoint.freq)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=run)
+    q = sub.add_parser(
+        "enjoy", help="replay a saved agent on CraneLift-v0 (returns; frames or a live view)",
+        description="Run a saved agent (a run directory, its best/ model or a model zip) for a "
+        "few episodes through gymnasium.make('CraneLift-v0') with the run's physics and "
+        "reward weights: prints each episode's return, length, success and failure; "
+        "--render rgb_array writes the frames as an animated GIF, --render human shows them "
+        "live (a matplotlib window; on a headless machine one warning and no window).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    q.add_argument("run", type=Path, help="run directory or model zip")
+    q.add_argument("--episodes", type=int, default=1)
+    q.add_argument("--seed", type=int, default=0, help="seed of the first episode's scenario")
+    q.add_argument("--render", choices=("none", "rgb_array", "human"), default="none")
+    q.add_argument("--out", type=Path, default=Path("enjoy.gif"),
+                   help="the GIF of --render rgb_array")
+    q.add_argument("--stochastic", action="store_true", help="sample the policy's actions")
+    q.set_defaults(func=enjoy)
 
 
 def run(args) -> int:
@@ -45,8 +73,10 @@ def run(args) -> int:
     from agents.train import (
         TrainingInterrupted,
         checkpoint_files,
+        deep_update,
         export_run,
         load_train_config,
+        parse_overrides,
         run_dir_of,
         train,
     )
@@ -57,6 +87,15 @@ def run(args) -> int:
         raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
     if args.total_timesteps is not None and args.total_timesteps < 1:
         raise ConfigError("--total-timesteps", f"{args.total_timesteps}: at least 1 is required")
+    for flag, v in (("--eval-freq", args.eval_freq), ("--save-freq", args.save_freq)):
+        if v is not None and v < 1:
+            raise ConfigError(flag, f"{v}: at least 1 step is required")
+    overrides: dict = {}
+    if args.eval_freq is not None:
+        overrides["eval"] = {"freq": args.eval_freq}
+    if args.save_freq is not None:
+        overrides["checkpoint"] = {"freq": args.save_freq}
+    hp = parse_overrides(args.hyperparams)
     config_path = args.config
     seed = args.seed
     out = args.out
@@ -67,14 +106,18 @@ def run(args) -> int:
         record = run_dir / "config.yaml"
         if config_path is None and record.exists():
             rec = yaml.safe_load(record.read_text()) or {}
-            cfg = load_train_config(None, args.algo, rec.get("config") or {})
+            cfg = load_train_config(None, args.algo,
+                                    deep_update(dict(rec.get("config") or {}), overrides),
+                                    hyperparams=hp)
             seed = rec.get("seed", seed) if args.seed == 0 else seed
             config_path = rec.get("config_path")
         else:
-            cfg = load_train_config(config_path or CONFIG_DIR / f"{args.algo}.yaml", args.algo)
+            cfg = load_train_config(config_path or CONFIG_DIR / f"{args.algo}.yaml", args.algo,
+                                    overrides, entry=args.entry, hyperparams=hp)
     else:
         config_path = config_path or CONFIG_DIR / f"{args.algo}.yaml"
-        cfg = load_train_config(config_path, args.algo)
+        cfg = load_train_config(config_path, args.algo, overrides, entry=args.entry,
+                                hyperparams=hp)
     if out is None:
         out = numbered_dir(Path("runs") / f"{args.algo}_seed{seed}")
     try:
@@ -92,4 +135,52 @@ def run(args) -> int:
     return 0
 
 
-__all__ = ["add_parser", "run"]
+def enjoy(args) -> int:
+    """``crane-env enjoy``: the episodes of a saved agent (see the parser's description)."""
+    import gymnasium as gym
+
+    from agents.envs import physics_kwargs
+    from agents.policy import SB3Policy
+    from crane_env.envs import ENV_ID, register_envs
+    from crane_env.envs.lift import failure_name
+    from crane_env.errors import ConfigError
+
+    if args.episodes < 1:
+        raise ConfigError("--episodes", f"{args.episodes}: at least 1 is required")
+    pol = SB3Policy(args.run, deterministic=not args.stochastic)
+    env_cfg = (pol.record.get("config") or {}).get("env") or {}
+    kwargs = physics_kwargs(env_cfg)
+    steps = kwargs.pop("max_episode_steps", None)
+    if env_cfg.get("reward_weights"):
+        kwargs["reward_weights"] = {k: float(v) for k, v in env_cfg["reward_weights"].items()}
+    register_envs()
+    mode = None if args.render == "none" else args.render
+    env = gym.make(ENV_ID, render_mode=mode, max_episode_steps=steps, **kwargs)
+    frames = []
+    try:
+        for ep in range(args.episodes):
+            obs, info = env.reset(seed=args.seed + ep)
+            if mode == "rgb_array":
+                frames.append(env.render())
+            ret, n, done = 0.0, 0, False
+            while not done:
+                obs, r, term, trunc, info = env.step(pol.act(obs))
+                ret += float(r)
+                n += 1
+                done = term or trunc
+                if mode == "rgb_array":
+                    frames.append(env.render())
+            fail = failure_name(info["failure"]) or ("time_limit" if trunc else "none")
+            print(f"episode {ep}: return {ret:.3f}, {n} steps ({info['time']:.1f} s), "
+                  f"success {bool(info['is_success'])}, failure {fail}")
+    finally:
+        env.close()
+    if frames:
+        from crane_env.envs.render import save_animation
+
+        path = save_animation(frames, args.out, fps=env.metadata.get("render_fps", 10.0))
+        print(f"{len(frames)} frames written to {path}")
+    return 0
+
+
+__all__ = ["add_parser", "enjoy", "run"]

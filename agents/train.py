@@ -100,10 +100,61 @@ def _merge(base: dict, over: Mapping) -> dict:
     return out
 
 
+#: the entry of a keyed training file that ``crane-env train`` uses unless ``--entry`` says
+DEFAULT_ENTRY = "CraneLift-v0"
+
+
+def config_entries(data: Mapping) -> list[str] | None:
+    """The entry names of a keyed training file (rl-zoo style: one config per env id or
+    variant, sharing values through YAML anchors), None for a plain config."""
+    if data and all(k not in DEFAULTS and isinstance(v, Mapping) for k, v in data.items()):
+        return list(data)
+    return None
+
+
+def parse_overrides(items: list[str] | None, what: str = "--hyperparams") -> dict:
+    """``key=value`` pairs (dotted keys nest; values are YAML: ``n_steps=128``,
+    ``policy_kwargs.net_arch=[64,64]``, ``learning_rate=3e-4``) as a nested dict."""
+    import yaml
+
+    out: dict = {}
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(what, f"{item!r}: expected key=value")
+        value = yaml.safe_load(text) if text else None
+        if isinstance(value, str):  # YAML 1.1 reads 3e-4 as a string: numbers stay numbers
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        node = out
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(what, f"{item!r}: {part} is set to a value and a mapping")
+        node[leaf] = value
+    return out
+
+
+def deep_update(base: dict, over: Mapping) -> dict:
+    """``base`` updated in place by ``over``, nested mappings merged key by key."""
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(base.get(k), dict):
+            deep_update(base[k], v)
+        else:
+            base[k] = copy.deepcopy(v)
+    return base
+
+
 def load_train_config(path: str | Path | None = None, algo: str | None = None,
-                      overrides: Mapping | None = None) -> dict:
-    """The training config: :data:`DEFAULTS`, updated by the YAML file at ``path``, then by
-    ``overrides``; ``algo`` (if given) must agree with the file's."""
+                      overrides: Mapping | None = None, *, entry: str | None = None,
+                      hyperparams: Mapping | None = None) -> dict:
+    """The training config: :data:`DEFAULTS`, updated by the YAML file at ``path`` (a plain
+    config, or a keyed file whose ``entry``, default :data:`DEFAULT_ENTRY`, is used), then by
+    ``overrides``, then key by key by ``hyperparams`` (``--hyperparams``, merged into the
+    file's); ``algo`` (if given) must agree with the file's."""
     from agents.schema import validate
     from crane_env.config import load_yaml
 
@@ -112,6 +163,15 @@ def load_train_config(path: str | Path | None = None, algo: str | None = None,
         data = load_yaml(path, key="train config") or {}
         if not isinstance(data, Mapping):
             raise ConfigError(str(path), "a training config must be a YAML mapping")
+        entries = config_entries(data)
+        if entries is not None:
+            name = entry or DEFAULT_ENTRY
+            if name not in entries:
+                raise ConfigError("--entry", f"{name!r} is not an entry of {path}; entries: "
+                                             + ", ".join(entries))
+            data = data[name]
+        elif entry is not None and entry != DEFAULT_ENTRY:
+            raise ConfigError("--entry", f"{path} is a plain config without entries")
         unknown = set(data) - set(DEFAULTS)
         if unknown:
             raise ConfigError(sorted(unknown)[0], f"unknown key; allowed: {', '.join(DEFAULTS)} "
@@ -119,6 +179,8 @@ def load_train_config(path: str | Path | None = None, algo: str | None = None,
         cfg = _merge(cfg, data)
     if overrides:
         cfg = _merge(cfg, overrides)
+    if hyperparams:
+        cfg["hyperparams"] = deep_update(dict(cfg.get("hyperparams") or {}), hyperparams)
     cfg = validate(cfg, where=str(path) if path is not None else "")
     if algo is not None:
         if cfg.get("algo") not in (None, algo):

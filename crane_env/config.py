@@ -17,12 +17,15 @@ PROFILES = ("paper", "sts")
 
 class _Loader(yaml.SafeLoader):
     """Safe loader that reads ``1e5`` and ``5.0e5`` as floats (YAML 1.2), not as strings, and
-    refuses a key given twice in one mapping (PyYAML would keep the last silently)."""
+    refuses a key given twice in one mapping (PyYAML would keep the last silently). Merge keys
+    (``<<: *anchor``) work: the mapping's own keys override the merged ones."""
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
             seen: dict = {}
             for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # flattened by the base class
                 key = self.construct_object(key_node, deep=True)
                 try:
                     first = seen.get(key)
