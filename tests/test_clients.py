@@ -327,7 +327,7 @@ def test_infos_numeric_and_identical_single_sync_async_native(env_id):
         _assert_same(out["async"][k], out["native"][k], f"async/native {k}")
         _numeric_leaves(out["native"][k])
     if env_id == ENV_ID:  # v1's infos have no scenario
-        assert out["native"][1]["scenario"]["com_offset"].shape == (n, 3)
+        assert out["native"][1]["scenario_com_offset"].shape == (n, 3)
     assert out["native"][1]["failure"].dtype == np.int64
     # single envs (NEXT_STEP by hand): their scalars are the rows of the batch
     for i, env in enumerate(singles):
@@ -345,10 +345,8 @@ def test_infos_numeric_and_identical_single_sync_async_native(env_id):
         for k, info in enumerate(trace):
             for key, v in info.items():
                 batch = out["native"][k][key]
-                if isinstance(v, dict):
-                    for f, x in v.items():
-                        assert np.array_equal(batch[f][i], x), (k, key, f)
-                        assert np.asarray(x).dtype.kind == "f"
+                if isinstance(v, np.ndarray):  # a scenario's vector field
+                    assert v.dtype == batch.dtype and np.array_equal(batch[i], v), (k, key)
                 else:
                     assert type(v) in (int, float, bool), (key, type(v))
                     assert batch[i] == v and batch.dtype == np.asarray(v).dtype, (k, key)
@@ -393,9 +391,14 @@ def test_time_fraction_follows_the_truncation_everywhere(env_id):
 def test_torchrl_gym_env_num_envs():
     """torchrl's GymEnv(num_envs=4) reads the batched infos (optional: torchrl installed)."""
     torchrl_envs = pytest.importorskip("torchrl.envs")
-    env = torchrl_envs.GymEnv(ENV_ID, num_envs=4)
+    # GymEnv(num_envs) steps gymnasium's AsyncVectorEnv: its workers import crane_env through
+    # the "module:id" form
+    env = torchrl_envs.GymEnv(f"crane_env:{ENV_ID}", num_envs=4)
     td = env.rollout(5)
     assert td.batch_size[0] == 4
+    assert tuple(td["next", "scenario_com_offset"].shape) == (4, 5, 3)  # envs, steps, xyz
+    assert td["next", "failure"].dtype.is_floating_point is False
+    env.close()
 
 
 @pytest.mark.slow
@@ -414,3 +417,64 @@ def test_rl_zoo3_train_a_few_steps(tmp_path):
            "--hyperparams", "n_envs:2", "n_steps:64", "batch_size:64"]
     subprocess.run(cmd, check=True)
     assert list(tmp_path.rglob("*.zip"))
+
+
+# ---------------------------------------------------------------- crane-env train / enjoy
+def test_train_config_entries_overrides_and_frequencies(monkeypatch, tmp_path):
+    import agents.train as T
+    from agents import CONFIG_DIR
+    from crane_env.cli import build_parser
+    from crane_env.errors import ConfigError
+
+    assert T.parse_overrides(["n_steps=128", "learning_rate=3e-4",
+                              "policy_kwargs.net_arch=[8, 8]"]) == {
+        "n_steps": 128, "learning_rate": 3e-4, "policy_kwargs": {"net_arch": [8, 8]}}
+    with pytest.raises(ConfigError, match="key=value"):
+        T.parse_overrides(["n_steps"])
+    path = CONFIG_DIR / "ppo.yaml"
+    base = T.load_train_config(path, "ppo")
+    large = T.load_train_config(path, "ppo", entry="CraneLift-v0-large-batch")
+    assert base["hyperparams"]["n_steps"] == 256 and large["hyperparams"]["n_steps"] == 1024
+    # the variant shares everything else through the anchors
+    assert large["env"] == base["env"] and large["residual"] == base["residual"]
+    assert large["hyperparams"]["policy_kwargs"] == base["hyperparams"]["policy_kwargs"]
+    assert large["eval"]["seed"] == base["eval"]["seed"] and large["eval"]["num_scenarios"] == 64
+    with pytest.raises(ConfigError, match="entries: CraneLift-v0, CraneLift-v0-large-batch"):
+        T.load_train_config(path, "ppo", entry="CraneLift-v9")
+    seen = {}
+
+    def fake_train(cfg, **kw):
+        seen["cfg"] = cfg
+        return tmp_path
+
+    monkeypatch.setattr(T, "train", fake_train)
+    args = build_parser().parse_args(
+        ["train", "--algo", "ppo", "--out", str(tmp_path / "run"), "--hyperparams",
+         "n_steps=64", "policy_kwargs.net_arch=[8]", "--eval-freq", "1000", "--save-freq",
+         "2000", "--quiet"])
+    assert args.func(args) == 0
+    cfg = seen["cfg"]
+    assert cfg["hyperparams"]["n_steps"] == 64 and cfg["hyperparams"]["batch_size"] == 1024
+    assert cfg["hyperparams"]["policy_kwargs"]["net_arch"] == [8]
+    assert cfg["hyperparams"]["policy_kwargs"]["activation_fn"] == "tanh"
+    assert cfg["eval"]["freq"] == 1000 and cfg["eval"]["num_scenarios"] == 32
+    assert cfg["checkpoint"]["freq"] == 2000
+
+
+def test_enjoy_replays_a_saved_agent(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    from pathlib import Path
+
+    from PIL import Image
+
+    from crane_env.cli import build_parser
+
+    run = Path(__file__).resolve().parents[1] / "agents" / "trained" / "ppo"
+    out = tmp_path / "ppo.gif"
+    args = build_parser().parse_args(["enjoy", str(run), "--render", "rgb_array", "--out",
+                                      str(out)])
+    assert args.func(args) == 0
+    text = capsys.readouterr().out
+    assert "episode 0: return" in text and "success True" in text
+    with Image.open(out) as im:
+        assert im.n_frames > 50

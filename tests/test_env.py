@@ -119,10 +119,8 @@ def test_determinism_and_seed_dependence():
     c = run(gym.make(ENV_ID), seed=4, n=40)
     assert np.array_equal(np.array(a["obs"]), np.array(b["obs"]))
     assert a["rew"] == b["rew"]
-    assert scenario_from_info(a["info"][0]["scenario"]) == scenario_from_info(
-        b["info"][0]["scenario"])
-    assert scenario_from_info(a["info"][0]["scenario"]) != scenario_from_info(
-        c["info"][0]["scenario"])
+    assert scenario_from_info(a["info"][0]) == scenario_from_info(b["info"][0])
+    assert scenario_from_info(a["info"][0]) != scenario_from_info(c["info"][0])
     assert not np.array_equal(np.array(a["obs"]), np.array(c["obs"]))
 
 
@@ -158,11 +156,9 @@ def test_reward_is_exact_sum_of_terms_and_info_keys():
     assert reset_info["is_success"] is False and reset_info["failure"] == 0
     last = out["info"][-1]
     assert last["motor_energy"] > 0.0 and last["motor_power"] != 0.0
-    assert isinstance(last["scenario"], dict)
-    assert scenario_from_info(last["scenario"]) == scenario_from_info(reset_info["scenario"])
-    assert last["scenario"]["com_offset"].shape == (3,)
-    assert not np.shares_memory(last["scenario"]["com_offset"],
-                                reset_info["scenario"]["com_offset"])
+    assert scenario_from_info(last) == scenario_from_info(reset_info)
+    assert last["scenario_com_offset"].shape == (3,) and type(last["scenario_cargo_mass"]) is float
+    assert not np.shares_memory(last["scenario_com_offset"], reset_info["scenario_com_offset"])
 
 
 def test_reward_weights_are_arguments():
@@ -274,8 +270,8 @@ def test_reset_options_scenario_and_config(tmp_path):
     o1, i1 = env.reset(seed=0, options={"scenario": sc})
     o2, i2 = env.reset(seed=1, options={"scenario": sc.to_dict()})
     assert np.array_equal(o1, o2)
-    assert scenario_from_info(i1["scenario"]) == scenario_from_info(i2["scenario"]) == sc
-    assert i1["scenario"]["cargo_mass"] == 12000.0 and env.scenario == sc
+    assert scenario_from_info(i1) == scenario_from_info(i2) == sc
+    assert i1["scenario_cargo_mass"] == 12000.0 and env.scenario == sc
     env.reset(options={"config": "sts"})
     assert env.config.name == "sts"
     cfg = CraneConfig().replace(model={"sheaves": "massless", "drum_support": "rigid"},
@@ -307,7 +303,7 @@ def test_distribution_follows_measured_masses():
     # a custom distribution is used by the env
     env = CraneLiftEnv(distribution=ScenarioDistribution(heavy_fraction=1.0, light_fraction=0.0))
     _, info = env.reset(seed=0)
-    assert info["scenario"]["cargo_mass"] >= 25000
+    assert info["scenario_cargo_mass"] >= 25000
 
 
 def test_docstring_sections_and_tables():

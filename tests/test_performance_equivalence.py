@@ -62,19 +62,14 @@ def test_task_kernel_matches_numpy_reference(fidelity, steps, parallel):
                 assert type(a[key]) is type(b[key]), key
                 if key == "clearance":
                     assert a[key] == pytest.approx(b[key], rel=0, abs=1e-12)
-                elif key == "scenario":
-                    assert list(a[key]) == list(b[key])
-                    for f in a[key]:
-                        assert np.array_equal(a[key][f], b[key][f]), f
+                elif isinstance(a[key], np.ndarray):  # a scenario's vector field
+                    assert np.array_equal(a[key], b[key]), key
                 else:
                     assert a[key] == b[key], key
         cols_a, cols_b = fast.info_columns(), ref.info_columns()
         assert list(cols_a) == list(cols_b) == list(INFO_KEYS)
         for key in INFO_KEYS:
-            if key == "scenario":
-                assert all(cols_a[key][f].dtype == np.float64 for f in cols_a[key])
-            else:
-                assert cols_a[key].dtype == cols_b[key].dtype, key
+            assert cols_a[key].dtype == cols_b[key].dtype, key
         if da.any():
             rows = np.flatnonzero(da)
             ended += len(rows)

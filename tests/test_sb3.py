@@ -34,7 +34,7 @@ def test_vecenv_api():
     assert isinstance(venv, VecEnv) and venv.render_mode is None
     obs = venv.reset()
     assert obs.shape == (3, 25) and obs.dtype == np.float32
-    assert len(venv.reset_infos) == 3 and "scenario" in venv.reset_infos[0]
+    assert len(venv.reset_infos) == 3 and "scenario_cargo_mass" in venv.reset_infos[0]
     obs, rew, done, infos = venv.step(np.ones((3, 1), dtype=np.float32))
     assert rew.dtype == np.float32 and done.dtype == np.bool_ and len(infos) == 3
     assert all(info["TimeLimit.truncated"] is False for info in infos)

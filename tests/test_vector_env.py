@@ -45,11 +45,10 @@ def test_make_vec_64():
     assert rew.shape == (64,) and term.dtype == np.bool_ and trunc.dtype == np.bool_
     assert envs.observation_space.contains(obs)
     for k in INFO_KEYS:
-        if k == "scenario":  # a dict of the fields, batched
-            assert infos[k]["cargo_mass"].shape == (64,) and infos["_scenario"].all()
-            assert infos[k]["com_offset"].shape == (64, 3) and infos[k]["_com_offset"].all()
-            continue
-        assert infos[k].shape == (64,) and infos[f"_{k}"].all()
+        vector = k in ("scenario_com_offset", "scenario_ship_amplitude",
+                       "scenario_ship_frequency", "scenario_ship_phase")
+        shape = (64, 3) if vector else (64, 2) if k == "scenario_initial_offset" else (64,)
+        assert infos[k].shape == shape and infos[f"_{k}"].all(), k
     total = sum(infos[f"reward_{k}"] for k in REWARD_TERMS)
     assert np.array_equal(total, rew)
     # distinct per-env scenarios
@@ -84,7 +83,7 @@ def test_partial_reset_options_and_bad_actions():
     envs = CraneLiftVectorEnv(num_envs=3)
     sc = Scenario(cargo_mass=5000.0)
     obs, info = envs.reset(seed=0, options={"scenario": [sc, None, sc.to_dict()]})
-    mass = info["scenario"]["cargo_mass"]
+    mass = info["scenario_cargo_mass"]
     assert mass[0] == mass[2] == 5000.0 and mass[1] != 5000.0
     for _ in range(3):
         envs.step(np.ones((3, 1)))

@@ -118,8 +118,9 @@ def failure_name(code: Any) -> str:
     return FAILURES[int(code)]
 
 
-#: ``info["scenario"]``: the Scenario's fields as numbers, ``(name, width)``; width 0: a float,
-#: else a float64 array of that length (batched: ``(n,)`` and ``(n, width)``)
+#: ``info["scenario_<field>"]``: the Scenario's fields as numbers, ``(field, width)``; width 0:
+#: a float, else a float64 array of that length (batched: ``(n,)`` and ``(n, width)``). Flat
+#: keys, not a nested dict: every client batches them (torchrl's info reader does not nest)
 SCENARIO_FIELDS: tuple[tuple[str, int], ...] = tuple(
     (f.name, len(f.default) if isinstance(f.default, tuple) else 0)
     for f in dataclasses.fields(Scenario))
@@ -141,16 +142,23 @@ def scenario_values(sc: Scenario) -> np.ndarray:
     return out
 
 
-def scenario_from_info(info_scenario: Mapping) -> Scenario:
-    """The :class:`Scenario` of an ``info["scenario"]`` dict (one env's: floats and arrays)."""
-    return Scenario(**{k: (tuple(float(x) for x in v) if np.ndim(v) else float(v))
-                       for k, v in info_scenario.items() if not k.startswith("_")})
+SCENARIO_KEYS = tuple(f"scenario_{name}" for name, _ in SCENARIO_FIELDS)
+
+
+def scenario_from_info(info: Mapping, i: int | None = None) -> Scenario:
+    """The :class:`Scenario` of one env's ``info`` (its ``scenario_<field>`` values), or of
+    row ``i`` of a vector env's ``infos``."""
+    out = {}
+    for (name, w), key in zip(SCENARIO_FIELDS, SCENARIO_KEYS, strict=True):
+        v = np.asarray(info[key] if i is None else info[key][i], dtype=np.float64)
+        out[name] = tuple(v.tolist()) if w else float(v)
+    return Scenario(**out)
 
 INFO_KEYS = (tuple(f"reward_{k}" for k in REWARD_TERMS) + (
     "motor_power", "friction_power", "motor_energy", "wall_friction_energy",
     "wall_contact_energy", "floor_friction_energy", "hoist_height", "clearance",
     "contact_force", "contact_force_max", "fall_tension_max", "n_wall_contacts", "time",
-    "is_success", "failure", "action_clipped", "obs_clipped", "scenario"))
+    "is_success", "failure", "action_clipped", "obs_clipped", *SCENARIO_KEYS))
 
 _CORNERS = np.array(L.CORNER_SIGNS, dtype=np.float64)  # (8, 3)
 # the task kernel's info block holds INFO_KEYS[:N_INFO] (n_wall_contacts and time as floats)
@@ -368,7 +376,7 @@ class LiftTask:
         self._bind_views()
         self._inv_scale[:] = 1.0
         self.scenarios: list[Scenario | None] = [None] * n
-        self._sc_values = np.zeros((n, SC_WIDTH))  # info["scenario"], see SCENARIO_FIELDS
+        self._sc_values = np.zeros((n, SC_WIDTH))  # info["scenario_*"], see SCENARIO_FIELDS
         self.obs = np.zeros((n, OBS_DIM), dtype=np.float32)
         self._diverged = np.zeros(n, dtype=bool)
         self.set_config(config)
@@ -684,8 +692,8 @@ class LiftTask:
         out["action_clipped"] = ist[:, TK.I_ACLIP].copy()
         out["obs_clipped"] = ist[:, TK.I_OCLIP].copy()
         vals = self._sc_values
-        out["scenario"] = {name: (vals[:, j:j + w].copy() if w else vals[:, j].copy())
-                           for name, j, w in _SC_SLICES}
+        for key, (_, j, w) in zip(SCENARIO_KEYS, _SC_SLICES, strict=True):
+            out[key] = vals[:, j:j + w].copy() if w else vals[:, j].copy()
         return out
 
     def info_row(self, i: int) -> dict:
@@ -701,10 +709,11 @@ class LiftTask:
 
 
 def _scenario_info(values: np.ndarray) -> dict:
-    """One env's ``info["scenario"]``: floats and fresh float64 arrays (:data:`SCENARIO_FIELDS`)."""
+    """One env's ``scenario_<field>`` values: floats and fresh float64 arrays."""
     row = values.copy()
     flat = row.tolist()
-    return {name: (row[j:j + w] if w else flat[j]) for name, j, w in _SC_SLICES}
+    return {key: (row[j:j + w] if w else flat[j])
+            for key, (_, j, w) in zip(SCENARIO_KEYS, _SC_SLICES, strict=True)}
 
 
 def _info_dict(v: list, r: list, scenario: np.ndarray) -> dict:
@@ -721,7 +730,7 @@ def _info_dict(v: list, r: list, scenario: np.ndarray) -> dict:
         "contact_force": v[15], "contact_force_max": v[16], "fall_tension_max": v[17],
         "n_wall_contacts": int(v[18]), "time": v[19],
         "is_success": r[5] != 0, "failure": r[2], "action_clipped": r[3],
-        "obs_clipped": r[4], "scenario": _scenario_info(scenario),
+        "obs_clipped": r[4], **_scenario_info(scenario),
     }
 
 
@@ -920,17 +929,19 @@ class CraneLiftEnv(SingleEnvRendering, gym.Env):
     the step), ``contact_force_max`` and ``fall_tension_max`` (N, the largest corner-wall
     normal force and fall tension at any RK4 step of the step: the failure criteria),
     ``n_wall_contacts``, ``time`` (s), ``is_success``, ``failure``, ``action_clipped`` and
-    ``obs_clipped`` (counts since the reset), ``scenario`` (dict of the Scenario's fields as
-    numbers: floats, and float64 arrays for the vectors such as ``com_offset`` (3,);
-    :func:`scenario_from_info` turns it back into a Scenario). Every value is numeric, so the
-    vector envs batch them: ``(n,)`` arrays, ``info["scenario"]["com_offset"]`` ``(n, 3)``.
+    ``obs_clipped`` (counts since the reset), and the Scenario's fields as numbers,
+    ``scenario_<field>`` (floats, and float64 arrays for the vectors, e.g.
+    ``scenario_com_offset`` (3,); :func:`scenario_from_info` turns them back into a Scenario).
+    Every value is numeric, so the vector envs batch them: ``(n,)`` arrays,
+    ``infos["scenario_com_offset"]`` ``(n, 3)``.
 
     Version History
     ---------------
     * v0: initial version (pre-release; the kernel's contact-aware step refinement changed
       trajectories with fast impacts, and the golden rollout was regenerated with it).
-      Later, with the same trajectories: ``info["failure"]`` an integer code and
-      ``info["scenario"]`` numeric (were a name and a dict with tuples); render modes
+      Later, with the same trajectories: ``info["failure"]`` an integer code and the
+      scenario in numeric ``info["scenario_<field>"]`` (were a name and
+      ``info["scenario"]``, a dict with tuples); render modes
       ``"rgb_array"`` and ``"human"``; ``time_fraction`` from the spec's truncation.
     """
 
@@ -1011,4 +1022,4 @@ __all__ = ["DEFAULT_CONTROL_PERIOD", "PARALLEL_THRESHOLD", "choose_substeps", "D
            "OBS_DIM", "OBS_HIGH", "OBS_LOW", "OBS_NAMES", "OBS_TABLE", "REWARD_TERMS",
            "CraneLiftEnv", "LiftTask", "as_actions", "as_scenario", "check_options",
            "resolve_config", "scenario_dict", "failure_name", "scenario_from_info",
-           "scenario_values", "SCENARIO_FIELDS", "spec_time_limit"]
+           "scenario_values", "SCENARIO_FIELDS", "SCENARIO_KEYS", "spec_time_limit"]

@@ -22,8 +22,8 @@ Autoreset (``autoreset_mode=``, the attribute ``autoreset_mode`` and
   sub-environments with ``reset(options={"reset_mask": ...})`` before stepping them again.
 
 ``infos`` is a dict of numeric arrays with the keys of :data:`~crane_env.envs.lift.INFO_KEYS`
-(``(num_envs,)``; ``infos["scenario"]`` a dict of the scenario's fields, ``(num_envs,)`` or
-``(num_envs, 3)``) and, for each, a boolean mask ``"_<key>"``: the layout
+(``(num_envs,)``; the scenario's vector fields ``(num_envs, 3)``, e.g.
+``infos["scenario_com_offset"]``) and, for each, a boolean mask ``"_<key>"``: the layout
 ``SyncVectorEnv`` and ``AsyncVectorEnv`` give, value for value.
 """
 
