@@ -20,7 +20,9 @@ def add_parser(sub) -> None:
     p = sub.add_parser("evaluate", help="evaluate hoist policies on a scenario set",
                        description="Run policies (baseline names, 'all', or saved agent "
                        "directories) over a named scenario set in the batched env; write "
-                       "DIR/evaluation.csv and DIR/evaluation.md, one row per policy.")
+                       "DIR/evaluation.csv and DIR/evaluation.md, one row per policy, and "
+                       "DIR/evaluation.png (mean wall energy against lift time, the Pareto "
+                       "front joined).")
     p.add_argument("--policy", default="all",
                    help="comma-separated baseline names, 'all' (every baseline), paths to "
                         "saved SB3 agents or committed agent names (ppo, sac)")
@@ -49,7 +51,8 @@ def add_parser(sub) -> None:
 
     t = sub.add_parser("tune", help="tune the 'tuned' hoist profile (into a new run directory)",
                        description="CMA-ES tuning of the 'tuned' profile. The result goes to "
-                       "OUT/tuned.json in a new, numbered run directory; the shipped "
+                       "OUT/tuned.json (and its convergence plot OUT/tune.png) in a new, "
+                       "numbered run directory; the shipped "
                        "baselines/tuned.json is replaced only with --update-shipped.")
     t.add_argument("--n-train", type=int, default=48, help="train scenarios")
     t.add_argument("--popsize", type=int, default=8, help="CMA-ES population")
@@ -143,13 +146,18 @@ def run_evaluate(args: argparse.Namespace) -> int:
         write_table(rows, tmp / "evaluation", preamble=preamble)
         if args.episodes:
             write_table(results, tmp / "episodes")
+        from crane_env.figures import pareto_figure
+
+        pareto_figure(rows, tmp / "evaluation.png",
+                      title=f"{args.env}, {args.scenarios} set ({len(scenarios)} lifts)")
         if len(labels) > 1:
             write_table(paired(results, reference, metrics), tmp / "paired", preamble=(
                 f"Paired differences against `{reference}` on the same {len(scenarios)} lifts "
                 "(mean of per-lift differences, its standard error and Student-t 95 % "
                 "interval)."))
     print(format_markdown(rows), end="")
-    print(f"wrote {out / 'evaluation.csv'} and {out / 'evaluation.md'}")
+    print(f"wrote {out / 'evaluation.csv'}, {out / 'evaluation.md'} and the Pareto plot "
+          f"{out / 'evaluation.png'}")
     return 0
 
 
@@ -181,7 +189,11 @@ def run_tune(args: argparse.Namespace) -> int:
                 seed=args.seed, n_heldout=args.n_heldout, out=None)
     text = json.dumps(data, indent=2) + "\n"
     path = atomic_write_text(out / "tuned.json", text)
-    print(f"wrote {path}")
+    from crane_env.figures import convergence_figure
+
+    fig = convergence_figure(data.get("history") or [], out / "tune.png",
+                             title=f"CMA-ES, popsize {args.popsize}, seed {args.seed}")
+    print(f"wrote {path} and the convergence plot {fig}")
     if args.update_shipped:
         if TUNED_PATH.exists():
             k = 1

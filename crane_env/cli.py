@@ -45,6 +45,9 @@ def _add_simulate(sub) -> None:
     p.add_argument("--gap", type=float, default=0.010, help="gap per side (m)")
     p.add_argument("--speed", type=float, default=1.0, help="speed reference in [-1, 1]")
     p.add_argument("--t-end", type=float, default=18.0, help="duration (s)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="also write DIR/simulate.md (the figures) and DIR/simulate.png (the "
+                        "time series)")
     p.set_defaults(func=_simulate)
 
 
@@ -73,6 +76,10 @@ def _simulate(args) -> int:
     if not (math.isfinite(args.t_end) and args.t_end > 0):
         raise crane_env.ConfigError("--t-end", f"{args.t_end:g} s: a positive duration is "
                                                "required")
+    if args.out is not None:
+        from crane_env.io import check_writable
+
+        check_writable(args.out)
     t0 = time.time()
     sc = crane_env.Scenario(cargo_mass=args.mass, gap_x=args.gap, gap_y=args.gap)
     tr = crane_env.simulate(args.config, sc, args.speed, t_end=args.t_end)
@@ -81,8 +88,9 @@ def _simulate(args) -> int:
     stopped = tr.status != STATUS_OK
     span = (f"stopped at {t_last:.2f} s of {args.t_end:g} s" if stopped
             else f"{args.t_end:g} s")
-    print(f"{tr.config.name}: {args.mass / 1e3:.1f} t, gap {args.gap * 1e3:.0f} mm, "
-          f"speed reference {args.speed:g}, {span} in {wall:.2f} s wall")
+    head = (f"{tr.config.name}: {args.mass / 1e3:.1f} t, gap {args.gap * 1e3:.0f} mm, "
+            f"speed reference {args.speed:g}, {span}")
+    print(f"{head} in {wall:.2f} s wall")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # an empty window's mean: reported
         lift_off, rim, exit_ = tr.lift_off_time(), tr.rim_clear_time(), tr.hold_exit_time()
@@ -90,21 +98,33 @@ def _simulate(args) -> int:
         friction = tr.mean_wall_friction_power()
         closure = crane_env.closure_error(tr)
     no_lift = "the box never lifted off the floor"
-    print(_figure("lift-off", lift_off, 1.0, "s", "8.2f", no_lift))
-    print(_figure("top clears the rim", rim, 1.0, "s", "8.2f", "the top never cleared the rim"))
-    print(_figure("leaves the hold", exit_, 1.0, "s", "8.2f", "the box never left the hold"))
-    print(_figure("lifting power", power, 1e3, "kW", "8.1f",
-                  no_lift if math.isnan(lift_off) else "no samples from 3 s after lift-off "
-                  "to the hold exit"))
-    print(_figure("wall friction power", friction, 1e3, "kW", "8.3f", "no samples in the hold")
-          + (" (mean in hold)" if math.isfinite(friction) else ""))
-    print(_figure("peak contact force", float(tr.peak_corner_force.max()), 1e3, "kN", "8.1f",
-                  "non-finite forces"))
-    print(_figure("peak fall tension", float(tr.peak_fall_tension.max()), 1e3, "kN", "8.1f",
-                  "non-finite tensions"))
-    print(_figure("motor energy", float(tr.energy["motor_work"][-1]), 1e6, "MJ", "8.3f",
-                  "non-finite energy"))
-    print(_figure("ledger closure", closure, 1.0, "", "8.1e", "non-finite energies"))
+    lines = [
+        _figure("lift-off", lift_off, 1.0, "s", "8.2f", no_lift),
+        _figure("top clears the rim", rim, 1.0, "s", "8.2f", "the top never cleared the rim"),
+        _figure("leaves the hold", exit_, 1.0, "s", "8.2f", "the box never left the hold"),
+        _figure("lifting power", power, 1e3, "kW", "8.1f",
+                no_lift if math.isnan(lift_off) else "no samples from 3 s after lift-off "
+                "to the hold exit"),
+        _figure("wall friction power", friction, 1e3, "kW", "8.3f", "no samples in the hold")
+        + (" (mean in hold)" if math.isfinite(friction) else ""),
+        _figure("peak contact force", float(tr.peak_corner_force.max()), 1e3, "kN", "8.1f",
+                "non-finite forces"),
+        _figure("peak fall tension", float(tr.peak_fall_tension.max()), 1e3, "kN", "8.1f",
+                "non-finite tensions"),
+        _figure("motor energy", float(tr.energy["motor_work"][-1]), 1e6, "MJ", "8.3f",
+                "non-finite energy"),
+        _figure("ledger closure", closure, 1.0, "", "8.1e", "non-finite energies"),
+    ]
+    for line in lines:
+        print(line)
+    if args.out is not None:
+        from crane_env.figures import simulation_figure
+        from crane_env.io import atomic_write_text
+
+        md = atomic_write_text(Path(args.out) / "simulate.md",
+                               "\n".join([f"# {head}", "", "```", *lines, "```", ""]))
+        png = simulation_figure(tr, Path(args.out) / "simulate.png", title=head)
+        print(f"wrote {md} and {png}")
     if stopped:
         reason = STOP_REASONS.get(int(tr.status), f"kernel status {tr.status}")
         print(f"crane-env simulate: error: the simulation stopped early at {t_last:.2f} s of "

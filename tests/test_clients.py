@@ -478,3 +478,24 @@ def test_enjoy_replays_a_saved_agent(tmp_path, capsys):
     assert "episode 0: return" in text and "success True" in text
     with Image.open(out) as im:
         assert im.n_frames > 50
+
+
+# ---------------------------------------------------------------- figures beside the tables
+def test_simulate_writes_its_table_and_time_series(tmp_path, capsys):
+    from PIL import Image
+
+    from crane_env.cli import main
+
+    assert main(["simulate", "--t-end", "2", "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["simulate.md", "simulate.png"]
+    assert "lift-off" in (tmp_path / "simulate.md").read_text()
+    with Image.open(tmp_path / "simulate.png") as im:
+        assert im.size[0] > 300
+    assert main(["simulate", "--t-end", "2"]) == 0  # without --out: nothing written
+
+
+def test_pareto_front():
+    from crane_env.figures import pareto_front
+
+    pts = [(15.0, 3.5), (16.0, 3.0), (16.5, 3.2), (17.0, 2.8), (float("nan"), 1.0)]
+    assert pareto_front(pts) == [0, 1, 3]

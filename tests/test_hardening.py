@@ -175,7 +175,8 @@ def test_evaluate_writes_complete_tables(tmp_path, capsys):
                "--out", str(tmp_path), "--episodes", "--no-progress"])
     assert rc == 0
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["episodes.csv", "episodes.md", "evaluation.csv", "evaluation.md"]
+    assert names == ["episodes.csv", "episodes.md", "evaluation.csv", "evaluation.md",
+                     "evaluation.png"]  # the table and its Pareto plot
     assert (tmp_path / "evaluation.csv").read_text().count("\n") == 2
 
 
@@ -229,6 +230,8 @@ def test_tune_never_touches_the_shipped_file_by_default(tmp_path, monkeypatch, c
     for d in ("seed0", "seed0_2"):
         data = json.loads((tmp_path / "runs" / "tune" / d / "tuned.json").read_text())
         assert data["settings"]["generations"] == 1 and data["objective"]["heldout"] is None
+        assert sorted(p.name for p in (tmp_path / "runs" / "tune" / d).iterdir()) == [
+            "tune.png", "tuned.json"]  # the result and its convergence plot
     assert main(["tune", *TINY_TUNE, "--out", "runs/tune/seed0"]) == 2
     assert "exists" in capsys.readouterr().err
 
