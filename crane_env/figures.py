@@ -29,6 +29,15 @@ def _save(fig, path: str | Path) -> Path:
     return path
 
 
+def _finish(fig, axes, path: str | Path, title: str) -> Path:
+    """Grid, title, layout, and the atomic write of a one-panel figure."""
+    axes.grid(alpha=0.3)
+    if title:
+        axes.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def _figure(rows: int, cols: int = 1, size=(7.0, 4.5)):
     import matplotlib
 
@@ -101,11 +110,7 @@ def pareto_figure(rows: Sequence[Mapping[str, Any]], path: str | Path,
         a.legend(fontsize=8)
     a.set_xlabel("mean lift time (s, successful lifts)")
     a.set_ylabel("mean wall friction + contact energy (kJ)")
-    a.grid(alpha=0.3)
-    if title:
-        a.set_title(title, fontsize=9)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _finish(fig, a, path, title)
 
 
 def convergence_figure(history: Sequence[float], path: str | Path, title: str = "") -> Path:
@@ -115,11 +120,7 @@ def convergence_figure(history: Sequence[float], path: str | Path, title: str = 
     a.plot(np.arange(1, len(history) + 1), history, "o-", ms=3)
     a.set_xlabel("CMA-ES generation")
     a.set_ylabel("best train objective (kJ)")
-    a.grid(alpha=0.3)
-    if title:
-        a.set_title(title, fontsize=9)
-    fig.tight_layout()
-    return _save(fig, path)
+    return _finish(fig, a, path, title)
 
 
 __all__ = ["convergence_figure", "pareto_figure", "pareto_front", "simulation_figure"]
