@@ -5,7 +5,7 @@
 Each round runs v0 and v1 back to back (single env through ``gymnasium.make``, and the native
 vector env at N = 16 and 256) with a full-speed action, restarting episodes as they end; the
 ratio v1 / v0 is taken within each round, so the machine's load cancels as far as it can, and
-the round with the median ratio is printed. Also times ``render()`` (ms per rgb_array frame).
+the round with the median ratio is printed. Also times ``render()`` of v0 and v1 (ms per rgb_array frame).
 """
 
 from __future__ import annotations
@@ -67,13 +67,15 @@ def main() -> None:
         ratio, r0, r1 = runs[len(runs) // 2]
         print(f"{label:<18} {r0:>12.0f} {r1:>12.0f} {ratio:>16.3f} "
               f"{runs[0][0]:>6.2f}-{runs[-1][0]:<6.2f}")
-    env = gym.make("CraneLift-v1", render_mode="rgb_array")
-    env.reset(seed=0)
-    env.render()
-    t0 = time.perf_counter()
-    for _ in range(50):
+    for env_id in ("CraneLift-v0", "CraneLift-v1"):
+        env = gym.make(env_id, render_mode="rgb_array")
+        env.reset(seed=0)
         env.render()
-    print(f"render rgb_array: {(time.perf_counter() - t0) / 50 * 1e3:.2f} ms per frame")
+        t0 = time.perf_counter()
+        for _ in range(50):
+            env.render()
+        print(f"{env_id} render rgb_array: {(time.perf_counter() - t0) / 50 * 1e3:.2f} ms "
+              "per frame")
 
 
 if __name__ == "__main__":
