@@ -109,7 +109,8 @@ def test_sb3_vecenv_episode_records_v0_and_v1():
     assert len(model.ep_info_buffer) >= 2 and all(e["l"] == 20 for e in model.ep_info_buffer)
 
 
-def test_sb3_vecenv_rgb_array_and_vec_video_recorder(tmp_path):
+def test_sb3_vecenv_rgb_array_frames():
+    """The frames SB3's VecVideoRecorder records (it needs moviepy, not installed here)."""
     venv = CraneLiftSB3VecEnv(num_envs=2, seed=0, render_mode="rgb_array")
     venv.reset()
     frames = venv.get_images()

@@ -279,6 +279,7 @@ def test_vector_and_sb3_match_the_single_env():
     assert all(np.asarray(infos[k]).dtype.kind in "fbi" for k in S.INFO_KEYS)
 
 
+@pytest.mark.filterwarnings("ignore:render_mode='human'")  # check_env renders every mode
 def test_checkers_and_sb3_make_vec_env():
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check
