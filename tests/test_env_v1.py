@@ -279,6 +279,7 @@ def test_vector_and_sb3_match_the_single_env():
     assert all(np.asarray(infos[k]).dtype.kind in "fbi" for k in S.INFO_KEYS)
 
 
+@pytest.mark.filterwarnings("ignore:render_mode='human'")  # check_env renders every mode
 def test_checkers_and_sb3_make_vec_env():
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check
@@ -298,7 +299,7 @@ def test_checkers_and_sb3_make_vec_env():
 
 def test_bad_arguments_are_named():
     for kw, word in ((dict(reward_preset="fast"), "friction"), (dict(observe_ship="imu"), "full"),
-                     (dict(action_mode="torque"), "ramp"), (dict(render_mode="human"), "rgb"),
+                     (dict(action_mode="torque"), "ramp"), (dict(render_mode="video"), "human"),
                      (dict(reward_weights={"speed": 1.0}), "terms"),
                      (dict(reward_weights={"time": float("nan")}), "finite"),
                      (dict(ramp_rate=-1.0), "positive")):
