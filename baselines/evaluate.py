@@ -151,8 +151,6 @@ def _run_chunk(pol: HoistPolicy, label: str, scenarios: list, seed: int, kwargs:
     n = len(scenarios)
     env = env_cls(num_envs=n, **kwargs)
     v1 = env_cls is CraneLiftV1VectorEnv
-    if v1:
-        from crane_env.envs.spec import FAILURES
     space = getattr(pol, "observation_space", None)
     if space is not None and space.shape != env.single_observation_space.shape:
         raise ValueError(f"policy {label!r} expects observations of shape {space.shape}; "

@@ -43,11 +43,9 @@ from crane_env.envs.lift import (
     CraneLiftEnv,
     choose_substeps,
     resolve_config,
-    spec_time_limit,
 )
 from crane_env.envs.viewing import (
     RENDER_MODES,
-    SingleEnvRendering,
     check_render_mode,
     render_metadata,
 )

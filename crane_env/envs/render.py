@@ -99,7 +99,7 @@ def render_frame(task, i: int, width: int = WIDTH, height: int = HEIGHT) -> np.n
     img = Image.new("RGB", (width, height), (245, 245, 240))
     d = ImageDraw.Draw(img)
     depth = p[L.P_DEPTH]
-    lx, lz = p[L.P_LX], p[L.P_LZ]
+    lx, ly, lz = p[L.P_LX], p[L.P_LY], p[L.P_LZ]
     wall_x = lx + p[L.P_GAPX]
     wall_y = ly + p[L.P_GAPY]
     ship = ax[L.A_SHIP_POS:L.A_SHIP_POS + 3]
