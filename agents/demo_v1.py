@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 #: the committed v1 agents (run directories under agents/trained/)
-V1_AGENTS = ("ppo_v1_friction",)
+V1_AGENTS = ("ppo_v1_friction", "ppo_v1_smooth")
 TRAINED = Path(__file__).with_name("trained")
 
 
@@ -52,7 +52,7 @@ def comparison(out: Path, preset: str = "friction", lift: int = 0) -> tuple[list
     kw = {"reward_preset": preset}
     entries = [(f"tuned_v1_{preset}", as_policy(f"tuned_v1_{preset}"))]
     for name in V1_AGENTS:
-        if (TRAINED / name / "model.zip").exists():
+        if name.endswith(preset) and (TRAINED / name / "model.zip").exists():
             entries.append((name, as_policy(str(TRAINED / name))))
     episodes, rows = {}, []
     for name, pol in entries:
