@@ -45,7 +45,7 @@ def comparison(out: Path, preset: str = "friction", lift: int = 0) -> tuple[list
     lift ``lift``; returns (rows, recording path or None without rerun)."""
     from agents.envs import heldout_scenarios
     from baselines.base import as_policy
-    from baselines.planner import plan_lift
+    from baselines.planner import Planner, plan_lift
     from crane_env.recording import make_env, run_env_episode
 
     sc = heldout_scenarios(lift + 1)[lift]
@@ -62,7 +62,7 @@ def comparison(out: Path, preset: str = "friction", lift: int = 0) -> tuple[list
                                              options={"scenario": sc})
         finally:
             env.close()
-    plan = plan_lift(sc, env_kwargs=kw)
+    plan = plan_lift(sc, Planner(base=f"tuned_v1_{preset}", sigma=0.15), env_kwargs=kw)
     env = make_env("CraneLift-v1", **kw)
     try:
         episodes["planner_oracle"] = run_env_episode(env, _replay(plan["actions"]), seed=0,

@@ -9,6 +9,12 @@ by the reward preset's return over the horizon, and refitted to the best ``elite
 ``iterations`` rounds. The first ``replan`` seconds of the best sequence are applied; the next
 plan starts from the rest of it.
 
+With ``base`` set (a policy name, e.g. ``"tuned_v1_friction"``), the planner optimises a
+correction to that profile instead: the applied reference is ``clip(base(obs) + delta(t))``
+with ``delta`` in ``[-delta_max, delta_max]`` sampled the same way, starting from 0, so the
+profile itself is always a candidate (the rollouts run the profile on their own observations,
+its rate-limiter state copied from the real lift at each plan).
+
 This is the **oracle** planner: its rollouts use the true scenario (mass, centre-of-mass offset,
 gaps, ship motion) and the exact state, so it bounds what a policy with full knowledge could
 save. A planner that estimates the scenario from the observation alone is not implemented.
@@ -19,6 +25,7 @@ save. A planner that estimates the scenario from the observation alone is not im
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -52,6 +59,8 @@ class Planner:
     v_min: float = 0.7
     v_max: float = 1.0
     seed: int = 0
+    base: str | None = None
+    delta_max: float = 0.3
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -69,6 +78,8 @@ class Planner:
             raise ValueError("Planner.elite must not exceed Planner.candidates")
         if not 0.0 <= self.v_min < self.v_max <= 1.0:
             raise ValueError("Planner needs 0 <= v_min < v_max <= 1")
+        if not 0.0 < self.delta_max <= 1.0:
+            raise ValueError("Planner.delta_max must lie in (0, 1]")
 
 
 def _sequences(levels: np.ndarray, steps: int) -> np.ndarray:
@@ -80,6 +91,16 @@ def _sequences(levels: np.ndarray, steps: int) -> np.ndarray:
         return np.repeat(levels, steps, axis=1)
     frac = x - i
     return levels[:, i] * (1.0 - frac) + levels[:, i + 1] * frac
+
+
+def _tile(policy, k: int):
+    """A copy of a (one-env) profile with its per-env state repeated for ``k`` rows."""
+    sim = copy.deepcopy(policy)
+    for name, v in vars(sim).items():
+        if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] == 1:
+            setattr(sim, name, np.repeat(v, k, axis=0))
+    sim._n = k
+    return sim
 
 
 def plan_lift(scenario: Scenario, planner: Planner | None = None,
@@ -97,7 +118,19 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     sim = LiftTaskV1(planner.candidates, parallel=False, **kw)
     sim.reset(range(planner.candidates), [scenario] * planner.candidates)
     rng = np.random.default_rng(planner.seed)
-    mean = np.full(planner.knots, planner.v_max)
+    base = None
+    if planner.base is not None:
+        from baselines.base import as_policy
+
+        base = as_policy(planner.base)
+        base.reset(1)
+        if hasattr(base, "set_observation_spec"):
+            base.set_observation_spec(env.observation_spec())
+        lo, hi = -planner.delta_max, planner.delta_max
+        mean = np.zeros(planner.knots)
+    else:
+        lo, hi = planner.v_min, planner.v_max
+        mean = np.full(planner.knots, planner.v_max)
     actions: list[float] = []
     rollout_steps = 0
     t0 = time.perf_counter()
@@ -108,15 +141,18 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         best_seq, best_ret = None, -math.inf
         for _ in range(planner.iterations):
             levels = np.clip(mean + sd * rng.standard_normal((planner.candidates,
-                                                              planner.knots)),
-                             planner.v_min, planner.v_max)
-            levels[0] = np.clip(mean, planner.v_min, planner.v_max)  # keep the current plan
+                                                              planner.knots)), lo, hi)
+            levels[0] = np.clip(mean, lo, hi)  # keep the current plan
             seqs = _sequences(levels, h_steps)
             sim.set_state(range(planner.candidates), state)
+            bsim = None if base is None else _tile(base, planner.candidates)
             ret = np.zeros(planner.candidates)
             alive = np.ones(planner.candidates, dtype=bool)
             for k in range(h_steps):
-                term = sim.step(np.where(alive, seqs[:, k], 0.0))
+                a = seqs[:, k]
+                if bsim is not None:
+                    a = np.clip(bsim.act(sim.obs)[:, 0] + a, -1.0, 1.0)
+                term = sim.step(np.where(alive, a, 0.0))
                 ret += np.where(alive, sim.reward, 0.0)
                 alive &= ~term
                 rollout_steps += planner.candidates
@@ -129,6 +165,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             mean, sd = elite.mean(axis=0), elite.std(axis=0) + 0.02
         for k in range(r_steps):
             a = float(best_seq[k])
+            if base is not None:
+                a = float(np.clip(base.act(obs[None])[0, 0] + a, -1.0, 1.0))
             obs, _, term, _, info = env.step(np.array([a], dtype=np.float32))
             actions.append(a)
             if term or len(actions) >= max_steps:

@@ -2,9 +2,9 @@
 
     .venv/bin/python benchmarks/bench_planner.py [--n 4]
 
-Plans the first ``n`` held-out lifts of CraneLift-v1 (friction preset) with the default
-planner (3 s horizon re-planned every 1 s, 24 candidates x 2 cross-entropy iterations) and
-prints the wall time per lift, the rollout env steps per lift and per second, and the same
+Plans the first ``n`` held-out lifts of CraneLift-v1 (friction preset) with the planner of
+the reports (corrections to ``tuned_v1_friction``; 3 s horizon re-planned every 1 s, 24
+candidates x 2 cross-entropy iterations) and prints the wall time per lift, the rollout env steps per lift and per second, and the same
 lifts' time under the best fixed profile for scale.
 """
 
@@ -29,7 +29,7 @@ def main() -> None:
               max_steps=2)  # compile
     walls, steps = [], []
     for sc in scen:
-        out = plan_lift(sc, Planner())
+        out = plan_lift(sc, Planner(base="tuned_v1_friction", sigma=0.15))
         walls.append(out["wall_time"])
         steps.append(out["rollout_steps"])
     t0 = time.perf_counter()

@@ -7,8 +7,8 @@ lifts, paired against the best fixed profile, with a Pareto figure.
 Writes OUT/evaluation.{csv,md} (means per policy), OUT/paired.{csv,md} (per-lift differences
 against the reference ``tuned_v1_<preset>``: mean, SE, Student-t 95 % interval) and
 OUT/pareto.png (lift time against F+C energy and against the 1 ms peak power, one point per
-policy). The planner (the oracle MPC of baselines/planner.py, minutes of CPU per few lifts) runs
-on the first ``--planner-n`` lifts only and is compared, paired, with the reference on those.
+policy). The planner (the oracle MPC of baselines/planner.py planning corrections to the
+reference profile, seconds of CPU per lift) runs on the first ``--planner-n`` lifts only and is compared, paired, with the reference on those.
 The held-out lifts (seed 10 000 + i) are used neither for tuning (train set) nor for choosing
 an agent (evaluation set, seed 900 000 + i). Every file is written atomically, into a
 directory that must not hold an earlier report (``--force`` replaces one).
@@ -88,11 +88,12 @@ def main(argv: list[str] | None = None) -> int:
     rows = summarize(results)
     pair = paired(results, ref, METRICS)
     if args.planner_n:
-        from baselines.planner import evaluate_planner
+        from baselines.planner import Planner, evaluate_planner
 
         sub = scen[:args.planner_n]
         print(f"planner on {len(sub)} lifts", flush=True)
-        plan = evaluate_planner(sub, env_kwargs=kw)
+        # corrections around the reference profile (the profile itself is a candidate)
+        plan = evaluate_planner(sub, Planner(base=ref, sigma=0.15), env_kwargs=kw)
         ref_sub = [r for r in results if r["policy"] == ref][:len(sub)]
         pair += paired(plan + ref_sub, ref, METRICS)
         prow = {"policy": "planner_oracle", "episodes": len(plan),

@@ -37,3 +37,20 @@ def test_planner_settings_are_checked():
         Planner(horizon=1.0, replan=2.0)
     with pytest.raises(ValueError, match="elite"):
         Planner(candidates=2, elite=3)
+
+
+def test_planner_around_a_base_profile_keeps_to_its_corrections():
+    """With a base, the applied reference is the profile's plus a correction of at most
+    delta_max; a planner whose corrections are tiny flies the profile itself."""
+    from baselines.evaluate import evaluate
+
+    tiny = Planner(horizon=1.0, replan=1.0, knots=2, candidates=3, elite=1, iterations=1,
+                   base="two_phase", delta_max=1e-9, sigma=1e-9)
+    out = plan_lift(LIGHT, tiny)
+    ref = evaluate("two_phase", [LIGHT], env_id="CraneLift-v1", progress=False)[0]
+    assert out["info"]["is_success"]
+    assert out["info"]["ep_lift_time"] == pytest.approx(ref["lift_time"])
+    assert out["info"]["ep_fc_energy"] / 1e3 == pytest.approx(ref["fc_energy"], rel=1e-3,
+                                                              abs=1e-6)
+    with pytest.raises(ValueError, match="delta_max"):
+        Planner(delta_max=0.0)
