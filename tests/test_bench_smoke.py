@@ -67,3 +67,17 @@ def test_main_quick(bench, capsys):
     figures = {k: v for k, v in res.items() if k not in ("machine", "quick", "repeats")}
     _check(figures)
     assert set(res["rhs_ns"]) == {"full", "fast"}
+
+
+def test_bench_v1_and_planner_scripts_run():
+    """benchmarks/bench_v1.py and bench_planner.py run to the end and print their figures."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, str(root / "benchmarks" / "bench_v1.py"), "--steps",
+                          "60", "--rounds", "1"], capture_output=True, text=True, check=True,
+                         cwd=root).stdout
+    assert "single env" in out and "ms per frame" in out
+    out = subprocess.run([sys.executable, str(root / "benchmarks" / "bench_planner.py"), "--n",
+                          "1"], capture_output=True, text=True, check=True, cwd=root).stdout
+    assert "rollout env steps/s" in out
