@@ -367,3 +367,17 @@ def test_threaded_and_serial_batches_are_bit_identical():
             out.append(t.ys.copy())
         np.testing.assert_array_equal(out[0], out[1])
         np.testing.assert_array_equal(out[1], out[2])
+
+
+@pytest.mark.parametrize("env_id", ["CraneLift-v0", "CraneLift-v1"])
+def test_vector_env_names_a_bad_seed(env_id):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        v = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+    for bad, word in ((1.5, "float"), ("7", "str"), (-1, ">= 0"), ([1, 2.5], "2.5"),
+                      ([1], "entries"), (True, "bool")):
+        with pytest.raises(ValueError, match=word):
+            v.reset(seed=bad)
+    v.reset(seed=[3, None])

@@ -193,13 +193,24 @@ class CraneLiftVectorEnv(RenderMixin, VectorEnv):
             rows = np.flatnonzero(mask)
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)):
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+            if seed < 0:
+                raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
             super().reset(seed=int(seed))
             seeds = [int(seed) + i for i in range(n)]
-        else:
+        elif isinstance(seed, (Sequence, np.ndarray)) and not isinstance(seed, (str, bytes)):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"seed has {len(seeds)} entries; expected {n} or one int")
+            for s_ in seeds:
+                if s_ is not None and not (isinstance(s_, (int, np.integer))
+                                           and not isinstance(s_, (bool, np.bool_))
+                                           and s_ >= 0):
+                    raise ValueError(f"seed entries must be integers >= 0 or None, got {s_!r} "
+                                     f"in {seed!r}")
+        else:
+            raise ValueError(f"seed must be None, an integer >= 0 or a sequence of {n} of them, "
+                             f"got {type(seed).__name__} {seed!r}")
         if self.rngs is None:
             self.rngs = [seeding.np_random(s)[0] for s in seeds]
         else:
