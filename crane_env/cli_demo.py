@@ -33,8 +33,14 @@ def run(args) -> int:
     print("  paper vs model for every figure and Table 3: docs/reproduction/reproduction.md")
     print("  regenerate with: crane-env reproduce --out docs/reproduction\n")
 
-    for section in _SECTIONS:
-        section(out)
+    import warnings
+
+    with warnings.catch_warnings():
+        # the v0 sections run CraneLift-v0 on purpose (its committed agents): Gymnasium's
+        # "out of date, consider v1" warning is not news to the demo's reader
+        warnings.filterwarnings("ignore", message=r".*CraneLift-v0 is out of date")
+        for section in _SECTIONS:
+            section(out)
     return 0
 
 
