@@ -107,7 +107,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
               env_kwargs: Mapping[str, Any] | None = None,
               max_steps: int = 400) -> dict[str, Any]:
     """Lift ``scenario`` under the planner in a :class:`CraneLiftV1Env`; returns the final
-    ``info``, the applied actions and the cost figures (wall time, rollout steps)."""
+    ``info``, the applied actions with the observations they were taken on (and, with a base,
+    the base profile's actions), and the cost figures (wall time, rollout steps)."""
     planner = planner or Planner()
     kw = dict(env_kwargs or {})
     env = CraneLiftV1Env(**kw)
@@ -132,6 +133,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         lo, hi = planner.v_min, planner.v_max
         mean = np.full(planner.knots, planner.v_max)
     actions: list[float] = []
+    observations: list[np.ndarray] = []  # the observation each action was taken on
+    base_actions: list[float] = []  # the base profile's action there (with a base)
     rollout_steps = 0
     t0 = time.perf_counter()
     done = False
@@ -165,8 +168,11 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             mean, sd = elite.mean(axis=0), elite.std(axis=0) + 0.02
         for k in range(r_steps):
             a = float(best_seq[k])
+            observations.append(obs.copy())
             if base is not None:
-                a = float(np.clip(base.act(obs[None])[0, 0] + a, -1.0, 1.0))
+                b = float(base.act(obs[None])[0, 0])
+                base_actions.append(b)
+                a = float(np.clip(b + a, -1.0, 1.0))
             obs, _, term, _, info = env.step(np.array([a], dtype=np.float32))
             actions.append(a)
             if term or len(actions) >= max_steps:
@@ -178,7 +184,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             mean = np.interp(np.linspace(0, rest.size - 1, planner.knots),
                              np.arange(rest.size), rest)
     wall = time.perf_counter() - t0
-    return {"info": info, "actions": np.array(actions), "wall_time": wall,
+    return {"info": info, "actions": np.array(actions), "observations": np.array(observations),
+            "base_actions": np.array(base_actions), "wall_time": wall,
             "rollout_steps": rollout_steps, "steps": len(actions)}
 
 

@@ -54,3 +54,22 @@ def test_planner_around_a_base_profile_keeps_to_its_corrections():
                                                               abs=1e-6)
     with pytest.raises(ValueError, match="delta_max"):
         Planner(delta_max=0.0)
+
+
+def test_distilled_planner_round_trips(tmp_path):
+    """Behaviour cloning of the planner: pairs collected, a network fitted, the policy acts
+    as its base plus a bounded correction, and saves / loads to the same actions."""
+    from agents.distill import DistilledPolicy, collect, fit
+    from baselines.evaluate import evaluate
+    from baselines.profiles import TwoPhase
+
+    x, y = collect([LIGHT], "two_phase", {"horizon": 1.0, "replan": 1.0, "knots": 2,
+                                           "candidates": 3, "elite": 1, "iterations": 1})
+    assert x.shape[0] == y.shape[0] > 50 and np.abs(y).max() <= 0.3 + 1e-12
+    model = fit(x, y, epochs=50)
+    pol = DistilledPolicy(model, "two_phase", dict(TwoPhase().params), name="bc")
+    r = evaluate(pol, [LIGHT], env_id="CraneLift-v1", progress=False)[0]
+    assert r["success"]
+    back = DistilledPolicy.load(pol.save(tmp_path / "bc"))
+    r2 = evaluate(back, [LIGHT], env_id="CraneLift-v1", progress=False)[0]
+    assert r2["fc_energy"] == r["fc_energy"] and r2["lift_time"] == r["lift_time"]
