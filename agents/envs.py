@@ -185,8 +185,10 @@ __all__ = ["EVAL_SEED", "HELDOUT_SEED", "TRAIN_SEED", "env_kwargs", "episode_met
 # ------------------------------------------------------------------ residual agents
 def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
     """The baseline under a residual agent and its parameters: ``spec`` is the config's
-    ``residual`` section, ``{baseline: NAME, params: {...} or absent, scale: S}``; without
-    ``params`` the baseline's defaults (for ``tuned``: ``baselines/tuned.json`` as it is now).
+    ``residual`` section, ``{baseline: NAME, params: {...} or absent, scale: S}`` (a run's
+    record adds ``family``, the profile class's name); without ``params`` the baseline's
+    defaults (for ``tuned``: ``baselines/tuned.json`` as it is now; for ``tuned_v1_<preset>
+    [_<family>]``: ``baselines/tuned_v1.json``).
     The parameters are returned so that the run records them: the agent is tied to the base it
     was trained on, not to a later retuning."""
     import json
@@ -194,19 +196,17 @@ def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
     from baselines.profiles import PROFILE_CLASSES, TUNED_PATH
 
     name = spec.get("baseline", "tuned")
-    if name.startswith("tuned_v1_") or spec.get("family"):
-        from baselines.tuning_v1 import load_tuned_v1, make_profile
+    if spec.get("family") and spec.get("params") is not None:  # a run's record
+        from baselines.tuning_v1 import make_profile
 
-        if spec.get("params") is not None and spec.get("family"):
-            params = {k: float(v) for k, v in spec["params"].items()}
-            return make_profile(spec["family"], params), params
+        params = {k: float(v) for k, v in spec["params"].items()}
+        return make_profile(spec["family"], params), params
+    if name.startswith("tuned_v1_"):
+        from baselines.tuning_v1 import FAMILIES, load_tuned_v1
+
         preset, _, family = name[len("tuned_v1_"):].partition("_")
         base = load_tuned_v1(preset, family or None)
-        params = {k: float(v) for k, v in base.params.items() if k in _family_keys(base)}
-        spec_family = _family_of(base)
-        if isinstance(spec, dict):
-            spec["family"] = spec_family
-        return make_profile(spec_family, params), params
+        return base, {k: float(base.params[k]) for k in FAMILIES[base.NAME]}
     if name not in PROFILE_CLASSES:
         raise ConfigError("residual.baseline", f"expected one of {', '.join(PROFILE_CLASSES)}, "
                                                f"got {name!r}")
@@ -215,16 +215,6 @@ def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
         params = json.loads(TUNED_PATH.read_text())["params"] if name == "tuned" else {}
     params = {k: float(v) for k, v in params.items()}
     return PROFILE_CLASSES[name](**params), params
-
-
-def _family_of(profile) -> str:
-    return profile.NAME
-
-
-def _family_keys(profile) -> tuple[str, ...]:
-    from baselines.tuning_v1 import FAMILIES
-
-    return tuple(FAMILIES[profile.NAME])
 
 
 def wrap_residual(venv, spec: Mapping[str, Any] | None):

@@ -655,8 +655,8 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
 
     if cfg.get("residual"):
         # record the base's parameters in the run (a later retuning does not change the agent)
-        _, params = make_base_policy(cfg["residual"])
-        cfg["residual"] = {**dict(cfg["residual"]), "params": params}
+        base, params = make_base_policy(cfg["residual"])
+        cfg["residual"] = {**dict(cfg["residual"]), "family": base.NAME, "params": params}
     start_steps = 0
     venv = wrap_residual(make_vec_env(num_envs, **kwargs), cfg.get("residual"))
     if resume_files is not None:

@@ -54,17 +54,7 @@ def add_parser(sub) -> None:
                        "OUT/tuned.json (and its convergence plot OUT/tune.png) in a new, "
                        "numbered run directory; the shipped "
                        "baselines/tuned.json is replaced only with --update-shipped.")
-    t.add_argument("--n-train", type=int, default=48, help="train scenarios")
-    t.add_argument("--popsize", type=int, default=8, help="CMA-ES population")
-    t.add_argument("--generations", type=int, default=12, help="CMA-ES generations")
-    t.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
-    t.add_argument("--n-heldout", type=int, default=64, help="held-out scenarios for the report")
-    t.add_argument("--out", type=Path, default=None,
-                   help="run directory, new or empty (default: runs/tune/seed<seed>, numbered _2, _3... "
-                        "when taken)")
-    t.add_argument("--update-shipped", action="store_true",
-                   help="also replace the shipped baselines/tuned.json (the old one is kept as "
-                        "tuned.json.bak-<k>)")
+    _tuning_args(t, "tune", "tuned.json", generations=12)
     t.set_defaults(func=run_tune)
 
     v = sub.add_parser("tune-v1", help="tune every profile family on CraneLift-v1 (each preset)",
@@ -75,18 +65,50 @@ def add_parser(sub) -> None:
                        "--update-shipped.")
     v.add_argument("--presets", default="friction,smooth", help="comma-separated presets")
     v.add_argument("--families", default="all", help="comma-separated families, or 'all'")
-    v.add_argument("--n-train", type=int, default=48, help="train scenarios")
-    v.add_argument("--popsize", type=int, default=8, help="CMA-ES population")
-    v.add_argument("--generations", type=int, default=10, help="CMA-ES generations")
-    v.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
-    v.add_argument("--n-heldout", type=int, default=64, help="held-out scenarios for the report")
-    v.add_argument("--out", type=Path, default=None,
-                   help="run directory, new or empty (default: runs/tune_v1/seed<seed>, "
-                        "numbered when taken)")
-    v.add_argument("--update-shipped", action="store_true",
-                   help="also replace the shipped baselines/tuned_v1.json (the old one is kept "
-                        "as tuned_v1.json.bak-<k>)")
+    _tuning_args(v, "tune_v1", "tuned_v1.json", generations=10)
     v.set_defaults(func=run_tune_v1)
+
+
+def _tuning_args(p, kind: str, result: str, generations: int) -> None:
+    """The arguments ``tune`` and ``tune-v1`` share (``kind``: the runs/ folder; ``result``:
+    the JSON file written into the run directory and shipped under baselines/)."""
+    p.add_argument("--n-train", type=int, default=48, help="train scenarios")
+    p.add_argument("--popsize", type=int, default=8, help="CMA-ES population")
+    p.add_argument("--generations", type=int, default=generations, help="CMA-ES generations")
+    p.add_argument("--seed", type=int, default=0, help="CMA-ES seed")
+    p.add_argument("--n-heldout", type=int, default=64, help="held-out scenarios for the report")
+    p.add_argument("--out", type=Path, default=None,
+                   help=f"run directory, new or empty (default: runs/{kind}/seed<seed>, "
+                        "numbered _2, _3... when taken)")
+    p.add_argument("--update-shipped", action="store_true",
+                   help=f"also replace the shipped baselines/{result} (the old one is kept as "
+                        f"{result}.bak-<k>)")
+
+
+def _tuning_run_dir(args: argparse.Namespace, kind: str, result: str, shipped: Path) -> Path:
+    """Check the shared tuning arguments before the work; returns the run directory."""
+    from crane_env.errors import ConfigError
+    from crane_env.io import check_writable, numbered_dir
+
+    for name in ("n_train", "popsize", "generations"):
+        _positive("--" + name.replace("_", "-"), getattr(args, name))
+    if args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
+    if args.n_heldout < 0:
+        raise ConfigError("--n-heldout", f"{args.n_heldout}: 0 or more")
+    if args.out is None:
+        out = numbered_dir(Path("runs") / kind / f"seed{args.seed}")
+    else:
+        out = Path(args.out)
+        if out.suffix == ".json" or out.is_file():
+            raise ConfigError("--out", f"{out}: a run directory is expected (the result is "
+                                       f"written to OUT/{result})")
+        if out.is_dir() and (out / result).exists():
+            raise ConfigError("--out", f"{out / result} exists; choose a new directory")
+        check_writable(out)
+    if args.update_shipped:
+        check_writable(shipped.parent, "--update-shipped")
+    return out
 
 
 def policy_list(spec: str) -> list[str]:
@@ -185,27 +207,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
 def run_tune(args: argparse.Namespace) -> int:
     from baselines.profiles import TUNED_PATH
     from baselines.tuning import tune
-    from crane_env.errors import ConfigError
-    from crane_env.io import atomic_write_text, check_writable, numbered_dir
+    from crane_env.io import atomic_write_text
 
-    for name in ("n_train", "popsize", "generations"):
-        _positive("--" + name.replace("_", "-"), getattr(args, name))
-    if args.seed < 0:
-        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
-    if args.n_heldout < 0:
-        raise ConfigError("--n-heldout", f"{args.n_heldout}: 0 or more")
-    if args.out is None:
-        out = numbered_dir(Path("runs") / "tune" / f"seed{args.seed}")
-    else:
-        out = Path(args.out)
-        if out.suffix == ".json" or out.is_file():
-            raise ConfigError("--out", f"{out}: a run directory is expected (the result is "
-                                       "written to OUT/tuned.json)")
-        if out.is_dir() and (out / "tuned.json").exists():
-            raise ConfigError("--out", f"{out / 'tuned.json'} exists; choose a new directory")
-        check_writable(out)
-    if args.update_shipped:
-        check_writable(TUNED_PATH.parent, "--update-shipped")
+    out = _tuning_run_dir(args, "tune", "tuned.json", TUNED_PATH)
     data = tune(n_train=args.n_train, popsize=args.popsize, generations=args.generations,
                 seed=args.seed, n_heldout=args.n_heldout, out=None)
     text = json.dumps(data, indent=2) + "\n"
@@ -216,14 +220,7 @@ def run_tune(args: argparse.Namespace) -> int:
                              title=f"CMA-ES, popsize {args.popsize}, seed {args.seed}")
     print(f"wrote {path} and the convergence plot {fig}")
     if args.update_shipped:
-        if TUNED_PATH.exists():
-            k = 1
-            while (bak := TUNED_PATH.with_name(f"{TUNED_PATH.name}.bak-{k}")).exists():
-                k += 1
-            atomic_write_text(bak, TUNED_PATH.read_text())
-            print(f"kept the previous {TUNED_PATH.name} as {bak}")
-        atomic_write_text(TUNED_PATH, text)
-        print(f"replaced the shipped {TUNED_PATH}")
+        _replace_shipped(TUNED_PATH, text)
     else:
         print(f"the shipped {TUNED_PATH} is unchanged (use it with --update-shipped)")
     return 0
@@ -246,14 +243,8 @@ def run_tune_v1(args: argparse.Namespace) -> int:
     from baselines.tuning_v1 import FAMILIES, TUNED_V1_PATH, merge_presets, tune_v1
     from crane_env.envs.spec import PRESETS
     from crane_env.errors import ConfigError
-    from crane_env.io import atomic_write_text, check_writable, numbered_dir
+    from crane_env.io import atomic_write_text
 
-    for name in ("n_train", "popsize", "generations"):
-        _positive("--" + name.replace("_", "-"), getattr(args, name))
-    if args.seed < 0:
-        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
-    if args.n_heldout < 0:
-        raise ConfigError("--n-heldout", f"{args.n_heldout}: 0 or more")
     presets = [p.strip() for p in args.presets.split(",") if p.strip()]
     families = (list(FAMILIES) if args.families == "all"
                 else [f.strip() for f in args.families.split(",") if f.strip()])
@@ -263,15 +254,7 @@ def run_tune_v1(args: argparse.Namespace) -> int:
     for f in families:
         if f not in FAMILIES:
             raise ConfigError("--families", f"{f!r}; allowed: all, {', '.join(FAMILIES)}")
-    if args.out is None:
-        out = numbered_dir(Path("runs") / "tune_v1" / f"seed{args.seed}")
-    else:
-        out = Path(args.out)
-        if out.is_dir() and (out / "tuned_v1.json").exists():
-            raise ConfigError("--out", f"{out / 'tuned_v1.json'} exists; choose a new directory")
-        check_writable(out)
-    if args.update_shipped:
-        check_writable(TUNED_V1_PATH.parent, "--update-shipped")
+    out = _tuning_run_dir(args, "tune_v1", "tuned_v1.json", TUNED_V1_PATH)
     data = tune_v1(presets=presets, families=families, n_train=args.n_train,
                    popsize=args.popsize, generations=args.generations, seed=args.seed,
                    n_heldout=args.n_heldout)

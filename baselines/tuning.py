@@ -27,6 +27,7 @@ import numpy as np
 from baselines.evaluate import evaluate
 from baselines.profiles import TUNED_PATH, Tuned
 from baselines.scenario_sets import TRAIN_SEED, get_scenario_set
+from baselines.tuning_v1 import bounds_from_unit, bounds_to_unit
 from crane_env.scenario import Scenario
 
 #: tuned parameter -> (low, high, log-scale)
@@ -54,20 +55,11 @@ SEEDS: tuple[dict[str, float], ...] = (
 
 
 def to_unit(params: dict[str, float]) -> np.ndarray:
-    x = []
-    for k in KEYS:
-        lo, hi, log = BOUNDS[k]
-        v = min(max(params[k], lo), hi)
-        x.append((math.log(v / lo) / math.log(hi / lo)) if log else (v - lo) / (hi - lo))
-    return np.array(x)
+    return bounds_to_unit(BOUNDS, params)
 
 
 def from_unit(x: np.ndarray) -> dict[str, float]:
-    out = {}
-    for k, xi in zip(KEYS, np.clip(x, 0.0, 1.0), strict=True):
-        lo, hi, log = BOUNDS[k]
-        out[k] = float(lo * (hi / lo) ** xi) if log else float(lo + (hi - lo) * xi)
-    return out
+    return bounds_from_unit(BOUNDS, x)
 
 
 def batch_objective(candidates: Sequence[dict[str, float]], scenarios: Sequence[Scenario],

@@ -85,20 +85,31 @@ def defaults(family: str) -> dict[str, float]:
     return out
 
 
-def to_unit(family: str, params: Mapping[str, float]) -> np.ndarray:
+def bounds_to_unit(bounds: Mapping[str, tuple[float, float, bool]],
+                   params: Mapping[str, float]) -> np.ndarray:
+    """Parameters -> the unit cube of ``bounds`` (name -> (low, high, log-scale)), clipped."""
     x = []
-    for k, (lo, hi, log) in FAMILIES[family].items():
-        v = min(max(float(params[k]), lo), hi)
-        x.append(math.log(v / lo) / math.log(hi / lo) if log else (v - lo) / (hi - lo))
+    for k, (lo, hi, log) in bounds.items():
+        v = min(max(params[k], lo), hi)
+        x.append((math.log(v / lo) / math.log(hi / lo)) if log else (v - lo) / (hi - lo))
     return np.array(x)
 
 
-def from_unit(family: str, x: np.ndarray) -> dict[str, float]:
+def bounds_from_unit(bounds: Mapping[str, tuple[float, float, bool]],
+                     x: np.ndarray) -> dict[str, float]:
+    """The unit cube of ``bounds`` -> parameters (``x`` clipped to [0, 1])."""
     out = {}
-    for (k, (lo, hi, log)), xi in zip(FAMILIES[family].items(), np.clip(x, 0.0, 1.0),
-                                      strict=True):
+    for (k, (lo, hi, log)), xi in zip(bounds.items(), np.clip(x, 0.0, 1.0), strict=True):
         out[k] = float(lo * (hi / lo) ** xi) if log else float(lo + (hi - lo) * xi)
     return out
+
+
+def to_unit(family: str, params: Mapping[str, float]) -> np.ndarray:
+    return bounds_to_unit(FAMILIES[family], params)
+
+
+def from_unit(family: str, x: np.ndarray) -> dict[str, float]:
+    return bounds_from_unit(FAMILIES[family], x)
 
 
 def make_profile(family: str, params: Mapping[str, Any], name: str | None = None):
@@ -233,7 +244,7 @@ def load_tuned_v1(preset: str, family: str | None = None, path: str | Path = TUN
     return make_profile(fam, entry["families"][fam]["params"], name=name)
 
 
-__all__ = ["FAILURE_PENALTY", "FAMILIES", "TIME_FACTOR", "TIME_PENALTY", "TUNED_V1_PATH",
+__all__ = ["FAILURE_PENALTY", "FAMILIES", "bounds_from_unit", "bounds_to_unit", "TIME_FACTOR", "TIME_PENALTY", "TUNED_V1_PATH",
            "batch_objective", "defaults", "episode_objective_v1", "from_unit",
            "full_speed_times", "load_tuned_v1", "make_profile", "merge_presets", "to_unit", "tune_family",
            "tune_v1"]

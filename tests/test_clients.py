@@ -91,7 +91,9 @@ def test_sb3_vecenv_episode_records_v0_and_v1():
         total = np.zeros(2)
         for k in range(5):
             _, rew, done, infos = venv.step(np.full((2, 1), 0.3, np.float32))
-            total += [venv.task_reward_last[i] for i in range(2)]
+            # the float64 reward of each row: its terms (the infos are the step's, before reset)
+            total += [sum(v for k, v in infos[i].items() if k.startswith("reward_"))
+                      for i in range(2)]
             assert done.all() == (k == 4)
             assert ("episode" in infos[0]) == (k == 4)
         for i in range(2):

@@ -40,24 +40,22 @@ _LAZY = {
 }
 
 
+#: id -> (entry point, vector entry point) of the registered environments
+_ENTRY_POINTS = {
+    ENV_ID: ("crane_env.envs.lift:CraneLiftEnv", "crane_env.envs.vector:CraneLiftVectorEnv"),
+    ENV_ID_V1: ("crane_env.envs.lift_v1:CraneLiftV1Env",
+                "crane_env.envs.vector:CraneLiftV1VectorEnv"),
+}
+
+
 def register_envs() -> None:
     """Register ``CraneLift-v0`` and ``CraneLift-v1`` with Gymnasium (idempotent)."""
     import gymnasium
 
-    if ENV_ID not in gymnasium.registry:
-        gymnasium.register(
-            id=ENV_ID,
-            entry_point="crane_env.envs.lift:CraneLiftEnv",
-            vector_entry_point="crane_env.envs.vector:CraneLiftVectorEnv",
-            max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
-        )
-    if ENV_ID_V1 not in gymnasium.registry:
-        gymnasium.register(
-            id=ENV_ID_V1,
-            entry_point="crane_env.envs.lift_v1:CraneLiftV1Env",
-            vector_entry_point="crane_env.envs.vector:CraneLiftV1VectorEnv",
-            max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
-        )
+    for env_id, (entry, vector_entry) in _ENTRY_POINTS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry, vector_entry_point=vector_entry,
+                               max_episode_steps=DEFAULT_MAX_EPISODE_STEPS)
 
 
 def __getattr__(name: str) -> Any:

@@ -299,6 +299,57 @@ def spec_time_limit(env: Any, time_limit: float | None) -> float:
     return steps * env.task.control_period
 
 
+def positive_number(name: str, v: Any) -> float:
+    """``v`` as a float if it is a finite number > 0 (not a bool); else ``ValueError``."""
+    if isinstance(v, (bool, np.bool_)) or not (
+            isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(float(v))
+            and float(v) > 0):
+        raise ValueError(f"{name} must be a positive number, got {v!r}")
+    return float(v)
+
+
+def _positive_int(v: Any) -> bool:
+    return (isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+            and v >= 1)
+
+
+def set_task_arguments(task: Any, num_envs: Any, control_period: Any, substeps: Any,
+                       time_limit: Any, distribution: Any, rated_load: Any,
+                       overload_factor: Any, max_contact_force: Any, clear_margin: Any) -> None:
+    """Check the arguments every batched task (v0 and v1) takes and set them on ``task``:
+    ``n``, ``control_period``, ``_substeps_arg``, ``time_limit``, ``distribution``,
+    ``rated_load``, ``overload_factor``, ``max_contact_force``, ``clear_margin``."""
+    if not _positive_int(num_envs):
+        raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+    task.n = int(num_envs)
+    try:
+        cp = positive_number("control_period", control_period)
+    except ValueError:
+        cp = math.nan
+    if not 1e-4 <= cp <= 10.0:
+        raise ValueError(f"control_period must be in [1e-4, 10] s, got {control_period!r}")
+    task.control_period = cp
+    if substeps is not None and not _positive_int(substeps):
+        raise ValueError(f"substeps must be a positive integer or None, got {substeps!r}")
+    task._substeps_arg = None if substeps is None else int(substeps)
+    if time_limit is None:
+        task.time_limit = DEFAULT_MAX_EPISODE_STEPS * cp
+    else:
+        try:
+            task.time_limit = positive_number("time_limit", time_limit)
+        except ValueError:
+            raise ValueError(f"time_limit must be a positive number of seconds, got "
+                             f"{time_limit!r}") from None
+    task.distribution = DEFAULT_DISTRIBUTION if distribution is None else distribution
+    if not isinstance(task.distribution, ScenarioDistribution):
+        raise ValueError("distribution must be a ScenarioDistribution, got "
+                         f"{type(task.distribution).__name__}")
+    task.rated_load = positive_number("rated_load", rated_load)
+    task.overload_factor = positive_number("overload_factor", overload_factor)
+    task.max_contact_force = positive_number("max_contact_force", max_contact_force)
+    task.clear_margin = float(clear_margin)
+
+
 # ------------------------------------------------------------------ the batched task
 class LiftTask:
     """``n`` lifts advanced together: state, observation, reward and termination, batched.
@@ -321,28 +372,9 @@ class LiftTask:
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
                  parallel: bool | None = None):
-        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        n = int(num_envs)
-        self.n = n
-        if not (isinstance(control_period, (int, float)) and math.isfinite(control_period)
-                and 1e-4 <= control_period <= 10.0):
-            raise ValueError(f"control_period must be in [1e-4, 10] s, got {control_period!r}")
-        self.control_period = float(control_period)
-        if substeps is not None and not (isinstance(substeps, (int, np.integer))
-                                         and substeps >= 1):
-            raise ValueError(f"substeps must be a positive integer or None, got {substeps!r}")
-        self._substeps_arg = None if substeps is None else int(substeps)
-        if time_limit is None:
-            time_limit = DEFAULT_MAX_EPISODE_STEPS * self.control_period
-        if not (isinstance(time_limit, (int, float)) and time_limit > 0):
-            raise ValueError(f"time_limit must be a positive number of seconds, got "
-                             f"{time_limit!r}")
-        self.time_limit = float(time_limit)
-        self.distribution = DEFAULT_DISTRIBUTION if distribution is None else distribution
-        if not isinstance(self.distribution, ScenarioDistribution):
-            raise ValueError("distribution must be a ScenarioDistribution, got "
-                             f"{type(self.distribution).__name__}")
+        set_task_arguments(self, num_envs, control_period, substeps, time_limit, distribution,
+                           rated_load, overload_factor, max_contact_force, clear_margin)
+        n = self.n
         weights = dict(DEFAULT_REWARD_WEIGHTS)
         for k, v in (reward_weights or {}).items():
             if k not in weights:
@@ -351,14 +383,6 @@ class LiftTask:
                 raise ValueError(f"reward weight {k!r} must be a finite number, got {v!r}")
             weights[k] = float(v)
         self.reward_weights = weights
-        for name, v in (("rated_load", rated_load), ("overload_factor", overload_factor),
-                        ("max_contact_force", max_contact_force)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
-        self.rated_load = float(rated_load)
-        self.overload_factor = float(overload_factor)
-        self.max_contact_force = float(max_contact_force)
-        self.clear_margin = float(clear_margin)
         self.fidelity = fidelity
         self.parallel = n >= PARALLEL_THRESHOLD if parallel is None else bool(parallel)
         # _kernel: the physics kernel (the numpy reference step uses it); _task_kernel: the
@@ -1009,7 +1033,8 @@ class CraneLiftEnv(SingleEnvRendering, gym.Env):
         return self.task.info_row(0)
 
 
-__all__ = ["DEFAULT_CONTROL_PERIOD", "PARALLEL_THRESHOLD", "choose_substeps", "DEFAULT_REWARD_WEIGHTS", "FAILURES", "INFO_KEYS",
+__all__ = ["DEFAULT_CONTROL_PERIOD", "PARALLEL_THRESHOLD", "choose_substeps",
+           "positive_number", "set_task_arguments", "DEFAULT_REWARD_WEIGHTS", "FAILURES", "INFO_KEYS",
            "OBS_DIM", "OBS_HIGH", "OBS_LOW", "OBS_NAMES", "OBS_TABLE", "REWARD_TERMS",
            "CraneLiftEnv", "LiftTask", "as_actions", "as_scenario", "check_options",
            "resolve_config", "scenario_dict", "failure_name", "scenario_from_info",

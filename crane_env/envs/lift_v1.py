@@ -25,7 +25,6 @@ Differences from v0 (which stays unchanged for its committed agents):
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -33,16 +32,17 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs import spec as S
 from crane_env.envs import task_kernel_v1 as TK
-from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
+from crane_env.envs.distribution import ScenarioDistribution
 from crane_env.envs.lift import (
     DEFAULT_CONTROL_PERIOD,
     PARALLEL_THRESHOLD,
     CraneLiftEnv,
     choose_substeps,
+    positive_number,
     resolve_config,
+    set_task_arguments,
 )
 from crane_env.envs.viewing import (
     RENDER_MODES,
@@ -60,13 +60,6 @@ _CORNERS = np.array(L.CORNER_SIGNS, dtype=np.float64)
 _STATE_KEYS = ("ys", "ps", "aux", "_fs", "_is", "meas", "obs")
 
 
-def _positive(name: str, v: Any) -> float:
-    if isinstance(v, bool) or not (isinstance(v, (int, float, np.integer, np.floating))
-                                   and math.isfinite(float(v)) and float(v) > 0):
-        raise ValueError(f"{name} must be a positive number, got {v!r}")
-    return float(v)
-
-
 class LiftTaskV1:
     """``n`` lifts of ``CraneLift-v1`` advanced together (see :class:`CraneLiftV1Env` for the
     arguments). All arrays have the batch as their first axis; physics in float64."""
@@ -82,24 +75,9 @@ class LiftTaskV1:
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
                  parallel: bool | None = None):
-        if not (isinstance(num_envs, (int, np.integer)) and not isinstance(num_envs, bool)
-                and num_envs >= 1):
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        n = self.n = int(num_envs)
-        cp = _positive("control_period", control_period)
-        if not 1e-4 <= cp <= 10.0:
-            raise ValueError(f"control_period must be in [1e-4, 10] s, got {control_period!r}")
-        self.control_period = cp
-        if substeps is not None and not (isinstance(substeps, (int, np.integer))
-                                         and not isinstance(substeps, bool) and substeps >= 1):
-            raise ValueError(f"substeps must be a positive integer or None, got {substeps!r}")
-        self._substeps_arg = None if substeps is None else int(substeps)
-        self.time_limit = (DEFAULT_MAX_EPISODE_STEPS * cp if time_limit is None
-                           else _positive("time_limit", time_limit))
-        self.distribution = DEFAULT_DISTRIBUTION if distribution is None else distribution
-        if not isinstance(self.distribution, ScenarioDistribution):
-            raise ValueError("distribution must be a ScenarioDistribution, got "
-                             f"{type(self.distribution).__name__}")
+        set_task_arguments(self, num_envs, control_period, substeps, time_limit, distribution,
+                           rated_load, overload_factor, max_contact_force, clear_margin)
+        n = self.n
         self.reward_preset = reward_preset
         self.reward_weights = S.reward_weights(reward_preset, reward_weights)
         self.observe_ship = observe_ship
@@ -111,11 +89,7 @@ class LiftTaskV1:
         if not isinstance(interpolate, (bool, np.bool_)):
             raise ValueError(f"interpolate must be True or False, got {interpolate!r}")
         self.interpolate = bool(interpolate)
-        self.ramp_rate = None if ramp_rate is None else _positive("ramp_rate", ramp_rate)
-        self.rated_load = _positive("rated_load", rated_load)
-        self.overload_factor = _positive("overload_factor", overload_factor)
-        self.max_contact_force = _positive("max_contact_force", max_contact_force)
-        self.clear_margin = float(clear_margin)
+        self.ramp_rate = None if ramp_rate is None else positive_number("ramp_rate", ramp_rate)
         self.fidelity = fidelity
         self.parallel = n >= PARALLEL_THRESHOLD if parallel is None else bool(parallel)
         self._task_kernel = TK.task_step_parallel if self.parallel else TK.task_step

@@ -186,12 +186,11 @@ class CraneLiftSB3VecEnv(RenderMixin, VecEnv):
         dones = terminated | truncated
         obs = task.obs.copy()
         rewards = task.reward.astype(np.float32)
-        self.task_reward_last = task.reward.copy()  # float64, before any reset of a row
         infos = task.info_list()
         trunc_list = truncated.tolist()
         for i, info in enumerate(infos):
             info["TimeLimit.truncated"] = trunc_list[i]
-        self._ep_return += self.task_reward_last
+        self._ep_return += task.reward  # float64, before the finished rows are reset
         self._ep_len += 1
         if dones.any():
             rows = np.flatnonzero(dones)

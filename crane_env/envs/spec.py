@@ -141,7 +141,7 @@ M = {name: i for i, name in enumerate(MEASUREMENT_NAMES)}
 N_MEAS = len(MEASUREMENTS)
 
 # ---------------------------------------------------------------- divisors
-#: named divisors: name -> (description, function of (packed parameters p, task constants))
+#: named divisors: name -> what it is (the values: :func:`divisor_values`)
 DIVISORS: dict[str, str] = {
     "depth": "the config's hold depth (10 m paper, 14 m sts)",
     "full_hook_speed": "hook speed at the synchronous speed, w0 r10 / (2 u)",

@@ -13,9 +13,9 @@ Buffers (rows = envs): ``ys``, ``ps``, ``aux`` (the kernel's state, parameters a
 ``meas`` ``(n, N_MEAS)`` float64 (the spec's measurements); ``obs`` ``(n, OBS_DIM)`` float32.
 
 numba's ``cache=True`` keys a cache on this file alone, while these functions freeze constants
-of :mod:`crane_env.envs.spec` and call into :mod:`crane_env.kernel`: the cache lives in a
-directory named after a hash of the kernel's sources, the spec and this file, so a change in
-any of them recompiles.
+of :mod:`crane_env.envs.spec` and call into :mod:`crane_env.kernel` and v0's task kernel (the
+rollback): the cache lives in a directory named after a hash of the kernel's sources, the
+spec, v0's task kernel and this file, so a change in any of them recompiles.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from numba import njit, prange
 
 from crane_env import kernel as _kernel_pkg
 from crane_env.envs import spec as S
+from crane_env.envs import task_kernel as _v0
 from crane_env.kernel.geometry import rot_matrix
 from crane_env.kernel.integrator import STATUS_CARDAN, STATUS_LEDGER, STATUS_OK, advance_ramp
 from crane_env.kernel.layout import (
@@ -123,11 +124,10 @@ I_SUCCESS = _I["success"]
 I_DONE = _I["done"]
 I_EXITED = _I["exited"]
 
-W_ROWS = 7
-#: columns of the work buffer: row 6 holds the outputs (N_AUX) and must be as wide as them
-W_COLS = max(N_STATE, N_AUX)
-_W_YS = 5
-_W_AUX = 6
+# the work buffer and its rollback are v0's (rows 5 and 6 hold the state and outputs before
+# the step)
+W_ROWS, W_COLS, _W_YS, _W_AUX = _v0.W_ROWS, _v0.W_COLS, _v0._W_YS, _v0._W_AUX
+_rollback = _v0._rollback
 
 F_NONE, F_NUMERICAL, F_OVERLOAD, F_CONTACT, F_LEDGER, F_CARDAN = range(6)
 assert S.FAILURES[F_LEDGER] == "energy_ledger" and S.FAILURES[F_OVERLOAD] == "rope_overload"
@@ -187,7 +187,7 @@ _TWO_PI = 2.0 * math.pi
 
 def _cache_dir() -> Path:
     h = hashlib.sha256(_kernel_pkg.KERNEL_HASH.encode())
-    for f in (Path(S.__file__), Path(__file__)):
+    for f in (Path(S.__file__), Path(_v0.__file__), Path(__file__)):
         h.update(f.read_bytes())
     return _kernel_pkg.CACHE_DIR.parent / f"task_v1_{h.hexdigest()[:16]}"
 
@@ -318,13 +318,6 @@ try:
                 nclip += 1
             o[j] = c
         return nclip, nan or big > DIVERGENCE_LIMIT
-
-    @njit(cache=True, _nrt=False)
-    def _rollback(e, ys, aux, work):
-        for i in range(N_STATE):
-            ys[e, i] = work[e, _W_YS, i]
-        for i in range(N_AUX):
-            aux[e, i] = work[e, _W_AUX, i]
 
     @njit(cache=True, _nrt=False)
     def _step_env(e, ys, ps, aux, work, fs, ist, meas, obs):
