@@ -257,8 +257,8 @@ def as_controller(policy: Any, *, time_limit: float = DEFAULT_TIME_LIMIT,
 
     ``time_limit`` (s) and ``rated_load`` (kg) must match the environment the policy was
     designed or trained for (they are divisors of observations 24 and 2-5). The controller is
-    called every ``config.numerics.control_period`` (0.05 s in the paper profile; the
-    environment's default is 0.1 s): time-based profiles read the time from the observation,
+    called every :func:`crane_env.simulation.simulate_control_period` (0.05 s unless the
+    config's ``numerics.control_period`` sets it; the environment's default is 0.1 s): time-based profiles read the time from the observation,
     so they give the same reference at both periods.
     """
     return PolicyController(policy, time_limit=time_limit, rated_load=rated_load)

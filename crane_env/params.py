@@ -267,8 +267,18 @@ class NumericsParams(_Group):
     _section = "numerics"
     dt: float = p(0.0, "s", "RK4 step; 0 selects the default of the chosen fidelity", "design",
                   0.0, 0.02)
-    control_period: float = p(0.05, "s", "period at which the speed reference is sampled",
-                              "estimate (drive PLC cycle)", 1e-4, 1.0)
+    control_period: float = p(0.0, "s", "period at which the speed reference is sampled; 0 "
+                              "selects each user's default: 0.05 s for crane_env.simulate "
+                              "controllers (a drive PLC cycle), 0.1 s (or their control_period "
+                              "argument) for the environments; a value > 0 is used by both",
+                              "estimate (drive PLC cycle)", 0.0, 1.0)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if 0.0 < self.control_period < 1e-4:
+            raise ConfigError("numerics.control_period",
+                              f"{self.control_period:g} s: must be 0 (each user's default) or "
+                              "in [1e-4, 1] s")
 
 
 @dataclass(frozen=True)

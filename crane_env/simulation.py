@@ -300,13 +300,23 @@ def closure_error(traj: Trajectory) -> float:
     return float(np.abs(e["residual"]).max() / scale)
 
 
+#: controller sampling period of :func:`simulate` when ``numerics.control_period`` is 0 (s)
+SIMULATE_CONTROL_PERIOD = 0.05
+
+
+def simulate_control_period(cfg: CraneConfig) -> float:
+    """The period at which :func:`simulate` samples its controller (s): the config's
+    ``numerics.control_period``, or :data:`SIMULATE_CONTROL_PERIOD` when that is 0."""
+    return cfg.numerics.control_period or SIMULATE_CONTROL_PERIOD
+
+
 def _resolve_dt(cfg: CraneConfig, dt: float | None) -> tuple[float, int]:
     h = default_dt(cfg) if dt is None else float(dt)
     if not (h > 0.0 and math.isfinite(h)):
         raise ConfigError("dt", f"{dt!r} s: must be a positive number of seconds")
     if dt is not None:
         check_dt(cfg, h)
-    period = cfg.numerics.control_period
+    period = simulate_control_period(cfg)
     nsub = max(1, round(period / h))
     if abs(nsub * h - period) > 1e-9 * period:
         raise ConfigError("dt", f"{h:g} s must divide numerics.control_period {period:g} s "

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import V0_OUT_OF_DATE
 
 import crane_env
 from crane_env import ConfigError, Scenario
@@ -27,6 +28,68 @@ def test_rated_power_was_removed_and_a_file_that_sets_it_is_refused(tmp_path, pa
     f.write_text("motor:\n  rated_power: 1000.0\n")
     with pytest.raises(ConfigError, match=r"motor.rated_power: was removed: it had no effect"):
         crane_env.load_config(f)
+
+
+def _period_config(tmp_path, period):
+    f = tmp_path / f"period_{period:g}.yaml"
+    f.write_text(f"numerics:\n  control_period: {period}\n")
+    return crane_env.load_config(f)
+
+
+@pytest.mark.filterwarnings(f"ignore:{V0_OUT_OF_DATE}")  # v1 exists (Gymnasium says so)
+@pytest.mark.parametrize("env_id", ["CraneLift-v0", "CraneLift-v1"])
+def test_envs_use_the_configs_control_period(tmp_path, env_id):
+    import gymnasium as gym
+
+    from crane_env.envs.sb3 import CraneLiftSB3VecEnv, CraneLiftV1SB3VecEnv
+
+    cfg = _period_config(tmp_path, 0.2)
+    env = gym.make(env_id, config=cfg).unwrapped
+    assert env.task.control_period == 0.2 and env.metadata["render_fps"] == 5.0
+    env.reset(seed=0)
+    env.step(np.array([0.3], dtype=np.float32))
+    assert env.task.t[0] == pytest.approx(0.2)
+    venv = gym.make_vec(env_id, num_envs=2, config=cfg)
+    assert venv.task.control_period == 0.2
+    assert venv.task.time_limit == pytest.approx(400 * 0.2)  # max_episode_steps x period
+    sb3_class = CraneLiftSB3VecEnv if env_id.endswith("v0") else CraneLiftV1SB3VecEnv
+    sb3 = sb3_class(num_envs=2, config=cfg)
+    assert sb3.task.control_period == 0.2 and sb3.task.time_limit == pytest.approx(80.0)
+    # the shipped profiles leave it at 0: the environments' own default, 0.1 s
+    assert gym.make(env_id).unwrapped.task.control_period == 0.1
+    assert gym.make(env_id, control_period=0.05).unwrapped.task.control_period == 0.05
+    # the same value twice is fine; a contradiction names both and is refused
+    assert gym.make(env_id, config=cfg, control_period=0.2).unwrapped.task.control_period == 0.2
+    with pytest.raises(ValueError, match=r"control_period=0.1 s contradicts the config's "
+                                         r"numerics.control_period 0.2 s"):
+        gym.make(env_id, config=cfg, control_period=0.1)
+    with pytest.raises(ValueError, match="contradicts"):
+        gym.make_vec(env_id, num_envs=2, config=cfg, control_period=0.1)
+    with pytest.raises(ValueError, match="contradicts"):
+        sb3_class(num_envs=2, config=cfg, control_period=0.1)
+    # a config for the next reset may not change a task's period
+    with pytest.raises(ValueError, match="contradicts"):
+        gym.make(env_id).unwrapped.task.set_config(cfg)
+
+
+def test_simulate_samples_its_controller_at_the_configs_period(tmp_path):
+    from crane_env.simulation import SIMULATE_CONTROL_PERIOD, simulate_control_period
+
+    calls = []
+
+    def reference(t):
+        calls.append(t)
+        return 0.3
+
+    assert crane_env.load_config("paper").numerics.control_period == 0.0
+    assert simulate_control_period(crane_env.load_config("paper")) == SIMULATE_CONTROL_PERIOD
+    for period, expected in ((0.0, 0.05), (0.2, 0.2)):
+        calls.clear()
+        cfg = _period_config(tmp_path, period)
+        crane_env.simulate(cfg, speed_reference=reference, t_end=1.0)
+        assert np.diff(calls) == pytest.approx(np.full(len(calls) - 1, expected))
+    with pytest.raises(ConfigError, match=r"numerics.control_period: 5e-05 s: must be 0"):
+        _period_config(tmp_path, 5e-5)
 
 
 def test_scenario_accepts_numpy_scalars_and_refuses_bools():

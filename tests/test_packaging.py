@@ -31,7 +31,8 @@ def test_wheel_contains_configs_tuned_json_and_trained_agents(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     expected = {"crane_env/configs/paper.yaml", "crane_env/configs/sts.yaml",
                 "crane_env/configs/agents/ppo.yaml", "crane_env/configs/agents/sac.yaml",
-                "crane_env/configs/agents/td3.yaml", "baselines/tuned.json"}
+                "crane_env/configs/agents/td3.yaml", "baselines/tuned.json",
+                "baselines/tuned_v1.json"}
     for algo in ("ppo", "sac"):
         expected |= {f"agents/trained/{algo}/{f}" for f in
                      ("model.zip", "vecnormalize.pkl", "config.yaml", "expected.json")}
@@ -122,7 +123,8 @@ def test_non_editable_install_runs_demo_and_loads_profiles(tmp_path):
             "assert str(crane_env.__file__).startswith(VENV), crane_env.__file__\n"
             "for n in ('paper', 'sts'): crane_env.load_config(n)\n"
             "env = gymnasium.make('CraneLift-v0'); env.reset(seed=0)\n"
-            "bp.make_baseline('tuned')\n"
+            "bp.make_baseline('tuned'); from baselines.base import as_policy; as_policy('tuned_v1_friction')\n"
+            "env = gymnasium.make('CraneLift-v1'); env.reset(seed=0)\n"
             "assert (agents.TRAINED_DIR / 'ppo' / 'model.zip').is_file()\n"
             "assert (agents.CONFIG_DIR / 'ppo.yaml').is_file()\n")
     subprocess.run([str(vpy), "-c", code], cwd=run_dir, env=env, check=True)

@@ -58,4 +58,4 @@ model:
   fall_layout: geometric_centre  # the falls about the geometric centre: "If the center of mass ... does not coincide with its geometric center ..., the tension forces on the left and right of the ropes are different" (the paper, sec. 3.1)
 numerics:
   dt: 0.0                     # 0: the default step, 1e-3 s for every fidelity
-  control_period: 0.05
+  control_period: 0.0         # 0: 0.05 s for simulate's controllers, 0.1 s (or their control_period argument) for the environments

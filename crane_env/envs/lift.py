@@ -299,6 +299,34 @@ def spec_time_limit(env: Any, time_limit: float | None) -> float:
     return steps * env.task.control_period
 
 
+def env_control_period(config: CraneConfig | str | Path | None, fidelity: str | None,
+                       control_period: Any) -> float:
+    """The control period of an environment (s): ``control_period`` when given; else the
+    config's ``numerics.control_period`` when it is set (> 0); else
+    :data:`DEFAULT_CONTROL_PERIOD`. An argument that contradicts a set config value is refused
+    (``ValueError`` naming both), so neither is silently ignored."""
+    from_config = resolve_config(config, fidelity).numerics.control_period
+    if control_period is None:
+        return from_config or DEFAULT_CONTROL_PERIOD
+    cp = check_control_period(control_period)
+    if from_config and abs(from_config - cp) > 1e-12 * cp:
+        raise ValueError(f"control_period={control_period!r} s contradicts the config's "
+                         f"numerics.control_period {from_config:g} s; give one of them (or "
+                         "the same value in both)")
+    return cp
+
+
+def check_control_period(control_period: Any) -> float:
+    """``control_period`` as a float in [1e-4, 10] s; else ``ValueError``."""
+    try:
+        cp = positive_number("control_period", control_period)
+    except ValueError:
+        cp = math.nan
+    if not 1e-4 <= cp <= 10.0:
+        raise ValueError(f"control_period must be in [1e-4, 10] s, got {control_period!r}")
+    return cp
+
+
 def positive_number(name: str, v: Any) -> float:
     """``v`` as a float if it is a finite number > 0 (not a bool); else ``ValueError``."""
     if isinstance(v, (bool, np.bool_)) or not (
@@ -313,21 +341,18 @@ def _positive_int(v: Any) -> bool:
             and v >= 1)
 
 
-def set_task_arguments(task: Any, num_envs: Any, control_period: Any, substeps: Any,
+def set_task_arguments(task: Any, num_envs: Any, config: Any, fidelity: Any,
+                       control_period: Any, substeps: Any,
                        time_limit: Any, distribution: Any, rated_load: Any,
                        overload_factor: Any, max_contact_force: Any, clear_margin: Any) -> None:
     """Check the arguments every batched task (v0 and v1) takes and set them on ``task``:
-    ``n``, ``control_period``, ``_substeps_arg``, ``time_limit``, ``distribution``,
-    ``rated_load``, ``overload_factor``, ``max_contact_force``, ``clear_margin``."""
+    ``n``, ``control_period`` (:func:`env_control_period`), ``_substeps_arg``, ``time_limit``,
+    ``distribution``, ``rated_load``, ``overload_factor``, ``max_contact_force``,
+    ``clear_margin``."""
     if not _positive_int(num_envs):
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
     task.n = int(num_envs)
-    try:
-        cp = positive_number("control_period", control_period)
-    except ValueError:
-        cp = math.nan
-    if not 1e-4 <= cp <= 10.0:
-        raise ValueError(f"control_period must be in [1e-4, 10] s, got {control_period!r}")
+    cp = env_control_period(config, fidelity, control_period)
     task.control_period = cp
     if substeps is not None and not _positive_int(substeps):
         raise ValueError(f"substeps must be a positive integer or None, got {substeps!r}")
@@ -365,15 +390,16 @@ class LiftTask:
     """
 
     def __init__(self, num_envs: int = 1, *, config: CraneConfig | str | Path | None = None,
-                 fidelity: str | None = None, control_period: float = DEFAULT_CONTROL_PERIOD,
+                 fidelity: str | None = None, control_period: float | None = None,
                  substeps: int | None = None, time_limit: float | None = None,
                  distribution: ScenarioDistribution | None = None,
                  reward_weights: Mapping[str, float] | None = None,
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
                  parallel: bool | None = None):
-        set_task_arguments(self, num_envs, control_period, substeps, time_limit, distribution,
-                           rated_load, overload_factor, max_contact_force, clear_margin)
+        set_task_arguments(self, num_envs, config, fidelity, control_period, substeps,
+                           time_limit, distribution, rated_load, overload_factor,
+                           max_contact_force, clear_margin)
         n = self.n
         weights = dict(DEFAULT_REWARD_WEIGHTS)
         for k, v in (reward_weights or {}).items():
@@ -462,6 +488,7 @@ class LiftTask:
     def set_config(self, config: CraneConfig | str | Path) -> None:
         """Use another parameter set from the next :meth:`reset` of each env on."""
         cfg = resolve_config(config, self.fidelity)
+        env_control_period(cfg, None, self.control_period)  # a set period must agree
         self.config = cfg
         self.substeps = choose_substeps(cfg, self.control_period, self._substeps_arg)
         self.dt = self.control_period / self.substeps
@@ -916,7 +943,10 @@ class CraneLiftEnv(SingleEnvRendering, gym.Env):
                                      inertial sheaves + drum in its bearing; None: the
                                      config's own switches, or ``"fast"`` when ``config`` is
                                      None
-    control_period      0.1          s per step (the action is held over it)
+    control_period      None         s per step (the action is held over it); None: the
+                                     config's ``numerics.control_period`` when it is
+                                     set (> 0), else 0.1; a value that contradicts a
+                                     set config value is refused (``ValueError``)
     substeps            None         RK4 steps per control period; None:
                                      ``ceil(control_period / default_dt(config))``; the RK4
                                      step is control_period / substeps and may not exceed
@@ -964,7 +994,7 @@ class CraneLiftEnv(SingleEnvRendering, gym.Env):
 
     def __init__(self, render_mode: str | None = None, *,
                  config: CraneConfig | str | Path | None = None, fidelity: str | None = None,
-                 control_period: float = DEFAULT_CONTROL_PERIOD, substeps: int | None = None,
+                 control_period: float | None = None, substeps: int | None = None,
                  time_limit: float | None = None,
                  distribution: ScenarioDistribution | None = None,
                  reward_weights: Mapping[str, float] | None = None,

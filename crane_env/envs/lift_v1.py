@@ -36,10 +36,10 @@ from crane_env.envs import spec as S
 from crane_env.envs import task_kernel_v1 as TK
 from crane_env.envs.distribution import ScenarioDistribution
 from crane_env.envs.lift import (
-    DEFAULT_CONTROL_PERIOD,
     PARALLEL_THRESHOLD,
     CraneLiftEnv,
     choose_substeps,
+    env_control_period,
     positive_number,
     resolve_config,
     set_task_arguments,
@@ -65,7 +65,7 @@ class LiftTaskV1:
     arguments). All arrays have the batch as their first axis; physics in float64."""
 
     def __init__(self, num_envs: int = 1, *, config: CraneConfig | str | Path | None = None,
-                 fidelity: str | None = None, control_period: float = DEFAULT_CONTROL_PERIOD,
+                 fidelity: str | None = None, control_period: float | None = None,
                  substeps: int | None = None, time_limit: float | None = None,
                  distribution: ScenarioDistribution | None = None,
                  reward_preset: str = "friction",
@@ -75,8 +75,9 @@ class LiftTaskV1:
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
                  parallel: bool | None = None):
-        set_task_arguments(self, num_envs, control_period, substeps, time_limit, distribution,
-                           rated_load, overload_factor, max_contact_force, clear_margin)
+        set_task_arguments(self, num_envs, config, fidelity, control_period, substeps,
+                           time_limit, distribution, rated_load, overload_factor,
+                           max_contact_force, clear_margin)
         n = self.n
         self.reward_preset = reward_preset
         self.reward_weights = S.reward_weights(reward_preset, reward_weights)
@@ -148,6 +149,7 @@ class LiftTaskV1:
     def set_config(self, config: CraneConfig | str | Path | None) -> None:
         """Use another parameter set from the next :meth:`reset` of each env on."""
         cfg = resolve_config(config, self.fidelity)
+        env_control_period(cfg, None, self.control_period)  # a set period must agree
         self.config = cfg
         self.substeps = choose_substeps(cfg, self.control_period, self._substeps_arg)
         self.dt = self.control_period / self.substeps

@@ -35,11 +35,11 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs.lift import (
-    DEFAULT_CONTROL_PERIOD,
     LiftTask,
     as_actions,
     as_scenario,
     check_options,
+    env_control_period,
     scenario_dict,
 )
 from crane_env.envs.viewing import RenderMixin, check_render_mode
@@ -110,12 +110,14 @@ class CraneLiftSB3VecEnv(RenderMixin, VecEnv):
     def __init__(self, num_envs: int = 1, *, seed: int | None = None,
                  max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
                  parallel: bool | None = None, time_limit: float | None = None,
-                 control_period: float = DEFAULT_CONTROL_PERIOD,
+                 control_period: float | None = None,
                  render_mode: str | None = None, **kwargs: Any):
         render_mode = check_render_mode(render_mode, ("rgb_array",))
         if max_episode_steps is not None and max_episode_steps <= 0:
             max_episode_steps = None
         self.max_episode_steps = max_episode_steps
+        control_period = env_control_period(kwargs.get("config"), kwargs.get("fidelity"),
+                                            control_period)
         if time_limit is None and max_episode_steps is not None:
             time_limit = max_episode_steps * control_period
         self.task = self.task_class(num_envs, time_limit=time_limit,

@@ -42,11 +42,11 @@ from gymnasium.vector.utils import batch_space
 from crane_env.envs import DEFAULT_MAX_EPISODE_STEPS
 from crane_env.envs.distribution import ScenarioDistribution
 from crane_env.envs.lift import (
-    DEFAULT_CONTROL_PERIOD,
     LiftTask,
     as_actions,
     as_scenario,
     check_options,
+    env_control_period,
 )
 from crane_env.envs.viewing import RENDER_MODES, RenderMixin, check_render_mode, render_metadata
 from crane_env.params import CraneConfig
@@ -142,7 +142,7 @@ class CraneLiftVectorEnv(RenderMixin, VectorEnv):
                  parallel: bool | None = None, render_mode: str | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  config: CraneConfig | str | Path | None = None, fidelity: str | None = None,
-                 control_period: float = DEFAULT_CONTROL_PERIOD, substeps: int | None = None,
+                 control_period: float | None = None, substeps: int | None = None,
                  time_limit: float | None = None,
                  distribution: ScenarioDistribution | None = None,
                  reward_weights: Mapping[str, float] | None = None,
@@ -154,6 +154,7 @@ class CraneLiftVectorEnv(RenderMixin, VectorEnv):
         if max_episode_steps is not None and max_episode_steps <= 0:
             max_episode_steps = None
         self.max_episode_steps = max_episode_steps
+        control_period = env_control_period(config, fidelity, control_period)
         if time_limit is None and max_episode_steps is not None:
             time_limit = max_episode_steps * control_period
         self.task = self.task_class(num_envs, config=config, fidelity=fidelity,
