@@ -15,9 +15,21 @@ with ``delta`` in ``[-delta_max, delta_max]`` sampled the same way, starting fro
 profile itself is always a candidate (the rollouts run the profile on their own observations,
 its rate-limiter state copied from the real lift at each plan).
 
-This is the **oracle** planner: its rollouts use the true scenario (mass, centre-of-mass offset,
-gaps, ship motion) and the exact state, so it bounds what a policy with full knowledge could
-save. A planner that estimates the scenario from the observation alone is not implemented.
+``oracle=True`` (the default) is the **oracle** planner: its rollouts start from the lift's
+exact state with the true scenario (mass, centre-of-mass offset, gaps, ship motion), so it
+bounds what a policy with full knowledge could save. ``oracle=False`` is the **observing**
+planner, which sees only what the observation gives it (:class:`ScenarioEstimator`):
+
+* the scenario is estimated: the gaps and the initial offset from the first observation's
+  wall margins and offset; the ship's X and Y motion from its observed amplitude, frequency and
+  phase (none when the env does not show them, ``observe_ship`` other than ``"full"``); the
+  mass and the centre-of-mass offset in X and Y from the fall tensions (force and moment
+  balance) once the load hangs in the ropes, the distribution's mean mass and no offset
+  before; what no observation shows (the offset's Z, the ship's Z motion) from the
+  distribution's defaults;
+* its model's state at each plan is the nominal model's (the estimated scenario, run from
+  the reset through the actions applied so far) with the container's observed lateral state
+  put in: X, Y position and velocity relative to the cell, the three angles and their rates.
 
     from baselines.planner import Planner, evaluate_planner
     rows = evaluate_planner(get_scenario_set("heldout", 8), Planner())
@@ -35,7 +47,10 @@ from typing import Any
 import numpy as np
 
 from crane_env.envs import spec as S
+from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistribution
 from crane_env.envs.lift_v1 import CraneLiftV1Env, LiftTaskV1
+from crane_env.kernel import layout as L
+from crane_env.kernel.geometry import rot_matrix
 from crane_env.scenario import Scenario
 
 
@@ -46,7 +61,9 @@ class Planner:
     Attributes: ``horizon`` and ``replan`` in s (multiples of the control period),
     ``knots`` (speed levels per horizon), ``candidates`` (rollouts per iteration),
     ``elite``, ``iterations``, ``sigma`` (initial spread of the levels), ``v_min`` / ``v_max``
-    (range of the levels, fractions of full speed), ``seed``.
+    (range of the levels, fractions of full speed), ``seed``, ``base`` and ``delta_max`` (the
+    profile corrected and the corrections' range), ``oracle`` (the true state and scenario, or
+    only the observation).
     """
 
     horizon: float = 3.0
@@ -61,6 +78,7 @@ class Planner:
     seed: int = 0
     base: str | None = None
     delta_max: float = 0.3
+    oracle: bool = True
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -80,6 +98,139 @@ class Planner:
             raise ValueError("Planner needs 0 <= v_min < v_max <= 1")
         if not 0.0 < self.delta_max <= 1.0:
             raise ValueError("Planner.delta_max must lie in (0, 1]")
+        if not isinstance(self.oracle, bool):
+            raise ValueError(f"Planner.oracle must be True or False, got {self.oracle!r}")
+
+
+class ScenarioEstimator:
+    """The scenario as the observation of one ``CraneLift-v1`` lift shows it (for the
+    observing planner; see the module docstring for what comes from where).
+
+    ``spec`` is the env's :class:`~crane_env.envs.spec.ObservationSpec`; ``params`` a packed
+    parameter vector of the env's config (its fall geometry and spreader mass are read; they do
+    not depend on the scenario); ``distribution`` gives the prior mean mass and the unobserved
+    components. Call :meth:`start` with the reset's observation, :meth:`update` with every
+    later one, and read :meth:`scenario`.
+    """
+
+    #: the load hangs in the ropes once the tensions' sum changed by less than this fraction
+    #: over one control step (a lift-off or a snatch changes it faster)
+    STEADY = 0.05
+
+    def __init__(self, spec: S.ObservationSpec, params: np.ndarray, spreader_mass: float,
+                 distribution: ScenarioDistribution = DEFAULT_DISTRIBUTION):
+        self.spec = spec
+        d = distribution
+        medium = 1.0 - d.heavy_fraction - d.light_fraction
+        self.prior_mass = (d.heavy_fraction * np.mean(d.heavy_mass)
+                           + d.light_fraction * np.mean(d.light_mass)
+                           + medium * np.mean(d.medium_mass))
+        self.spreader_mass = float(spreader_mass)
+        p = params
+        self._x = (p[L.P_AX_L] + p[L.P_FALL_DX], p[L.P_AX_R] + p[L.P_FALL_DX])
+        self._y = (-p[L.P_AY] + p[L.P_FALL_DY], p[L.P_AY] + p[L.P_FALL_DY])
+        self._g = p[L.P_G]
+        self._h = p[L.P_AZ]  # height of the fall attachments above the centre of mass (m)
+        self._half = np.array([p[L.P_LX], p[L.P_LY], p[L.P_LZ]])  # container half-sizes (m)
+        self._fixed: dict[str, Any] = {}
+        self._samples: list[tuple[float, float, float]] = []  # (mass, com x, com y)
+        self._last: tuple[float, float, float] | None = None  # (t, hook speed, tension sum)
+
+    def _get(self, obs: np.ndarray, name: str) -> np.ndarray:
+        return self.spec.physical(np.asarray(obs)[None], name)[0]
+
+    def start(self, obs: np.ndarray) -> None:
+        """Read the gaps, the initial offset and the ship's motion from the reset's
+        observation (time 0)."""
+        margin = self._get(obs, "margin")  # +X, -X, +Y, -Y walls
+        off = self._get(obs, "offset")
+        e = {n: float(self._get(obs, n)) for n in (
+            "ship_amp_x", "ship_amp_y", "ship_freq_x", "ship_freq_y", "ship_phase_sin_x",
+            "ship_phase_cos_x", "ship_phase_sin_y", "ship_phase_cos_y")}
+        if self.spec.mask[self.spec.names.index("ship_amp_x")] > 0:
+            amp = (e["ship_amp_x"], e["ship_amp_y"])
+            freq = (e["ship_freq_x"], e["ship_freq_y"])
+            phase = (math.atan2(e["ship_phase_sin_x"], e["ship_phase_cos_x"]),
+                     math.atan2(e["ship_phase_sin_y"], e["ship_phase_cos_y"]))
+        else:  # the env does not show the ship's motion: the model's hold stands still
+            amp, freq, phase = (0.0, 0.0), (0.3, 0.3), (0.0, 0.0)
+        # the margins are the walls' distances from the outermost corners: the box's observed
+        # rest tilt widens its footprint from (lx, ly) to the corners' extent (ex, ey)
+        a = np.abs(np.array(rot_matrix(*self._get(obs, "tilt"))).reshape(3, 3))
+        ex, ey = a[:2] @ self._half
+        self._fixed = {
+            "gap_x": float(max(1e-3, 0.5 * (margin[0] + margin[1]) + ex - self._half[0])),
+            "gap_y": float(max(1e-3, 0.5 * (margin[2] + margin[3]) + ey - self._half[1])),
+            "initial_offset": (float(off[0]), float(off[1])),
+            "ship_amplitude": (max(amp[0], 0.0), max(amp[1], 0.0), 0.0),
+            "ship_frequency": (max(freq[0], 1e-3), max(freq[1], 1e-3), 0.3),
+            "ship_phase": (phase[0], phase[1], 0.0),
+        }
+        self._samples.clear()
+        self._last = None
+        self.update(obs)
+
+    def update(self, obs: np.ndarray) -> None:
+        """Add a load sample if the tensions are steady (mass from the force balance with the
+        hook's acceleration, centre-of-mass offset from the moment balance of the falls)."""
+        t = float(self._get(obs, "time_fraction"))
+        v = float(self._get(obs, "hoist_speed"))
+        ten = self._get(obs, "fall_tension")  # falls 0, 1 (rope 0), 2, 3 (rope 1)
+        total = float(ten.sum())
+        last, self._last = self._last, (t, v, total)
+        if last is None or t <= last[0] or total <= 0.0:
+            return
+        if abs(total - last[2]) > self.STEADY * total:
+            return
+        acc = (v - last[1]) / (t - last[0])
+        mass = total / (self._g + acc) - self.spreader_mass
+        r0, r1 = ten[0] + ten[1], ten[2] + ten[3]
+        # moment balance about the centre of mass in the world frame, with the box pitched by
+        # th2: sum R_i ((X_i - cx) cos th2 + h sin th2) = 0
+        cx = ((r0 * self._x[0] + r1 * self._x[1]) / total
+              + self._h * math.tan(float(self._get(obs, "tilt_y"))))
+        # the two falls of a rope share its tension (massless sheaves), so the Y offset shows
+        # as the roll that brings the centre of mass under the falls: th1 = -atan(cy / h)
+        # (the falls' inclination, neglected here, resists the roll: this reads 0.4-0.9 of
+        # the offset on the held-out lifts)
+        cy = -self._h * math.tan(float(self._get(obs, "tilt_x")))
+        self._samples.append((mass, cx, cy))
+
+    def scenario(self) -> Scenario:
+        """The estimate: the means of the last 20 load samples (about 2 s); the prior before
+        any sample."""
+        if self._samples:
+            # the means over about 2 s: the pitch and roll swing (0.7 s period at 28 t) about
+            # their static values, and the tensions with them
+            m, cx, cy = np.mean(self._samples[-20:], axis=0)
+        else:
+            m, cx, cy = self.prior_mass, 0.0, 0.0
+        return Scenario(cargo_mass=float(np.clip(m, 500.0, 60000.0)),
+                        com_offset=(float(cx), float(cy), 0.0), initial_slack=0.0,
+                        **self._fixed)
+
+
+def inject_observed_state(task: LiftTaskV1, row: int, obs: np.ndarray,
+                          spec: S.ObservationSpec) -> None:
+    """Put the container's observed lateral state (X, Y position and velocity relative to the
+    cell, the Cardan angles and their rates) into row ``row`` of ``task``'s state; the ship's
+    observed position and velocity place it in the world (the model's own when not shown)."""
+    o = np.asarray(obs)[None]
+    y = task.ys[row]
+    ang = spec.physical(o, "tilt")[0]
+    y[L.S_ANG:L.S_ANG + 3] = ang
+    y[L.S_ANGD:L.S_ANGD + 3] = spec.physical(o, "tilt_rate")[0]
+    a = np.array(rot_matrix(*ang)).reshape(3, 3)
+    com = task.ps[row, L.P_COM:L.P_COM + 3]
+    if spec.mask[spec.names.index("ship_x")] > 0:
+        ship = spec.physical(o, "ship_pos")[0]
+        ship_v = spec.physical(o, "ship_vel")[0]
+    else:
+        ship = task.aux[row, L.A_SHIP_POS:L.A_SHIP_POS + 2]
+        ship_v = task.aux[row, L.A_SHIP_VEL:L.A_SHIP_VEL + 2]
+    off = spec.physical(o, "offset")[0]
+    y[L.S_POS:L.S_POS + 2] = off + (a @ com)[:2] + ship
+    y[L.S_VEL:L.S_VEL + 2] = spec.physical(o, "vel")[0] + ship_v
 
 
 def _sequences(levels: np.ndarray, steps: int) -> np.ndarray:
@@ -116,8 +267,19 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     period = env.task.control_period
     h_steps = max(1, round(planner.horizon / period))
     r_steps = max(1, round(planner.replan / period))
+    spec = env.observation_spec()
+    estimator = twin = None
+    if planner.oracle:
+        model_scenario = scenario
+    else:  # the observing planner never reads `scenario` or the env's state
+        estimator = ScenarioEstimator(spec, env.task.ps[0],
+                                      env.task.config.container.spreader_mass,
+                                      env.task.distribution)
+        estimator.start(obs)
+        model_scenario = estimator.scenario()
+        twin = LiftTaskV1(1, parallel=False, **kw)
     sim = LiftTaskV1(planner.candidates, parallel=False, **kw)
-    sim.reset(range(planner.candidates), [scenario] * planner.candidates)
+    sim.reset(range(planner.candidates), [model_scenario] * planner.candidates)
     rng = np.random.default_rng(planner.seed)
     base = None
     if planner.base is not None:
@@ -138,11 +300,18 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     rollout_steps = 0
     t0 = time.perf_counter()
     done = False
+    twin_stopped = 0  # plans whose nominal model had ended before the lift (base kept)
     while not done and len(actions) < max_steps:
-        state = env.get_state()
+        if twin is None:
+            state = env.get_state()
+        else:
+            state = _observed_state(twin, estimator.scenario(), actions, obs, spec)
         sd = np.full(planner.knots, planner.sigma)
         best_seq, best_ret = None, -math.inf
-        for _ in range(planner.iterations):
+        if state is None:  # keep the current plan
+            twin_stopped += 1
+            best_seq = _sequences(np.clip(mean, lo, hi)[None], h_steps)[0]
+        for _ in range(planner.iterations if state is not None else 0):
             levels = np.clip(mean + sd * rng.standard_normal((planner.candidates,
                                                               planner.knots)), lo, hi)
             levels[0] = np.clip(mean, lo, hi)  # keep the current plan
@@ -175,6 +344,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                 a = float(np.clip(b + a, -1.0, 1.0))
             obs, _, term, _, info = env.step(np.array([a], dtype=np.float32))
             actions.append(a)
+            if estimator is not None:
+                estimator.update(obs)
             if term or len(actions) >= max_steps:
                 done = True
                 break
@@ -186,7 +357,24 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     wall = time.perf_counter() - t0
     return {"info": info, "actions": np.array(actions), "observations": np.array(observations),
             "base_actions": np.array(base_actions), "wall_time": wall,
-            "rollout_steps": rollout_steps, "steps": len(actions)}
+            "rollout_steps": rollout_steps, "steps": len(actions),
+            "estimate": None if estimator is None else estimator.scenario(),
+            "twin_stopped": twin_stopped}
+
+
+def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], obs: np.ndarray,
+                    spec: S.ObservationSpec) -> dict[str, Any] | None:
+    """The observing planner's model state: the nominal model of ``sc`` run from the reset
+    through ``actions``, with the observed lateral state put in and the env's observation (the
+    base profile reads it); None when the model's lift ended before the real one."""
+    twin.reset([0], [sc])
+    for a in actions:
+        if twin.step(np.array([a]))[0]:
+            return None
+    inject_observed_state(twin, 0, obs, spec)
+    state = twin.get_state(0)
+    state["obs"] = np.asarray(obs, dtype=np.float32).copy()
+    return state
 
 
 def evaluate_planner(scenarios: Sequence[Scenario], planner: Planner | None = None, *,
@@ -215,4 +403,5 @@ def evaluate_planner(scenarios: Sequence[Scenario], planner: Planner | None = No
     return rows
 
 
-__all__ = ["Planner", "evaluate_planner", "plan_lift"]
+__all__ = ["Planner", "ScenarioEstimator", "evaluate_planner", "inject_observed_state",
+           "plan_lift"]

@@ -6,9 +6,12 @@ lifts, paired against the best fixed profile, with a Pareto figure.
 
 Writes OUT/evaluation.{csv,md} (means per policy), OUT/paired.{csv,md} (per-lift differences
 against the reference ``tuned_v1_<preset>``: mean, SE, Student-t 95 % interval) and
+OUT/episodes.{csv,md} and OUT/planner_episodes.{csv,md} (per lift) and
 OUT/pareto.png (lift time against F+C energy and against the 1 ms peak power, one point per
-policy). The planner (the oracle MPC of baselines/planner.py planning corrections to the
-reference profile, seconds of CPU per lift) runs on the first ``--planner-n`` lifts only and is compared, paired, with the reference on those.
+policy). The planners (the MPC of baselines/planner.py planning corrections to the reference
+profile, seconds of CPU per lift; ``--planners``: ``oracle`` from the true state and scenario,
+``observing`` from the observation alone) run on the first ``--planner-n`` lifts only and are
+compared, paired, with the reference on those.
 The held-out lifts (seed 10 000 + i) are used neither for tuning (train set) nor for choosing
 an agent (evaluation set, seed 900 000 + i). Every file is written atomically, into a
 directory that must not hold an earlier report (``--force`` replaces one).
@@ -63,11 +66,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=None, help="held-out base seed (10 000)")
     ap.add_argument("--agents", default="", help="comma-separated saved agents")
     ap.add_argument("--planner-n", type=int, default=0, help="lifts for the planner (0: none)")
+    ap.add_argument("--planners", default="oracle,observing",
+                    help="planner kinds: oracle (true state and scenario), observing (the "
+                         "observation only)")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--force", action="store_true")
     args = ap.parse_args(argv)
     if args.n < 1 or args.planner_n < 0:
         print("v1_report: --n must be >= 1 and --planner-n >= 0", file=sys.stderr)
+        return 2
+    kinds = [k for k in args.planners.split(",") if k]
+    if not set(kinds) <= {"oracle", "observing"}:
+        print(f"v1_report: --planners takes oracle and/or observing, got {args.planners!r}",
+              file=sys.stderr)
         return 2
     if (args.out / "paired.md").exists() and not args.force:
         print(f"v1_report: {args.out} holds a report; --force replaces it", file=sys.stderr)
@@ -87,16 +98,20 @@ def main(argv: list[str] | None = None) -> int:
                             name=name)
     rows = summarize(results)
     pair = paired(results, ref, METRICS)
-    if args.planner_n:
+    planned: list[dict] = []  # the planners' lifts
+    for kind in (args.planners.split(",") if args.planner_n else []):
         from baselines.planner import Planner, evaluate_planner
 
         sub = scen[:args.planner_n]
-        print(f"planner on {len(sub)} lifts", flush=True)
+        name = f"planner_{kind}"
+        print(f"{name} on {len(sub)} lifts", flush=True)
         # corrections around the reference profile (the profile itself is a candidate)
-        plan = evaluate_planner(sub, Planner(base=ref, sigma=0.15), env_kwargs=kw)
+        plan = evaluate_planner(sub, Planner(base=ref, sigma=0.15, oracle=kind == "oracle"),
+                                env_kwargs=kw, name=name)
         ref_sub = [r for r in results if r["policy"] == ref][:len(sub)]
         pair += paired(plan + ref_sub, ref, METRICS)
-        prow = {"policy": "planner_oracle", "episodes": len(plan),
+        planned += plan
+        prow = {"policy": name, "episodes": len(plan),
                 "success_rate": float(np.mean([r["success"] for r in plan]))}
         for k in ("lift_time", *METRICS, "wall_time", "rollouts_per_s"):
             v = np.array([r[k] for r in plan], dtype=float)
@@ -107,11 +122,13 @@ def main(argv: list[str] | None = None) -> int:
     pre = (f"CraneLift-v1, `{args.preset}` preset, held-out lifts (seed 10 000 + i, n = "
            f"{len(scen)}; the planner on the first {args.planner_n}). Command: `python "
            f"scripts/v1_report.py --preset {args.preset} --n {args.n} --agents {args.agents} "
-           f"--planner-n {args.planner_n} --out DIR`.")
+           f"--planner-n {args.planner_n} --planners {args.planners} --out DIR`.")
     with atomic_dir(args.out) as tmp:
         write_table(table, tmp / "evaluation", preamble=pre)
         write_table(pair, tmp / "paired", preamble=pre + f" Paired against `{ref}`.")
         write_table(results, tmp / "episodes")
+        if planned:
+            write_table(planned, tmp / "planner_episodes")
         pareto(table, tmp / "pareto.png", args.preset)
     print((args.out / "paired.md").read_text())
     return 0

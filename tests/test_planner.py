@@ -73,3 +73,101 @@ def test_distilled_planner_round_trips(tmp_path):
     back = DistilledPolicy.load(pol.save(tmp_path / "bc"))
     r2 = evaluate(back, [LIGHT], env_id="CraneLift-v1", progress=False)[0]
     assert r2["fc_energy"] == r["fc_energy"] and r2["lift_time"] == r["lift_time"]
+
+
+def _lift_under(policy_name, sc, steps, **env_kwargs):
+    """A v1 env after ``steps`` control steps of a profile, with the observations seen."""
+    from baselines.base import as_policy
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    env = CraneLiftV1Env(**env_kwargs)
+    obs, _ = env.reset(seed=0, options={"scenario": sc})
+    pol = as_policy(policy_name)
+    pol.reset(1)
+    pol.set_observation_spec(env.observation_spec())
+    seen = [obs]
+    for _ in range(steps):
+        obs, *_ = env.step(pol.act(obs[None])[0].astype(np.float32))
+        seen.append(obs)
+    return env, seen
+
+
+@pytest.mark.parametrize("sc", [
+    Scenario(cargo_mass=28000.0, gap_x=0.03, gap_y=0.015, com_offset=(-0.1, 0.03, 0.0),
+             ship_amplitude=(0.008, 0.012, 0.0), ship_frequency=(0.35, 0.25, 0.3),
+             ship_phase=(-1.2, 2.4, 0.0), initial_offset=(-0.007, 0.004)),
+    Scenario(cargo_mass=3300.0, gap_x=0.024, gap_y=0.045, com_offset=(0.06, -0.02, 0.0),
+             ship_amplitude=(0.001, 0.007, 0.0), ship_frequency=(0.21, 0.39, 0.3),
+             ship_phase=(2.7, -0.9, 0.0), initial_offset=(0.008, -0.01)),
+])
+def test_scenario_estimator_reads_the_scenario_from_the_observation(sc):
+    from baselines.planner import ScenarioEstimator
+
+    env, seen = _lift_under("two_phase", sc, 30)
+    est = ScenarioEstimator(env.observation_spec(), env.task.ps[0],
+                            env.task.config.container.spreader_mass)
+    est.start(seen[0])
+    assert est.scenario().cargo_mass == pytest.approx(est.prior_mass)  # before lift-off
+    for o in seen[1:]:
+        est.update(o)
+    e = est.scenario()
+    # read directly at the reset (float32 observations)
+    for k in ("gap_x", "gap_y"):
+        assert getattr(e, k) == pytest.approx(getattr(sc, k), abs=2e-6)
+    np.testing.assert_allclose(e.initial_offset, sc.initial_offset, atol=2e-6)
+    np.testing.assert_allclose(e.ship_amplitude, sc.ship_amplitude, atol=2e-6)
+    np.testing.assert_allclose(e.ship_frequency[:2], sc.ship_frequency[:2], atol=2e-6)
+    np.testing.assert_allclose(e.ship_phase[:2], sc.ship_phase[:2], atol=2e-5)
+    # from the force and moment balances of the hanging load
+    assert e.cargo_mass == pytest.approx(sc.cargo_mass, rel=0.02)
+    assert e.com_offset[0] == pytest.approx(sc.com_offset[0], abs=0.006)
+    # the Y offset from the roll alone (the falls' inclination is neglected): low, same sign
+    assert 0.3 < e.com_offset[1] / sc.com_offset[1] < 1.2
+    # a hidden ship motion is not guessed
+    env, seen = _lift_under("two_phase", sc, 0, observe_ship="none")
+    est = ScenarioEstimator(env.observation_spec(), env.task.ps[0],
+                            env.task.config.container.spreader_mass)
+    est.start(seen[0])
+    assert est.scenario().ship_amplitude == (0.0, 0.0, 0.0)
+
+
+def test_observed_lateral_state_is_put_into_a_model_exactly():
+    """A model of the same lift whose container is elsewhere gets the observed lateral state:
+    afterwards its measurements of it equal the lift's (to the observation's float32)."""
+    from baselines.planner import inject_observed_state
+    from crane_env.envs.lift_v1 import LiftTaskV1
+    from crane_env.kernel import layout as L
+
+    sc = Scenario(cargo_mass=20000.0, com_offset=(0.08, -0.03, 0.0),
+                  ship_amplitude=(0.01, 0.01, 0.0))
+    env, seen = _lift_under("two_phase", sc, 40)
+    model = LiftTaskV1(1)
+    model.set_state(0, env.task.get_state(0))
+    y_true = model.ys[0].copy()
+    lateral = np.r_[L.S_POS, L.S_POS + 1, L.S_VEL, L.S_VEL + 1, np.arange(L.S_ANG, L.S_ANG + 3),
+                    np.arange(L.S_ANGD, L.S_ANGD + 3)]
+    model.ys[0, lateral] += 0.01
+    inject_observed_state(model, 0, seen[-1], env.observation_spec())
+    np.testing.assert_allclose(model.ys[0, lateral], y_true[lateral], rtol=1e-6, atol=1e-8)
+    others = np.setdiff1d(np.arange(L.N_STATE), lateral)
+    np.testing.assert_array_equal(model.ys[0, others], y_true[others])
+
+
+def test_observing_planner_never_reads_the_lifts_state(monkeypatch):
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    def forbidden(self):
+        raise AssertionError("the observing planner read the env's state")
+
+    obs_planner = Planner(horizon=1.0, replan=1.0, knots=2, candidates=4, elite=2,
+                          iterations=1, base="two_phase", sigma=0.1, oracle=False)
+    a = plan_lift(LIGHT, obs_planner)
+    monkeypatch.setattr(CraneLiftV1Env, "get_state", forbidden)
+    b = plan_lift(LIGHT, obs_planner)
+    assert a["info"]["is_success"]
+    np.testing.assert_array_equal(a["actions"], b["actions"])  # deterministic
+    assert a["estimate"].cargo_mass == pytest.approx(LIGHT.cargo_mass, rel=0.02)
+    with pytest.raises(AssertionError, match="read the env's state"):
+        plan_lift(LIGHT, SMALL)  # the oracle does
+    with pytest.raises(ValueError, match="oracle"):
+        Planner(oracle=1)
