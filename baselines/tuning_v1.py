@@ -37,8 +37,11 @@ from crane_env.envs.spec import PRESETS
 from crane_env.scenario import Scenario
 
 TIME_FACTOR = 1.05
-#: cost units per second of lift time beyond TIME_FACTOR x the full-speed time
-TIME_PENALTY = {"friction": 1.0, "smooth": 1.0}
+#: cost units per second of lift time beyond TIME_FACTOR x the full-speed time. The smooth
+#: preset's peaks all fall as the lift slows, so a mild penalty is a price, not a limit: at 1
+#: per s its best profile took 1.098 x the full-speed time. At 20 per s a 0.1 s overrun costs
+#: 2 units (its whole cost is ~5), which keeps the profile within the 1.05 x of the targets.
+TIME_PENALTY = {"friction": 1.0, "smooth": 20.0}
 FAILURE_PENALTY = 50.0
 ENV_ID = "CraneLift-v1"
 TUNED_V1_PATH = Path(__file__).with_name("tuned_v1.json")

@@ -2,14 +2,17 @@
 # preset (baselines/tuned_v1.json; its parameters are recorded in the run), observing the
 # container's lateral state, the contact state and the ship's motion (observe_ship: full).
 # Plain YAML only: the activation function is a name, the learning-rate schedule a mapping.
+# The time weight is raised from the preset's 0.2 to 1 per s: the targets allow at most 1.05 x
+# the full-speed lift time, and the preset's peaks all fall as the lift slows.
 algo: ppo
 policy: MlpPolicy
-total_timesteps: 3000000
+total_timesteps: 1500000
 torch_threads: 1
 env:
   id: CraneLift-v1
   num_envs: 32
   reward_preset: smooth
+  reward_weights: {time: 1.0}
   observe_ship: full
 normalize:
   norm_obs: true
