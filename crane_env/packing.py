@@ -5,6 +5,8 @@ This is the only place that knows both the parameter dataclasses and the kernel 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from crane_env.kernel import geometry as G
@@ -26,9 +28,11 @@ DEFAULT_DT = 1.0e-3
 RAMP_GAIN = 50.0
 
 
-def hunt_crossley_chi(restitution: float, v_ref: float) -> float:
-    """Damping factor chi = 3 (1 - e^2) / (4 v_ref) of the memoryless contact law (s/m)."""
-    return 3.0 * (1.0 - restitution**2) / (4.0 * v_ref)
+@functools.lru_cache(maxsize=64)
+def restitution_zeta(restitution: float) -> float:
+    """``zeta = chi v_impact`` (-) of the walls' contact law that gives ``restitution``
+    (:func:`crane_env.kernel.geometry.restitution_zeta`; independent of the Hertz exponent)."""
+    return float(G.restitution_zeta(float(restitution)))
 
 
 def default_dt(cfg: CraneConfig) -> float:
@@ -85,7 +89,7 @@ def pack_params(cfg: CraneConfig, sc: Scenario, t0: float = 0.0) -> np.ndarray:
     p[L.P_CLEAR] = d.clearance
     p[L.P_KB] = d.bearing_stiffness
     p[L.P_NB] = d.bearing_exponent
-    p[L.P_CHIB] = hunt_crossley_chi(d.bearing_restitution, h.restitution_speed)
+    p[L.P_CHIB] = d.bearing_damping
     p[L.P_MUB0] = d.friction_static
     p[L.P_MUB1] = d.friction_kinetic
     p[L.P_RIGID_DRUM] = 1.0 if cfg.model.drum_support == "rigid" else 0.0
@@ -117,12 +121,14 @@ def pack_params(cfg: CraneConfig, sc: Scenario, t0: float = 0.0) -> np.ndarray:
     p[L.P_GAPY] = sc.gap_y
     p[L.P_KW] = h.wall_stiffness
     p[L.P_NW] = h.wall_exponent
-    p[L.P_CHIW] = hunt_crossley_chi(h.wall_restitution, h.restitution_speed)
+    p[L.P_ZETAW] = restitution_zeta(h.wall_restitution)
+    p[L.P_VIMP_MIN] = h.restitution_min_speed
     p[L.P_MUW0] = h.wall_friction_static
     p[L.P_MUW1] = h.wall_friction_kinetic
     p[L.P_VS] = h.stribeck_speed
     p[L.P_EPS] = h.friction_regularisation
     p[L.P_KF] = h.floor_stiffness
+    p[L.P_CHIF] = h.floor_damping
     p[L.P_MUF] = h.floor_friction
     p[L.P_EPSF] = h.floor_regularisation
     p[L.P_SHIP_A:L.P_SHIP_A + 3] = sc.ship_amplitude

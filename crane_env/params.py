@@ -147,8 +147,11 @@ class DrumParams(_Group):
                                  "design", 1e6, 1e14, lo_open=True)
     bearing_exponent: float = p(1.5, "-", "Hertz exponent of the journal contact", "design",
                                 1.0, 2.0)
-    bearing_restitution: float = p(0.5, "-", "restitution of the journal contact", "estimate",
-                                   0.0, 1.0, lo_open=True)
+    bearing_damping: float = p(11.25, "s/m", "Hunt-Crossley damping factor chi of the journal "
+                               "contact, memoryless (the journal is a persistent contact): "
+                               "3 (1 - 0.5^2) / (4 x 0.05 m/s), the former law's value, a "
+                               "restitution of 0.73 at 5 cm/s falling with speed "
+                               "(docs/model.md, \"Contact laws\")", "estimate", 0.0, 1e4)
     friction_static: float = p(0.006, "-", "static friction coefficient of the journal mu0",
                                "design", 0.0, 1.0)
     friction_kinetic: float = p(0.004, "-", "kinetic friction coefficient of the journal mu1",
@@ -216,10 +219,16 @@ class HoldParams(_Group):
     wall_stiffness: float = p(1.5e9, "N/m^1.5", "Hertz stiffness k_SC of corner-wall contact",
                               "paper T2", 1e5, 1e13, lo_open=True)
     wall_exponent: float = p(1.5, "-", "Hertz exponent n", "paper T2", 1.0, 2.0)
-    wall_restitution: float = p(0.5, "-", "restitution e_RES", "paper T2", 0.0, 1.0, lo_open=True)
-    restitution_speed: float = p(0.05, "m/s", "reference approach speed v_ref of the memoryless "
-                                 "Hunt-Crossley damping chi = 3 (1 - e^2) / (4 v_ref)", "design",
-                                 1e-4, 10.0)
+    wall_restitution: float = p(0.5, "-", "restitution e_RES of a corner striking a wall, "
+                                "honoured at every impact speed above restitution_min_speed: "
+                                "chi = zeta(e, n) / v_impact (Hunt-Crossley with each contact's "
+                                "impact speed latched at onset; zeta exact, docs/model.md)",
+                                "paper T2", 0.05, 1.0)
+    restitution_min_speed: float = p(0.01, "m/s", "smallest impact speed of the wall damping: a "
+                                     "contact that begins slower (a corner drifting onto a wall, "
+                                     "a jam) is damped as at this speed, so its restitution "
+                                     "rises towards 1 as it slows", "design (the 1-30 cm/s range "
+                                     "of issue 13)", 1e-4, 10.0)
     wall_friction_static: float = p(0.30, "-", "static friction mu0 steel on steel", "design",
                                     0.0, 2.0)
     wall_friction_kinetic: float = p(0.20, "-", "kinetic friction mu1", "design", 0.0, 2.0)
@@ -230,6 +239,12 @@ class HoldParams(_Group):
                              "over which the wall contact fades out", "estimate", 0.001, 1.0)
     floor_stiffness: float = p(1.5e9, "N/m^1.5", "Hertz stiffness of the corner castings on the "
                                "container below", "estimate (= wall)", 1e5, 1e13, lo_open=True)
+    floor_damping: float = p(11.25, "s/m", "Hunt-Crossley damping factor chi of the corner "
+                             "castings on the container below, memoryless (the floor is a "
+                             "resting contact): 3 (1 - 0.5^2) / (4 x 0.05 m/s), the former law's "
+                             "value, a restitution of 0.93 at 1 cm/s, 0.73 at 5, 0.57 at 10 and "
+                             "0.28 at 30 cm/s (docs/model.md, \"Contact laws\")",
+                             "estimate (former law)", 0.0, 1e4)
     floor_friction: float = p(0.30, "-", "friction coefficient on the container below",
                               "estimate", 0.0, 2.0)
     floor_regularisation: float = p(1e-2, "m/s", "regularisation speed of the floor friction "
@@ -339,6 +354,15 @@ REMOVED_KEYS: dict[str, str] = {
     "rope.diameter": "it had no effect on the model (no code path read it). The falls' "
                      "stiffness comes from rope.metallic_area and rope.youngs_modulus; delete "
                      "the key",
+    "hold.restitution_speed": "the walls' damping now scales with each contact's own impact "
+                              "speed, so hold.wall_restitution holds at every speed (issue 13); "
+                              "the floor's and the journal's memoryless damping factors are "
+                              "hold.floor_damping and drum.bearing_damping (s/m), and the "
+                              "slowest impact speed honoured is hold.restitution_min_speed; "
+                              "delete the key",
+    "drum.bearing_restitution": "the journal's memoryless damping is now given directly as "
+                                "drum.bearing_damping (s/m; 11.25 is the former 0.5 at "
+                                "0.05 m/s); delete the key",
 }
 
 

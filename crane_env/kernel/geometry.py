@@ -18,8 +18,10 @@ Conventions (docs/design.md, "Scope and conventions"): Cardan angles
 The Cardan angles are singular at ``|th2| = 90 deg`` (``G2`` loses rank: ``th_ddot`` divides
 by ``cos th2``); :data:`PITCH_LIMIT` is the range a run may use (docs/model.md, "Container").
 
-Contact laws (docs/design.md, "Contact and friction"): the memoryless Hunt-Crossley normal
-force ``F = K d^n (1 + chi d_dot) >= 0`` (:func:`normal_force`) and the vector-regularised
+Contact laws (docs/design.md, "Contact and friction"): the Hunt-Crossley normal force
+``F = K d^n (1 + chi d_dot) >= 0`` (:func:`normal_force`), whose damping on the walls is
+scaled by each contact's impact speed so that it honours the configured restitution
+(:func:`impact_damping`, :func:`restitution_zeta`), and the vector-regularised
 Stribeck friction ``F_t = -mu(|v|) F_N v / sqrt(|v|^2 + eps^2)`` (:func:`stribeck_ratio`).
 """
 
@@ -180,6 +182,71 @@ def normal_force(k, n, chi, pen, pend):
     if fn < 0.0:
         fn = 0.0
     return f_el, fn
+
+
+@njit(cache=True, inline="always")
+def impact_damping(zeta, v_impact, v_min):
+    """Damping factor ``chi = zeta / max(v_impact, v_min)`` (s/m) of the wall contact law: the
+    Hunt-Crossley form with the Lankarani-Nikravesh scaling by each contact's impact speed
+    ``v_impact`` (m/s, latched at its onset), ``zeta`` from :func:`restitution_zeta`."""
+    return zeta / (v_impact if v_impact > v_min else v_min)
+
+
+@njit(cache=True)
+def _restitution_residual(zeta, e):
+    """``zeta (1 + e) - ln((1 + zeta) / (1 - zeta e))``: zero where the Hunt-Crossley law
+    with ``zeta = chi v0`` rebounds at ``e v0`` (:func:`hunt_crossley_restitution`)."""
+    return zeta * (1.0 + e) - math.log((1.0 + zeta) / (1.0 - zeta * e))
+
+
+@njit(cache=True)
+def hunt_crossley_restitution(zeta):
+    r"""Coefficient of restitution of a body striking a Hunt-Crossley contact
+    ``F = k d^n (1 + chi d_dot) >= 0`` at speed ``v0``, with ``zeta = chi v0``.
+
+    With an effective mass ``m``, ``m v dv/dd = -k d^n (1 + chi v)`` separates:
+    ``int v / (1 + chi v) dv = -k d^(n+1) / ((n + 1) m)``, and from ``v0`` to the rebound
+    speed ``-e v0`` at ``d = 0`` the right side vanishes, so
+    ``zeta (1 + e) = ln((1 + zeta) / (1 - zeta e))`` (the force stays positive throughout:
+    ``zeta e < 1``). ``e`` depends on ``zeta`` only: not on ``m``, ``k``, ``n`` or ``v0``
+    separately (docs/model.md, "Contact laws"). Solved by bisection to 1e-13.
+    """
+    if zeta <= 0.0:
+        return 1.0
+    lo = 0.0
+    hi = 1.0 / zeta if zeta > 1.0 else 1.0
+    hi = hi * (1.0 - 1e-15)
+    # the residual falls monotonically in e: positive below the root, negative above it
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _restitution_residual(zeta, mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-13:
+            break
+    return 0.5 * (lo + hi)
+
+
+@njit(cache=True)
+def restitution_zeta(e):
+    """The ``zeta = chi v0`` at which the Hunt-Crossley law rebounds with restitution ``e``
+    (:func:`hunt_crossley_restitution` inverted by bisection on ``(0, 1 / e)``, to 1e-12):
+    the exact form of Lankarani and Nikravesh's ``3 (1 - e^2) / 4``, which holds for ``e``
+    near 1 only (0.5625 gives 0.725, not 0.5; the exact value for 0.5 is 1.4328)."""
+    if e >= 1.0:
+        return 0.0
+    lo = 0.0
+    hi = 1.0 / e
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if hunt_crossley_restitution(mid) > e:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-12:
+            break
+    return 0.5 * (lo + hi)
 
 
 @njit(cache=True, inline="always")

@@ -19,6 +19,7 @@ from crane_env.kernel.geometry import (
     angular_velocity,
     body_point,
     corner_offset,
+    impact_damping,
     normal_force,
     rot_matrix,
     stribeck_ratio,
@@ -39,9 +40,10 @@ from crane_env.kernel.layout import (
     A_U_CONTACT,
     A_U_ROPE,
     A_U_SHAFT,
+    A_WALL_APPROACH,
     N_DYN,
     N_STATE,
-    P_CHIW,
+    P_CHIF,
     P_COM,
     P_CS,
     P_DEPTH,
@@ -66,7 +68,9 @@ from crane_env.kernel.layout import (
     P_NW,
     P_RS,
     P_TAU_ROPE,
+    P_VIMP_MIN,
     P_VS,
+    P_ZETAW,
     S_ANG,
     S_ANGD,
     S_D_RIM,
@@ -79,6 +83,7 @@ from crane_env.kernel.layout import (
     S_SHEAVE_PHI,
     S_SHEAVE_W,
     S_VEL,
+    S_WALL_VIMP,
 )
 from crane_env.kernel.physics import rhs, rhs_ship, ship_motion
 
@@ -121,6 +126,20 @@ SHEAVE_TRANSITION_STEP = 1.0e-5
 SHEAVE_TRANSIENT_ENERGY = 1.0e-4
 
 
+@njit(cache=True, inline="always")
+def latch_memory(y, aux):
+    """Update the contact memory of ``y`` (layout.MEMORY_FIELDS) from the right-hand side just
+    evaluated at ``y`` (its ``aux``), before a step's stages: a corner off a wall records its
+    approach speed towards it, a corner in contact keeps the one it had at the onset. A
+    contact that begins within the step therefore takes the approach speed at the step's
+    start (the free flight's, to within the step's gravity-free drift), and no stage of a step
+    sees the memory change. The right-hand side gives the memory a zero derivative."""
+    for i in range(16):
+        v = aux[A_WALL_APPROACH + i]
+        if v >= 0.0:
+            y[S_WALL_VIMP + i] = v
+
+
 @njit(cache=True, _nrt=False)
 def rk4_step(t, y, p, w_cmd, h, work, aux):
     """One step of size ``h`` (s), in place on ``y``: classical RK4, or with sheave inertia its
@@ -132,6 +151,7 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
 def _rk4_step_ramp(t, y, p, w_cmd, w_rate, h, work, aux):
     """:func:`rk4_step` with the command ``w_cmd + w_rate (tau - t)`` at each stage time."""
     rhs(t, y, p, w_cmd, work[0], aux)
+    latch_memory(y, aux)
     _rk4_after_k1(t, y, p, w_cmd, w_rate, h, work, aux)
 
 
@@ -155,6 +175,7 @@ def _rk4_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
         for j in range(m):
             wj = w_cmd + w_rate * (j * hm)
             rhs(t + j * hm, y, p, wj, work[0], aux)
+            latch_memory(y, aux)
             _classic_after_k1(t + j * hm, y, p, wj, w_rate, hm, work, aux)
 
 
@@ -583,7 +604,8 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
     wall_y = ly + p[P_GAPY]
     rim = sz + p[P_DEPTH]
     m_c = 0.25 * p[P_MASS]
-    kw, nw, chi = p[P_KW], p[P_NW], p[P_CHIW]
+    kw, nw, chif = p[P_KW], p[P_NW], p[P_CHIF]
+    zetaw, vmin = p[P_ZETAW], p[P_VIMP_MIN]
     muw0, muw1, vs, eps = p[P_MUW0], p[P_MUW1], p[P_VS], p[P_EPS]
     kf, muf, epsf = p[P_KF], p[P_MUF], p[P_EPSF]
     rate = 0.0
@@ -597,20 +619,22 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
         rvz = uz - svz
         if k < 4:  # the floor, under the bottom corners
             vt = math.sqrt(rvx * rvx + rvy * rvy)
-            r = _contact_rate(sz - qz, -rvz, kf, nw, chi,
+            r = _contact_rate(sz - qz, -rvz, kf, nw, chif,
                               muf / math.sqrt(vt * vt + epsf * epsf), m_c, h)
             if r > rate:
                 rate = r
         if qz < rim:  # the walls of the cell
             pen, sgn = wall_penetration(qx - sx, wall_x)
             vt = math.sqrt(rvy * rvy + rvz * rvz)
-            r = _contact_rate(pen, -sgn * rvx, kw, nw, chi,
+            r = _contact_rate(pen, -sgn * rvx, kw, nw,
+                              impact_damping(zetaw, y[S_WALL_VIMP + 2 * k], vmin),
                               stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
             if r > rate:
                 rate = r
             pen, sgn = wall_penetration(qy - sy, wall_y)
             vt = math.sqrt(rvx * rvx + rvz * rvz)
-            r = _contact_rate(pen, -sgn * rvy, kw, nw, chi,
+            r = _contact_rate(pen, -sgn * rvy, kw, nw,
+                              impact_damping(zetaw, y[S_WALL_VIMP + 2 * k + 1], vmin),
                               stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
             if r > rate:
                 rate = r
@@ -655,6 +679,7 @@ def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
     peak_p = -math.inf
     peak_a = 0.0
     rhs(t, y, p, w_cmd, work[0], aux)  # k1 of the first step, and the ledger at the start
+    latch_memory(y, aux)
     m0, e0, s0, d0 = _ledger_terms(y, aux)
     radius = corner_radius(p)
     for s in range(nsub):
@@ -662,6 +687,7 @@ def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
         ws = w_cmd + w_rate * (s * h)
         if s > 0:
             rhs(ts, y, p, ws, work[0], aux)
+            latch_memory(y, aux)
         m = refinement(ts, y, p, h, radius, _touching(aux))
         if m == 1:
             _rk4_after_k1(ts, y, p, ws, w_rate, h, work, aux)
@@ -753,4 +779,5 @@ def new_work(n: int | None = None) -> np.ndarray:
 __all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
            "STATUS_CARDAN", "STATUS_LEDGER", "STATUS_NONFINITE",
            "STATUS_OK", "advance", "advance_ramp", "refinement", "batch_advance",
-           "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step", "sheave_damping"]
+           "batch_advance_parallel", "evaluate", "latch_memory", "new_work", "record", "rk4_step",
+           "sheave_damping"]

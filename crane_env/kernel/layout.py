@@ -85,6 +85,17 @@ LEDGER_FIELDS = (
      "contact energy released as corners pass the cell guides' entry chamfer"),
 )
 
+#: discrete memory of the contact laws and the brake, stored after the ledger: the right-hand
+#: side reads it and gives it a zero derivative; the integrator updates it between steps
+#: (:func:`crane_env.kernel.integrator.latch_memory`). It lives in the state vector so that a
+#: snapshot of the state (the envs' get_state / set_state, the task kernels' rollback) carries it.
+MEMORY_FIELDS = (
+    ("S_WALL_VIMP", [f"wall_vimp_{k}{ax}" for k in range(8) for ax in "xy"],
+     "16 approach speeds (m/s) of corner k towards its nearer X (2 k) and Y (2 k + 1) wall: "
+     "tracked while the corner is off that wall, frozen while in contact (the impact speed of "
+     "the Lankarani-Nikravesh damping)"),
+)
+
 # ---------------------------------------------------------------- parameter vector
 PARAM_FIELDS = (
     ("P_G", 1, "gravity (m/s^2)"),
@@ -140,7 +151,7 @@ PARAM_FIELDS = (
     ("P_GAPY", 1, "gap per side Y (m)"),
     ("P_KW", 1, "wall Hertz stiffness"),
     ("P_NW", 1, "wall exponent"),
-    ("P_CHIW", 1, "wall damping factor (s/m)"),
+    ("P_ZETAW", 1, "dimensionless wall damping zeta(e): chi = zeta / v_impact"),
     ("P_MUW0", 1, "wall static friction coefficient"),
     ("P_MUW1", 1, "wall kinetic friction coefficient"),
     ("P_VS", 1, "Stribeck speed (m/s)"),
@@ -158,6 +169,9 @@ PARAM_FIELDS = (
     ("P_FALL_DX", 1, "X shift of the fall attachments from the pattern about the geometric "
                      "centre, body frame (m): 0, or the CoM offset (model.fall_layout)"),
     ("P_FALL_DY", 1, "Y shift of the same (m)"),
+    # appended (issue 13), so the indices before stay those of saved data
+    ("P_VIMP_MIN", 1, "smallest impact speed of the wall damping (m/s)"),
+    ("P_CHIF", 1, "floor Hunt-Crossley damping factor (s/m)"),
 )
 
 # ---------------------------------------------------------------- auxiliary outputs
@@ -197,17 +211,24 @@ AUX_FIELDS = (
      "largest motor shaft power M w1 during the last advance() call (W)"),
     ("A_PEAK_ACC_Z", ["peak_acc_z"],
      "largest |vertical acceleration| of the container's CoM, same (m/s^2)"),
+    # appended (issue 13), so the indices before stay those of saved data
+    ("A_WALL_APPROACH", [f"wall_approach_{k}{ax}" for k in range(8) for ax in "xy"],
+     "16 approach speeds (m/s, >= 0) of corner k towards its nearer X / Y wall while off it, "
+     "-1 while in contact with it (read by the integrator's latch)"),
 )
 
-_state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS)
+_state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS + MEMORY_FIELDS)
 N_DYN = sum(len(names) for _, names, _ in DYNAMIC_FIELDS)  # the ledger starts here
+N_LEDGER = sum(len(names) for _, names, _ in LEDGER_FIELDS)
+N_MEMORY_START = N_DYN + N_LEDGER  # the memory starts here
 _param_index, N_PARAM, PARAM_NAMES = _offsets(PARAM_FIELDS)
 _aux_index, N_AUX, AUX_NAMES = _offsets(AUX_FIELDS)
 # the generated constants S_*, P_*, A_* as module globals (plain ints)
 globals().update(_state_index)
 globals().update(_param_index)
 globals().update(_aux_index)
-LEDGER_NAMES = STATE_NAMES[N_DYN:]
+LEDGER_NAMES = STATE_NAMES[N_DYN:N_MEMORY_START]
+MEMORY_NAMES = STATE_NAMES[N_MEMORY_START:]
 
 # corner k of the container in body coordinates: (SX[k] Lx, SY[k] Ly, SZ[k] Lz); the first
 # four are the bottom corners (they rest on the floor)

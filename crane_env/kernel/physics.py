@@ -40,6 +40,7 @@ from crane_env.kernel.geometry import (
     fall_ends_of,
     fall_geometry,
     fall_pattern,
+    impact_damping,
     normal_force,
     rot_matrix,
     stribeck_ratio,
@@ -63,6 +64,7 @@ from crane_env.kernel.layout import (
     A_U_CONTACT,
     A_U_ROPE,
     A_U_SHAFT,
+    A_WALL_APPROACH,
     A_WALL_FN,
     A_WALL_FORCE,
     A_WALL_FRICTION_POWER,
@@ -73,7 +75,7 @@ from crane_env.kernel.layout import (
     P_C910,
     P_CHAMFER,
     P_CHIB,
-    P_CHIW,
+    P_CHIF,
     P_CLEAR,
     P_COM,
     P_CS,
@@ -125,7 +127,9 @@ from crane_env.kernel.layout import (
     P_SHIP_W,
     P_TAU_ROPE,
     P_U,
+    P_VIMP_MIN,
     P_VS,
+    P_ZETAW,
     S_ANG,
     S_ANGD,
     S_D_BEARING_CONTACT,
@@ -153,6 +157,7 @@ from crane_env.kernel.layout import (
     S_SHEAVE_W,
     S_VEL,
     S_W1,
+    S_WALL_VIMP,
     S_W2,
     S_W10,
     S_WREF,
@@ -479,11 +484,14 @@ def _wall(pen, sgn, rvn, fade, kw, nw, chiw, mu_ratio):
 
 
 @njit(cache=True, inline="always")
-def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, svy, svz,
+def _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, svy, svz,
                   fx, fy, fz, mb1, mb2, mb3, u_contact, aux):
     """The 8 corners against the hold's moving walls (eqs. 64-77, errata) and the 4 bottom
     corners on the floor (not in the paper): Hunt-Crossley normal forces, vector-regularised
-    Stribeck friction, the walls fading out over the entry chamfer below the rim. Adds the
+    Stribeck friction, the walls fading out over the entry chamfer below the rim. The walls'
+    damping is scaled by each contact's impact speed, latched in the state (``S_WALL_VIMP``;
+    :func:`~crane_env.kernel.geometry.impact_damping`); each corner's approach speed towards
+    its nearer X and Y wall (or -1 in contact) goes to ``aux[A_WALL_APPROACH]``. Adds the
     contact forces and moments to the container's ``f`` and ``mb`` and the contacts' elastic
     energy to ``u_contact``; writes the corner, floor and wall forces. Returns the updated
     accumulators and the rates (W) of wall hysteresis, wall friction, rim release, floor
@@ -496,7 +504,9 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
     rim = sz + p[P_DEPTH]
     kw = p[P_KW]
     nw = p[P_NW]
-    chiw = p[P_CHIW]
+    zetaw = p[P_ZETAW]
+    vmin = p[P_VIMP_MIN]
+    chif = p[P_CHIF]
     muw0, muw1, vs, eps = p[P_MUW0], p[P_MUW1], p[P_VS], p[P_EPS]
     kf, muf, epsf = p[P_KF], p[P_MUF], p[P_EPSF]
     chamfer = p[P_CHAMFER]
@@ -522,6 +532,10 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
         kfy = 0.0
         kfz = 0.0
         corner_fn = 0.0
+        slot = S_WALL_VIMP + 2 * k
+        out = A_WALL_APPROACH + 2 * k
+        aux[out] = 0.0
+        aux[out + 1] = 0.0
         if qz < rim:
             # the walls fade out linearly over the entry chamfer below the rim: factor fade,
             # d(fade)/dt = -rvz / chamfer inside the band
@@ -533,9 +547,14 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
                 dfade = -rvz / chamfer
             # X walls: normal along X, friction in the Y-Z plane
             pen, sgn = wall_penetration(qx - sx, wall_x)
-            if pen > 0.0:
+            if pen <= 0.0:
+                vn = -sgn * rvx
+                aux[out] = vn if vn > 0.0 else 0.0
+            else:
+                aux[out] = -1.0
                 vt = math.sqrt(rvy * rvy + rvz * rvz)
-                pend, f_el, fn, mr = _wall(pen, sgn, rvx, fade, kw, nw, chiw,
+                pend, f_el, fn, mr = _wall(pen, sgn, rvx, fade, kw, nw,
+                                           impact_damping(zetaw, y[slot], vmin),
                                            stribeck_ratio(vt, muw0, muw1, vs, eps))
                 kfx += sgn * fn
                 kfy -= mr * rvy
@@ -550,9 +569,14 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
                 aux[A_WALL_FN + (0 if sgn < 0.0 else 1)] += fn
             # Y walls: normal along Y, friction in the X-Z plane
             pen, sgn = wall_penetration(qy - sy, wall_y)
-            if pen > 0.0:
+            if pen <= 0.0:
+                vn = -sgn * rvy
+                aux[out + 1] = vn if vn > 0.0 else 0.0
+            else:
+                aux[out + 1] = -1.0
                 vt = math.sqrt(rvx * rvx + rvz * rvz)
-                pend, f_el, fn, mr = _wall(pen, sgn, rvy, fade, kw, nw, chiw,
+                pend, f_el, fn, mr = _wall(pen, sgn, rvy, fade, kw, nw,
+                                           impact_damping(zetaw, y[slot + 1], vmin),
                                            stribeck_ratio(vt, muw0, muw1, vs, eps))
                 kfy += sgn * fn
                 kfx -= mr * rvx
@@ -572,7 +596,7 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
             fn = 0.0
             if pen > 0.0:
                 pend = -rvz
-                f_el, fn = normal_force(kf, nw, chiw, pen, pend)
+                f_el, fn = normal_force(kf, nw, chif, pen, pend)
                 vt2 = rvx * rvx + rvy * rvy
                 mr = muf * fn / math.sqrt(vt2 + epsf * epsf)
                 kfz += fn
@@ -709,7 +733,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     # ------------------------------------------------------------ drum, hold, container
     u_contact, fn_b, p_bf, d_bc = _bearing(y, p, f_drum_x, f_drum_z, drum_torque, 0.0, dy)
     (fx, fy, fz, mb1, mb2, mb3, u_contact, d_wc, d_wf, d_rim, d_fc, d_ff, e_wall, n_contacts,
-     fcx, fcy, fcz) = _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz,
+     fcx, fcy, fcz) = _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz,
                                     svx, svy, svz, fx, fy, fz, mb1, mb2, mb3, u_contact, aux)
     dy[S_POS] = vx
     dy[S_POS + 1] = vy
