@@ -139,6 +139,12 @@ def pack_params(cfg: CraneConfig, sc: Scenario, t0: float = 0.0) -> np.ndarray:
     if cfg.model.fall_layout == "mass_centre":  # the falls' pattern centred on the CoM
         p[L.P_FALL_DX] = sc.com_offset[0]
         p[L.P_FALL_DY] = sc.com_offset[1]
+    b = cfg.brake
+    p[L.P_BRAKE_ON] = 1.0 if b.enabled else 0.0
+    p[L.P_BRAKE_CAP] = b.torque_capacity
+    p[L.P_BRAKE_K] = b.stiffness
+    p[L.P_BRAKE_WSET] = b.set_speed
+    p[L.P_BRAKE_DEAD] = b.reference_deadband
     # the falls' unstretched lengths equal their geometric length at rest (+ slack); the rest
     # state does not depend on them
     y_geom = fall_lengths(p, _rest_state(sc, p, t0))
@@ -196,6 +202,7 @@ def _rest_state(sc: Scenario, p: np.ndarray, t0: float) -> np.ndarray:
     if p[L.P_RIGID_DRUM] < 0.5:
         delta = (p[L.P_M10] * g / p[L.P_KB]) ** (1.0 / p[L.P_NB])
         y[L.S_DZ] = -(p[L.P_CLEAR] + delta)
+    y[L.S_BRAKE_SET] = p[L.P_BRAKE_ON]  # a crane at rest has its brake set
     return y
 
 

@@ -36,8 +36,15 @@ def choice(default: str, options: tuple[str, ...], doc: str) -> Any:
                                                 options=options))
 
 
+def flag(default: bool, doc: str, source: str) -> Any:
+    """A switch that is on or off (YAML ``true`` / ``false``)."""
+    return field(default=default, metadata=dict(unit="-", doc=doc, source=source, boolean=True))
+
+
 def describe_range(meta: dict) -> str:
     """Human-readable allowed range of a field, e.g. ``(0, 1e12] N/m``."""
+    if meta.get("boolean"):
+        return "true or false"
     if "options" in meta:
         return "one of " + ", ".join(repr(o) for o in meta["options"])
     lo, hi = meta["lo"], meta["hi"]
@@ -60,7 +67,12 @@ def _is_real(value: Any) -> bool:
 
 
 def check_value(key: str, value: Any, meta: dict) -> Any:
-    """Validate one value against its field metadata; return it normalised (float or str)."""
+    """Validate one value against its field metadata; return it normalised (float, str or
+    bool)."""
+    if meta.get("boolean"):
+        if isinstance(value, bool) or type(value).__name__ == "bool_":
+            return bool(value)
+        raise ConfigError(key, f"got {value!r}; allowed: {describe_range(meta)}")
     if "options" in meta:
         if not isinstance(value, str) or value not in meta["options"]:
             raise ConfigError(key, f"got {value!r}; allowed: {describe_range(meta)}")
@@ -221,7 +233,7 @@ class HoldParams(_Group):
     wall_exponent: float = p(1.5, "-", "Hertz exponent n", "paper T2", 1.0, 2.0)
     wall_restitution: float = p(0.5, "-", "restitution e_RES of a corner striking a wall, "
                                 "honoured at every impact speed above restitution_min_speed: "
-                                "chi = zeta(e, n) / v_impact (Hunt-Crossley with each contact's "
+                                "chi = zeta(e) / v_impact (Hunt-Crossley with each contact's "
                                 "impact speed latched at onset; zeta exact, docs/model.md)",
                                 "paper T2", 0.05, 1.0)
     restitution_min_speed: float = p(0.01, "m/s", "smallest impact speed of the wall damping: a "
@@ -242,7 +254,7 @@ class HoldParams(_Group):
     floor_damping: float = p(11.25, "s/m", "Hunt-Crossley damping factor chi of the corner "
                              "castings on the container below, memoryless (the floor is a "
                              "resting contact): 3 (1 - 0.5^2) / (4 x 0.05 m/s), the former law's "
-                             "value, a restitution of 0.93 at 1 cm/s, 0.73 at 5, 0.57 at 10 and "
+                             "value, a restitution of 0.93 at 1 cm/s, 0.73 at 5, 0.56 at 10 and "
                              "0.28 at 30 cm/s (docs/model.md, \"Contact laws\")",
                              "estimate (former law)", 0.0, 1e4)
     floor_friction: float = p(0.30, "-", "friction coefficient on the container below",
@@ -277,6 +289,41 @@ class ModelParams(_Group):
 
 
 @dataclass(frozen=True)
+class BrakeParams(_Group):
+    r"""The hoist's holding brake on the motor shaft, with the drive's zero-speed logic
+    (issue 13; docs/model.md, "Holding brake").
+
+    It sets when the speed command and the ramped reference are zero (within
+    ``reference_deadband``) and the motor turns slower than ``set_speed``; it is then a Dahl
+    friction element of capacity ``torque_capacity`` and presliding stiffness ``stiffness``,
+    which holds a torque below its capacity without creep. With a command the drive first
+    builds the torque that carries the load (torque proving), and the brake releases once the
+    motor torque carries it. Without the brake (``enabled: false``) the drive's slip law alone
+    holds the load at zero reference, and it sinks at the slip speed (9 mm/s at 28 t).
+    """
+    _section = "brake"
+    enabled: bool = flag(True, "holding brake fitted; false: none, the load sinks at zero "
+                         "reference at the drive's slip speed", "design (issue 13)")
+    torque_capacity: float = p(5074.0, "N m", "holding torque at the motor shaft: 1.6 x the "
+                               "rated torque 3171 N m (250 kW / 78.83 rad/s), 1.79 x the 32.3 t "
+                               "holding torque 2829 N m; ASME B30.2 asks a hoist holding brake of "
+                               ">= 125 % of the rated-load hoisting torque at the brake",
+                               "estimate (hoist brake sizing)", 1.0, 1e6)
+    stiffness: float = p(1.636e5, "N m/rad", "presliding torsional stiffness of the set brake "
+                         "(disc, pads, coupling) at the motor shaft, taken as the motor shaft's "
+                         "k12: the load's 2829 N m deflects it 17 mrad (0.16 mm of hook "
+                         "travel)", "estimate (= gearbox.motor_shaft_stiffness)", 1e2, 1e10,
+                         lo_open=True)
+    set_speed: float = p(3.94, "rad/s", "motor speed below which the brake sets at zero "
+                         "reference: 5 % of the synchronous speed, above the slip speed at the "
+                         "torque limit (7930 / 2440 = 3.25 rad/s), so the drive at zero "
+                         "reference always comes within it", "design", 0.0, 100.0)
+    reference_deadband: float = p(0.7883, "rad/s", "speed command and ramped reference that "
+                                  "count as zero: 1 % of the synchronous speed", "estimate",
+                                  0.0, 100.0)
+
+
+@dataclass(frozen=True)
 class NumericsParams(_Group):
     """Fixed-step integration."""
     _section = "numerics"
@@ -298,6 +345,7 @@ class CraneConfig:
     container: ContainerParams = field(default_factory=ContainerParams)
     hold: HoldParams = field(default_factory=HoldParams)
     model: ModelParams = field(default_factory=ModelParams)
+    brake: BrakeParams = field(default_factory=BrakeParams)
     numerics: NumericsParams = field(default_factory=NumericsParams)
 
     def __post_init__(self):
@@ -341,7 +389,7 @@ class CraneConfig:
 GROUPS: dict[str, type] = {
     "motor": MotorParams, "gearbox": GearboxParams, "drum": DrumParams, "rope": RopeParams,
     "sheaves": SheaveParams, "container": ContainerParams, "hold": HoldParams,
-    "model": ModelParams, "numerics": NumericsParams,
+    "model": ModelParams, "brake": BrakeParams, "numerics": NumericsParams,
 }
 
 

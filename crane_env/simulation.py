@@ -288,7 +288,7 @@ def energy_ledger(states: np.ndarray, aux: np.ndarray) -> dict[str, np.ndarray]:
 
 DISSIPATION_TERMS = ("rope_damping", "shaft_damping", "bearing_contact", "bearing_friction",
                      "wall_contact", "wall_friction", "floor_contact", "floor_friction",
-                     "rim_release")
+                     "rim_release", "brake_friction")
 
 
 def closure_error(traj: Trajectory) -> float:

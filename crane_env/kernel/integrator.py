@@ -43,6 +43,12 @@ from crane_env.kernel.layout import (
     A_WALL_APPROACH,
     N_DYN,
     N_STATE,
+    P_BRAKE_CAP,
+    P_BRAKE_DEAD,
+    P_BRAKE_K,
+    P_BRAKE_ON,
+    P_BRAKE_WSET,
+    P_C12,
     P_CHIF,
     P_COM,
     P_CS,
@@ -54,6 +60,7 @@ from crane_env.kernel.layout import (
     P_GAPX,
     P_GAPY,
     P_IS,
+    P_K12,
     P_KF,
     P_KW,
     P_LSEG,
@@ -68,22 +75,31 @@ from crane_env.kernel.layout import (
     P_NW,
     P_RS,
     P_TAU_ROPE,
+    P_U,
     P_VIMP_MIN,
     P_VS,
     P_ZETAW,
     S_ANG,
     S_ANGD,
-    S_D_RIM,
+    S_BRAKE_SET,
+    S_BRAKE_Z,
+    S_D_BRAKE,
     S_D_ROPE,
     S_D_SHAFT,
     S_E_MOTOR,
     S_E_ROPE_PAID,
     S_E_WALL,
+    S_M,
+    S_PHI1,
+    S_PHI2,
     S_POS,
     S_SHEAVE_PHI,
     S_SHEAVE_W,
     S_VEL,
+    S_W1,
+    S_W2,
     S_WALL_VIMP,
+    S_WREF,
 )
 from crane_env.kernel.physics import rhs, rhs_ship, ship_motion
 
@@ -138,6 +154,47 @@ def latch_memory(y, aux):
         v = aux[A_WALL_APPROACH + i]
         if v >= 0.0:
             y[S_WALL_VIMP + i] = v
+
+
+#: the brake releases once the motor torque carries the load's torque on the motor shaft to
+#: within this fraction of the brake's capacity (the drive's torque proving); the presliding
+#: spring then holds at most 2 % of the capacity, whose energy (<= 0.03 J at the paper
+#: profile) is dissipated at release
+BRAKE_PROVING_TOLERANCE = 0.02
+
+
+@njit(cache=True, _nrt=False)
+def switch_brake(y, p, w_cmd):
+    """Set or release the holding brake between steps (``S_BRAKE_SET``); returns whether it
+    changed (the caller then re-evaluates the step's ``k1``).
+
+    It sets when the speed command and the ramped reference are within the dead band
+    (``P_BRAKE_DEAD``, "the reference is zero") and the motor turns slower than
+    ``P_BRAKE_WSET``; it releases when the command leaves the dead band and the motor torque
+    carries the load's torque on the motor shaft (``T12 = k12 D12 + c12 D12_dot``) to within
+    :data:`BRAKE_PROVING_TOLERANCE` of the capacity (:func:`~crane_env.kernel.physics._drive`
+    builds it). At release the presliding spring's energy ``k_b z^2 / 2`` goes to the brake's
+    dissipation and ``z`` to 0, so the energy ledger stays closed."""
+    if p[P_BRAKE_ON] < 0.5:
+        return False
+    dead = p[P_BRAKE_DEAD]
+    if y[S_BRAKE_SET] > 0.5:
+        if abs(w_cmd) <= dead:
+            return False
+        u = p[P_U]
+        t12 = p[P_K12] * (y[S_PHI1] - u * y[S_PHI2]) + p[P_C12] * (y[S_W1] - u * y[S_W2])
+        if y[S_M] < t12 - BRAKE_PROVING_TOLERANCE * p[P_BRAKE_CAP]:
+            return False
+        z = y[S_BRAKE_Z]
+        y[S_D_BRAKE] += 0.5 * p[P_BRAKE_K] * z * z
+        y[S_BRAKE_Z] = 0.0
+        y[S_BRAKE_SET] = 0.0
+        return True
+    if abs(w_cmd) <= dead and abs(y[S_WREF]) <= dead and abs(y[S_W1]) <= p[P_BRAKE_WSET]:
+        y[S_BRAKE_Z] = 0.0
+        y[S_BRAKE_SET] = 1.0
+        return True
+    return False
 
 
 @njit(cache=True, _nrt=False)
@@ -491,7 +548,7 @@ def _ledger_terms(y, aux):
     stored = (aux[A_KINETIC] + aux[A_POTENTIAL] + aux[A_U_ROPE] + aux[A_U_CONTACT]
               + aux[A_U_SHAFT] + y[S_E_ROPE_PAID])
     diss = y[S_D_ROPE]
-    for i in range(S_D_SHAFT, S_D_RIM + 1):
+    for i in range(S_D_SHAFT, S_D_BRAKE + 1):
         diss += y[i]
     return y[S_E_MOTOR], y[S_E_WALL], stored, diss
 
@@ -681,6 +738,8 @@ def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
     rhs(t, y, p, w_cmd, work[0], aux)  # k1 of the first step, and the ledger at the start
     latch_memory(y, aux)
     m0, e0, s0, d0 = _ledger_terms(y, aux)
+    if switch_brake(y, p, w_cmd):
+        rhs(t, y, p, w_cmd, work[0], aux)
     radius = corner_radius(p)
     for s in range(nsub):
         ts = t + s * h
@@ -688,6 +747,8 @@ def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
         if s > 0:
             rhs(ts, y, p, ws, work[0], aux)
             latch_memory(y, aux)
+            if switch_brake(y, p, ws):
+                rhs(ts, y, p, ws, work[0], aux)
         m = refinement(ts, y, p, h, radius, _touching(aux))
         if m == 1:
             _rk4_after_k1(ts, y, p, ws, w_rate, h, work, aux)
@@ -776,8 +837,8 @@ def new_work(n: int | None = None) -> np.ndarray:
     return np.zeros(shape)
 
 
-__all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
+__all__ = ["BRAKE_PROVING_TOLERANCE", "LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
            "STATUS_CARDAN", "STATUS_LEDGER", "STATUS_NONFINITE",
            "STATUS_OK", "advance", "advance_ramp", "refinement", "batch_advance",
-           "batch_advance_parallel", "evaluate", "latch_memory", "new_work", "record", "rk4_step",
+           "batch_advance_parallel", "evaluate", "latch_memory", "switch_brake", "new_work", "record", "rk4_step",
            "sheave_damping"]

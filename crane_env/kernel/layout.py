@@ -83,6 +83,14 @@ LEDGER_FIELDS = (
     ("S_D_FLOOR_FRICTION", ["floor_friction"], "friction on the floor"),
     ("S_D_RIM", ["rim_release"],
      "contact energy released as corners pass the cell guides' entry chamfer"),
+    ("S_D_BRAKE", ["brake_friction"],
+     "friction in the holding brake, its presliding spring's energy at release included"),
+)
+#: dynamic states added after the ledger (issue 13), so the indices before stay those of
+#: saved data; integrated like the others
+LATE_DYNAMIC_FIELDS = (
+    ("S_BRAKE_Z", ["brake_z"],
+     "presliding deflection of the set holding brake at the motor shaft (rad; Dahl)"),
 )
 
 #: discrete memory of the contact laws and the brake, stored after the ledger: the right-hand
@@ -90,6 +98,7 @@ LEDGER_FIELDS = (
 #: (:func:`crane_env.kernel.integrator.latch_memory`). It lives in the state vector so that a
 #: snapshot of the state (the envs' get_state / set_state, the task kernels' rollback) carries it.
 MEMORY_FIELDS = (
+    ("S_BRAKE_SET", ["brake_set"], "1.0 while the holding brake is set, 0.0 released"),
     ("S_WALL_VIMP", [f"wall_vimp_{k}{ax}" for k in range(8) for ax in "xy"],
      "16 approach speeds (m/s) of corner k towards its nearer X (2 k) and Y (2 k + 1) wall: "
      "tracked while the corner is off that wall, frozen while in contact (the impact speed of "
@@ -172,6 +181,11 @@ PARAM_FIELDS = (
     # appended (issue 13), so the indices before stay those of saved data
     ("P_VIMP_MIN", 1, "smallest impact speed of the wall damping (m/s)"),
     ("P_CHIF", 1, "floor Hunt-Crossley damping factor (s/m)"),
+    ("P_BRAKE_ON", 1, "1.0: the holding brake is fitted (brake.enabled)"),
+    ("P_BRAKE_CAP", 1, "holding brake's torque capacity at the motor shaft (N m)"),
+    ("P_BRAKE_K", 1, "set brake's presliding stiffness at the motor shaft (N m/rad)"),
+    ("P_BRAKE_WSET", 1, "motor speed below which the brake sets at zero reference (rad/s)"),
+    ("P_BRAKE_DEAD", 1, "speed command (and ramped reference) that counts as zero (rad/s)"),
 )
 
 # ---------------------------------------------------------------- auxiliary outputs
@@ -217,17 +231,19 @@ AUX_FIELDS = (
      "-1 while in contact with it (read by the integrator's latch)"),
 )
 
-_state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS + MEMORY_FIELDS)
+_state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS
+                                              + LATE_DYNAMIC_FIELDS + MEMORY_FIELDS)
 N_DYN = sum(len(names) for _, names, _ in DYNAMIC_FIELDS)  # the ledger starts here
 N_LEDGER = sum(len(names) for _, names, _ in LEDGER_FIELDS)
-N_MEMORY_START = N_DYN + N_LEDGER  # the memory starts here
+N_LATE_DYN = sum(len(names) for _, names, _ in LATE_DYNAMIC_FIELDS)
+N_MEMORY_START = N_DYN + N_LEDGER + N_LATE_DYN  # the memory starts here
 _param_index, N_PARAM, PARAM_NAMES = _offsets(PARAM_FIELDS)
 _aux_index, N_AUX, AUX_NAMES = _offsets(AUX_FIELDS)
 # the generated constants S_*, P_*, A_* as module globals (plain ints)
 globals().update(_state_index)
 globals().update(_param_index)
 globals().update(_aux_index)
-LEDGER_NAMES = STATE_NAMES[N_DYN:N_MEMORY_START]
+LEDGER_NAMES = STATE_NAMES[N_DYN:N_DYN + N_LEDGER]
 MEMORY_NAMES = STATE_NAMES[N_MEMORY_START:]
 
 # corner k of the container in body coordinates: (SX[k] Lx, SY[k] Ly, SZ[k] Lz); the first

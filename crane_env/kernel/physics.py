@@ -68,7 +68,12 @@ from crane_env.kernel.layout import (
     A_WALL_FN,
     A_WALL_FORCE,
     A_WALL_FRICTION_POWER,
+    N_MEMORY_START,
+    N_STATE,
     P_BETA,
+    P_BRAKE_CAP,
+    P_BRAKE_DEAD,
+    P_BRAKE_K,
     P_C2,
     P_C10,
     P_C12,
@@ -132,8 +137,11 @@ from crane_env.kernel.layout import (
     P_ZETAW,
     S_ANG,
     S_ANGD,
+    S_BRAKE_SET,
+    S_BRAKE_Z,
     S_D_BEARING_CONTACT,
     S_D_BEARING_FRICTION,
+    S_D_BRAKE,
     S_D_FLOOR_CONTACT,
     S_D_FLOOR_FRICTION,
     S_D_RIM,
@@ -157,9 +165,9 @@ from crane_env.kernel.layout import (
     S_SHEAVE_W,
     S_VEL,
     S_W1,
-    S_WALL_VIMP,
     S_W2,
     S_W10,
+    S_WALL_VIMP,
     S_WREF,
 )
 
@@ -253,11 +261,25 @@ def rhs(t, y, p, w_cmd, dy, aux):
 @njit(cache=True, inline="always")
 def _drive(y, p, w_cmd, dy):
     """The drive (eq. 4, errata): the speed reference's ramp
-    ``dw_ref/dt = clip(K_r (w_cmd - w_ref), +-alpha)`` and the torque lag
-    ``dM/dt = d_v (clip(beta (w_ref - w1), +-M_max) - M)``. Returns the motor torque (N m)."""
+    ``dw_ref/dt = clip(K_r (w_tgt - w_ref), +-alpha)`` and the torque lag
+    ``dM/dt = d_v (clip(beta (w_ref - w1), +-M_max) - M)``. The ramp's target ``w_tgt`` is
+    the command ``w_cmd``, except while the holding brake is set (``S_BRAKE_SET``): then it is
+    0 for a command within the dead band (the drive lets the brake carry the load) and, for a
+    command, at least ``w_hold = T12 / beta``, the slip at which the motor carries the load's
+    torque ``T12`` on the motor shaft (torque proving: the brake releases once it does,
+    :func:`crane_env.kernel.integrator.switch_brake`). Returns the motor torque (N m)."""
     w_ref = y[S_WREF]
     ramp = p[P_RAMP]
-    dw = p[P_RAMP_GAIN] * (w_cmd - w_ref)
+    w_tgt = w_cmd
+    if y[S_BRAKE_SET] > 0.5:
+        if abs(w_cmd) <= p[P_BRAKE_DEAD]:
+            w_tgt = 0.0
+        else:
+            w_hold = (p[P_K12] * (y[S_PHI1] - p[P_U] * y[S_PHI2])
+                      + p[P_C12] * (y[S_W1] - p[P_U] * y[S_W2])) / p[P_BETA]
+            if w_tgt < w_hold:
+                w_tgt = w_hold
+    dw = p[P_RAMP_GAIN] * (w_tgt - w_ref)
     if dw > ramp:
         dw = ramp
     elif dw < -ramp:
@@ -279,7 +301,8 @@ def _shafts(y, p, m_mot, dy):
     """Rotor, gearbox and the two elastic shafts (eqs. 1-3, 5-6, errata: one twist
     ``D12 = phi1 - u_R phi2`` in both equations, ``D910 = phi2 - phi10``). Returns the shaft's
     torque on the drum less its viscous loss (N m), the viscous dissipation rate of shafts,
-    gearbox and drum (W) and the shafts' elastic energy (J)."""
+    gearbox and drum (W), the elastic energy of the shafts and the set brake (J) and the
+    brake's friction dissipation rate (W)."""
     w1 = y[S_W1]
     w2 = y[S_W2]
     w10 = y[S_W10]
@@ -290,15 +313,32 @@ def _shafts(y, p, m_mot, dy):
     d910 = y[S_PHI2] - y[S_PHI10]
     d910d = w2 - w10
     t910 = p[P_K910] * d910 + p[P_C910] * d910d
+    # the holding brake on the motor shaft, while set: a Dahl friction element of capacity C
+    # and presliding stiffness k_b, T_b = -k_b z, dz/dt = w1 - |w1| z / z_max, z_max = C / k_b:
+    # it holds a torque below C at rest without creep, and slides at C. Power into it
+    # k_b z w1 = d(k_b z^2 / 2)/dt + k_b z^2 |w1| / z_max (the second part dissipated)
+    t_brake = 0.0
+    d_brake = 0.0
+    u_brake = 0.0
+    if y[S_BRAKE_SET] > 0.5:
+        kb = p[P_BRAKE_K]
+        z = y[S_BRAKE_Z]
+        inv_zmax = kb / p[P_BRAKE_CAP]
+        t_brake = -kb * z
+        dy[S_BRAKE_Z] = w1 - abs(w1) * z * inv_zmax
+        d_brake = kb * z * z * abs(w1) * inv_zmax
+        u_brake = 0.5 * kb * z * z
+    else:
+        dy[S_BRAKE_Z] = 0.0
     dy[S_PHI1] = w1
-    dy[S_W1] = (m_mot - t12) / p[P_I1]
+    dy[S_W1] = (m_mot - t12 + t_brake) / p[P_I1]
     dy[S_PHI2] = w2
     dy[S_W2] = (u * t12 - t910 - p[P_C2] * w2) / p[P_I2]
     drum_torque = t910 - p[P_C10] * w10
     d_shaft = (p[P_C12] * d12d * d12d + p[P_C910] * d910d * d910d + p[P_C2] * w2 * w2
                + p[P_C10] * w10 * w10)
-    u_shaft = 0.5 * p[P_K12] * d12 * d12 + 0.5 * p[P_K910] * d910 * d910
-    return drum_torque, d_shaft, u_shaft
+    u_shaft = 0.5 * p[P_K12] * d12 * d12 + 0.5 * p[P_K910] * d910 * d910 + u_brake
+    return drum_torque, d_shaft, u_shaft, d_brake
 
 
 @njit(cache=True, inline="always")
@@ -660,7 +700,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     container."""
     g = p[P_G]
     m_mot = _drive(y, p, w_cmd, dy)
-    drum_torque, d_shaft, u_shaft = _shafts(y, p, m_mot, dy)
+    drum_torque, d_shaft, u_shaft, d_brake = _shafts(y, p, m_mot, dy)
     w1 = y[S_W1]
     w2 = y[S_W2]
     w10 = y[S_W10]
@@ -753,6 +793,9 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     dy[S_D_FLOOR_CONTACT] = d_fc
     dy[S_D_FLOOR_FRICTION] = d_ff
     dy[S_D_RIM] = d_rim
+    dy[S_D_BRAKE] = d_brake
+    for i in range(N_MEMORY_START, N_STATE):  # the memory changes only between steps
+        dy[i] = 0.0
 
     i1, i2, i3 = p[P_IXX], p[P_IYY], p[P_IZZ]
     aux[A_MOTOR_TORQUE] = m_mot
