@@ -68,15 +68,20 @@ def test_margins_count_no_corner_above_the_rim(full_speed_lift):
 
 
 def test_v0_margins_had_phantom_contacts():
-    """The defect v1 fixes: v0's margins go negative without any wall contact on this lift."""
+    """The defect v1 fixes: v0's margins go negative without any wall contact on some lifts
+    (seed 3's did until issue 13 changed the walls' damping; the first of these seeds with
+    one is taken)."""
     env = CraneLiftEnv()
-    env.reset(seed=3)
     phantom = 0
-    for _ in range(400):
-        obs, _, term, _, info = env.step(FULL)
-        if obs[20:24].min() < 0 and info["n_wall_contacts"] == 0:
-            phantom += 1
-        if term:
+    for seed in range(3, 13):
+        env.reset(seed=seed)
+        for _ in range(400):
+            obs, _, term, _, info = env.step(FULL)
+            if obs[20:24].min() < 0 and info["n_wall_contacts"] == 0:
+                phantom += 1
+            if term:
+                break
+        if phantom:
             break
     assert phantom > 0
 

@@ -51,9 +51,12 @@ def test_rope_take_up_is_resolved(paper):
     assert closure_error(fine) < 1e-6
     assert abs(tr.position[-1, 2] - fine.position[-1, 2]) < 1e-4  # height after the snatch
     # the snatch rings the falls at the sheave modes (130-230 Hz): the peak tension of the
-    # state is resolved at 0.25 ms; the 1 ms step's samples (step ends) miss part of the ring
+    # state is resolved at 0.1 ms (0.25 ms: within 4 %, since the walls' damping follows each
+    # contact's impact speed, issue 13; 1 % before); the 1 ms step's samples (step ends) miss
+    # part of the ring
     peak = fine.peak_fall_tension.max()
-    assert lift(2.5e-4).peak_fall_tension.max() == pytest.approx(peak, rel=0.01)
+    assert lift(1e-4).peak_fall_tension.max() == pytest.approx(peak, rel=0.01)
+    assert lift(2.5e-4).peak_fall_tension.max() == pytest.approx(peak, rel=0.05)
     assert 0.85 * peak < tr.peak_fall_tension.max() < 1.01 * peak
 
 

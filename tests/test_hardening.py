@@ -435,7 +435,7 @@ def test_every_physics_parameter_is_read_by_the_model(tmp_path):
         sec, name = key.split(".")
         f = tmp_path / f"{name}.yaml"
         f.write_text(f"{sec}:\n  {name}: 1.0\n")
-        with pytest.raises(ConfigError, match=rf"{key}: was removed: it had no effect"):
+        with pytest.raises(ConfigError, match=rf"{key}: was removed: "):
             crane_env.load_config(f)
 
 

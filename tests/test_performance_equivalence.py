@@ -18,6 +18,7 @@ from crane_env import kernel as K
 from crane_env.envs.distribution import DEFAULT_DISTRIBUTION
 from crane_env.envs.lift import F_NUMERICAL, FAILURES, INFO_KEYS, LiftTask
 from crane_env.kernel import layout as L
+from crane_env.kernel.integrator import latch_memory
 from crane_env.packing import initial_state, pack_params
 from crane_env.scenario import Scenario
 
@@ -120,6 +121,7 @@ def _rk4_plain(t, y, p, w, h, n):
         ts = t + s * h
         hh = 0.5 * h
         K.evaluate(ts, y, p, w, dy[0], aux)
+        latch_memory(y, aux)  # the contact memory, before the stages (as the kernel's step)
         K.evaluate(ts + hh, y + hh * dy[0], p, w, dy[1], aux)
         K.evaluate(ts + hh, y + hh * dy[1], p, w, dy[2], aux)
         K.evaluate(ts + h, y + h * dy[2], p, w, dy[3], aux)
@@ -150,9 +152,9 @@ def _etd_plain(t, y, p, w, h, n):
     independent implementation of the kernel's step with sheave inertia."""
     from crane_env.numerics import _matfun, _phi, stiff_part
 
-    def nl(tt, x, lm):
+    def nl(tt, x, lm, aux=None):
         out = np.zeros(L.N_STATE)
-        K.evaluate(tt, x, p, w, out, np.zeros(L.N_AUX))
+        K.evaluate(tt, x, p, w, out, np.zeros(L.N_AUX) if aux is None else aux)
         return out - lm @ x
 
     for s in range(n):
@@ -167,7 +169,9 @@ def _etd_plain(t, y, p, w, h, n):
         f2 = _matfun(lam, vec, lambda x: 2 * h * (_phi(2, h * x) - 2 * _phi(3, h * x)))
         f3 = _matfun(lam, vec, lambda x: h * (4 * _phi(3, h * x) - _phi(2, h * x)))
         e = e2 @ e2
-        nu = nl(ts, y, lm)
+        aux = np.zeros(L.N_AUX)
+        nu = nl(ts, y, lm, aux)
+        latch_memory(y, aux)  # the contact memory, before the stages (as the kernel's step)
         a = e2 @ y + q2 @ nu
         na = nl(ts + 0.5 * h, a, lm)
         b = e2 @ y + q2 @ na
