@@ -26,17 +26,17 @@ def test_values_are_those_the_saved_data_use():
     assert (L.N_DYN, L.S_E_MOTOR, L.S_D_RIM) == (36, 36, 47)
     # issue 13 appended the brake's ledger term, its state and the contact memory
     assert (L.S_D_BRAKE, L.S_BRAKE_Z, L.S_BRAKE_SET, L.S_WALL_VIMP, L.N_STATE) == (
-        48, 49, 50, 51, 67)
+        48, 49, 50, 51, 75)
     assert (L.P_L0, L.P_ZTOP, L.P_COM, L.P_AX_L, L.P_SHIP_A, L.P_SHIP_W, L.P_SHIP_PH,
             L.P_CHAMFER, L.P_EQUALISED) == (34, 38, 46, 49, 66, 69, 72, 75, 76)
     assert (L.A_SEG_T, L.A_CORNER_FN, L.A_FLOOR_FN, L.A_WALL_FN, L.A_MOTOR_TORQUE,
             L.A_SHIP_POS, L.A_WALL_FORCE, L.A_PEAK_ACC_Z, L.N_AUX) == (
-        4, 8, 16, 20, 24, 30, 42, 48, 65)
+        4, 8, 16, 20, 24, 30, 42, 48, 89)
     assert L.STATE_NAMES[L.S_POS:L.S_POS + 3] == ["x", "y", "z"]
     assert L.AUX_NAMES[L.A_MOTOR_POWER] == "motor_power"
     assert L.LEDGER_NAMES[0] == "motor_work" and len(L.LEDGER_NAMES) == L.N_LEDGER == 13
     assert L.LEDGER_NAMES[-1] == "brake_friction"
-    assert L.MEMORY_NAMES[0] == "brake_set" and L.N_STATE - L.N_MEMORY_START == 17
+    assert L.MEMORY_NAMES[0] == "brake_set" and L.N_STATE - L.N_MEMORY_START == 25
 
 
 def test_a_duplicate_field_is_refused():

@@ -22,7 +22,8 @@ Contact laws (docs/design.md, "Contact and friction"): the Hunt-Crossley normal 
 ``F = K d^n (1 + chi d_dot) >= 0`` (:func:`normal_force`), whose damping on the walls is
 scaled by each contact's impact speed so that it honours the configured restitution
 (:func:`impact_damping`, :func:`restitution_zeta`), and the vector-regularised
-Stribeck friction ``F_t = -mu(|v|) F_N v / sqrt(|v|^2 + eps^2)`` (:func:`stribeck_ratio`).
+Stribeck friction ``F_t = -mu(|v|) F_N v / sqrt(|v|^2 + eps^2)`` (:func:`stribeck_ratio`);
+the box's vertical edges against the walls' top edge (:func:`edge_rim`).
 """
 
 from __future__ import annotations
@@ -262,6 +263,35 @@ def wall_penetration(rel, wall):
     if rel > 0.0:
         return rel - wall, -1.0
     return -rel - wall, 1.0
+
+
+@njit(cache=True, inline="always")
+def edge_rim(bx, bz, dx, dz, rel_rim, wall):
+    r"""A vertical edge of the box against the top edge (the rim) of the nearer of the two walls
+    at ``+-wall`` along one horizontal axis ``u`` (X or Y), in the plane of ``u`` and Z.
+
+    The box's edge runs from its bottom corner ``B`` (``bx`` along ``u`` from the cell centre,
+    ``bz`` above the rim: negative) along ``(dx, dz)`` to its top corner (``dz > 0``, the top
+    above the rim); the rim is the line along the other horizontal axis at ``u = -sgn wall``,
+    Z = 0. The two lines' distance is measured along their common normal, which is
+    perpendicular to both: ``n = sgn (dz, -dx) / |(dx, dz)|`` in (u, Z), the direction of the
+    rim's push on the box (into the cell, and up where the edge leans out over the rim).
+
+    Returns ``(pen, sgn, nu, nz, s)``: the penetration (m, > 0 when the edge passes beyond the
+    rim), the sign of the wall's inward normal (:func:`wall_penetration`), the normal's
+    components and the closest point's parameter ``s`` on the edge (``B + s (dx, dz)``).
+    With the closest points, the rate of ``pen`` is the relative velocity of the two
+    material points along ``-n`` exactly (the normal's rotation is perpendicular to the
+    offset between them), so ``F d_pen`` is the power of the pair of forces.
+    """
+    s_rim = -bz / dz  # where the edge crosses the rim's height
+    pen0, sgn = wall_penetration(bx + s_rim * dx, wall)
+    inv = 1.0 / math.sqrt(dx * dx + dz * dz)
+    nu = sgn * dz * inv
+    nz = -sgn * dx * inv
+    wu = -sgn * wall  # the rim's coordinate along u
+    s = ((wu - bx) * dx - bz * dz) * inv * inv
+    return pen0 * dz * inv, sgn, nu, nz, s
 
 
 # ---------------------------------------------------------------- Python mirrors (arrays)

@@ -27,6 +27,7 @@ from crane_env.kernel.geometry import (
 )
 from crane_env.kernel.layout import (
     A_CORNER_FN,
+    A_EDGE_APPROACH,
     A_FALL_T,
     A_FLOOR_FN,
     A_KINETIC,
@@ -89,6 +90,7 @@ from crane_env.kernel.layout import (
     S_E_MOTOR,
     S_E_ROPE_PAID,
     S_E_WALL,
+    S_EDGE_VIMP,
     S_M,
     S_PHI1,
     S_PHI2,
@@ -154,6 +156,10 @@ def latch_memory(y, aux):
         v = aux[A_WALL_APPROACH + i]
         if v >= 0.0:
             y[S_WALL_VIMP + i] = v
+    for i in range(8):
+        v = aux[A_EDGE_APPROACH + i]
+        if v >= 0.0:
+            y[S_EDGE_VIMP + i] = v
 
 
 #: the brake releases once the motor torque carries the load's torque on the motor shaft to

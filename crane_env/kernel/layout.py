@@ -103,6 +103,9 @@ MEMORY_FIELDS = (
      "16 approach speeds (m/s) of corner k towards its nearer X (2 k) and Y (2 k + 1) wall: "
      "tracked while the corner is off that wall, frozen while in contact (the impact speed of "
      "the Lankarani-Nikravesh damping)"),
+    ("S_EDGE_VIMP", [f"edge_vimp_{e}{ax}" for e in range(4) for ax in "xy"],
+     "8 approach speeds (m/s) of vertical edge e (corners e, e + 4) towards the top edge of its "
+     "nearer X (2 e) and Y (2 e + 1) wall, latched as S_WALL_VIMP"),
 )
 
 # ---------------------------------------------------------------- parameter vector
@@ -194,7 +197,8 @@ AUX_FIELDS = (
     ("A_SEG_T", _names("segment_tension", 4),
      "4 inter-sheave segment tensions (N): rope r, segment j at A_SEG_T + 2 r + j"),
     ("A_CORNER_FN", _names("corner_normal_force", 8),
-     "8 corner wall normal forces (N), X and Y walls added"),
+     "8 corner wall normal forces (N), X and Y walls added; a top corner's (4-7) includes "
+     "its vertical edge's force on the walls' top edge (the rim)"),
     ("A_FLOOR_FN", _names("floor_force", 4), "4 floor normal forces at the bottom corners (N)"),
     ("A_WALL_FN", ["wall_force_px", "wall_force_mx", "wall_force_py", "wall_force_my"],
      "normal force per wall: +X, -X, +Y, -Y (N)"),
@@ -229,6 +233,14 @@ AUX_FIELDS = (
     ("A_WALL_APPROACH", [f"wall_approach_{k}{ax}" for k in range(8) for ax in "xy"],
      "16 approach speeds (m/s, >= 0) of corner k towards its nearer X / Y wall while off it, "
      "-1 while in contact with it (read by the integrator's latch)"),
+    ("A_EDGE_APPROACH", [f"edge_approach_{e}{ax}" for e in range(4) for ax in "xy"],
+     "8 approach speeds (m/s, >= 0) of vertical edge e towards its nearer X / Y wall's top "
+     "edge while it straddles the rim off it, -1 in contact"),
+    ("A_EDGE_PEN", [f"edge_penetration_{e}{ax}" for e in range(4) for ax in "xy"],
+     "8 penetrations (m, >= 0) of vertical edge e through its nearer X / Y wall's top edge"),
+    ("A_EDGE_FN", [f"edge_force_{e}{ax}" for e in range(4) for ax in "xy"],
+     "8 normal forces (N) of vertical edge e on its nearer X / Y wall's top edge (also in the "
+     "top corner e + 4's A_CORNER_FN)"),
 )
 
 _state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS

@@ -37,6 +37,7 @@ from crane_env.kernel.geometry import (
     body_moment,
     body_point,
     corner_at,
+    edge_rim,
     fall_ends_of,
     fall_geometry,
     fall_pattern,
@@ -50,6 +51,9 @@ from crane_env.kernel.layout import (
     A_BEARING_FN,
     A_BEARING_FRICTION_POWER,
     A_CORNER_FN,
+    A_EDGE_APPROACH,
+    A_EDGE_FN,
+    A_EDGE_PEN,
     A_FALL_T,
     A_FLOOR_FN,
     A_FLOOR_FRICTION_POWER,
@@ -156,6 +160,7 @@ from crane_env.kernel.layout import (
     S_E_MOTOR,
     S_E_ROPE_PAID,
     S_E_WALL,
+    S_EDGE_VIMP,
     S_M,
     S_PHI1,
     S_PHI2,
@@ -655,6 +660,96 @@ def _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, sv
             fcz += kfz
             e_wall += kfx * svx + kfy * svy + kfz * svz
             m1, m2, m3 = body_moment(a, rx, ry, rz, kfx, kfy, kfz)
+            mb1 += m1
+            mb2 += m2
+            mb3 += m3
+    # the 4 vertical edges (bottom corner e, top corner e + 4) against the walls' top edge,
+    # while they straddle the rim (the top corner above it, the bottom corner below): the
+    # same contact law as the corners, with friction; it fades in over the chamfer's height
+    # as the top corner rises above the rim (as the top corner's own wall contact faded out
+    # below it) and out as the bottom corner reaches the rim, and the energy of both fades is
+    # the rim term
+    for e in range(4):
+        eo = A_EDGE_APPROACH + 2 * e
+        for j in range(2):
+            aux[eo + j] = 0.0
+            aux[A_EDGE_PEN + 2 * e + j] = 0.0
+            aux[A_EDGE_FN + 2 * e + j] = 0.0
+        rbx, rby, rbz = corner_at(e, lx, ly, lz, cx, cy, cz)
+        rtx, rty, rtz = corner_at(e + 4, lx, ly, lz, cx, cy, cz)
+        zb = pz + a[6] * rbx + a[7] * rby + a[8] * rbz - rim
+        zt = pz + a[6] * rtx + a[7] * rty + a[8] * rtz - rim
+        if zt <= 0.0 or zb >= 0.0:
+            continue
+        bx, by, bz, ubx, uby, ubz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                               rbx, rby, rbz)
+        tx, ty, tz, utx, uty, utz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                               rtx, rty, rtz)
+        # the fade's factor and its rate
+        fade = 1.0
+        dfade = 0.0
+        if zt < chamfer and zt <= -zb:
+            fade = zt / chamfer
+            dfade = (utz - svz) / chamfer
+        elif -zb < chamfer:
+            fade = -zb / chamfer
+            dfade = -(ubz - svz) / chamfer
+        ex = tx - bx
+        ey = ty - by
+        ez = tz - bz
+        for j in range(2):
+            if j == 0:  # the X walls' top edge (along Y)
+                pen, sgn, nu, nz, sp = edge_rim(bx - sx, zb, ex, ez, 0.0, wall_x)
+                nx_ = nu
+                ny_ = 0.0
+            else:  # the Y walls' top edge (along X)
+                pen, sgn, nu, nz, sp = edge_rim(by - sy, zb, ey, ez, 0.0, wall_y)
+                nx_ = 0.0
+                ny_ = nu
+            # the closest point on the box's edge (body frame) and its velocity
+            rqx = rbx + sp * (rtx - rbx)
+            rqy = rby + sp * (rty - rby)
+            rqz = rbz + sp * (rtz - rbz)
+            _, _, _, uqx, uqy, uqz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                                rqx, rqy, rqz)
+            rvx = uqx - svx
+            rvy = uqy - svy
+            rvz = uqz - svz
+            vn = rvx * nx_ + rvy * ny_ + rvz * nz
+            pend = -vn
+            if pen <= 0.0:
+                aux[eo + j] = pend if pend > 0.0 else 0.0
+                continue
+            aux[eo + j] = -1.0
+            tvx = rvx - vn * nx_
+            tvy = rvy - vn * ny_
+            tvz = rvz - vn * nz
+            vt = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
+            f_el, fn = normal_force(fade * kw, nw,
+                                    impact_damping(zetaw, y[S_EDGE_VIMP + 2 * e + j], vmin),
+                                    pen, pend)
+            mr = stribeck_ratio(vt, muw0, muw1, vs, eps) * fn
+            kfx = fn * nx_ - mr * tvx
+            kfy = fn * ny_ - mr * tvy
+            kfz = fn * nz - mr * tvz
+            d_wc += (fn - f_el) * pend
+            d_wf += mr * vt * vt
+            u_contact += f_el * pen / (nw + 1.0)
+            if dfade != 0.0 and fade > 0.0:
+                d_rim -= dfade * f_el * pen / ((nw + 1.0) * fade)
+            n_contacts += 1.0
+            aux[A_EDGE_PEN + 2 * e + j] = pen
+            aux[A_EDGE_FN + 2 * e + j] = fn
+            aux[A_CORNER_FN + e + 4] += fn
+            aux[A_WALL_FN + (2 * j if sgn < 0.0 else 2 * j + 1)] += fn
+            fx += kfx
+            fy += kfy
+            fz += kfz
+            fcx += kfx
+            fcy += kfy
+            fcz += kfz
+            e_wall += kfx * svx + kfy * svy + kfz * svz
+            m1, m2, m3 = body_moment(a, rqx, rqy, rqz, kfx, kfy, kfz)
             mb1 += m1
             mb2 += m2
             mb3 += m3
