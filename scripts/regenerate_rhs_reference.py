@@ -39,7 +39,7 @@ def cases() -> dict[str, np.ndarray]:
                       1.0, t_end=18.0)
         contact = np.flatnonzero(tr.aux[:, L.A_N_WALL_CONTACTS] > 0)
         rows = sorted({0, 2, 10, 40, len(tr.t) - 1, *contact[:: max(1, len(contact) // 6)]})
-        n_param = min(len(tr.params), 77)  # the parameters every layout since issue 13 shares
+        n_param = len(tr.params)  # all of them: the ones appended later (issue 13) are not 0
         dys = np.zeros((len(rows), L.N_STATE))
         auxs = np.zeros((len(rows), L.N_AUX))
         for i, r in enumerate(rows):
