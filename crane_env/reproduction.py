@@ -63,6 +63,23 @@ def table3_case(cfg: CraneConfig, mass: float, gap: float, phases: int = TABLE3_
                      for ph in np.linspace(0.0, 2 * np.pi, phases, endpoint=False)])
 
 
+def _ratio_words(rows, cases) -> str:
+    """How the equalised model's Table 3 values of ``cases`` ((mass kg, gap m) pairs) compare
+    with the paper's: "within ~N % of", "N-M % above" or "N-M % below"."""
+    ratios = [r.ours_kw["equalised"][0] / r.paper_kw - 1.0 for r in rows
+              if (r.mass, r.gap) in cases]
+    if not ratios:
+        return "compared with"
+    lo, hi = 100 * min(ratios), 100 * max(ratios)
+    if max(abs(lo), abs(hi)) <= 20:
+        return f"within ~{max(abs(lo), abs(hi)):.0f} % of"
+    if lo > 0:
+        return f"{lo:.0f}-{hi:.0f} % above"
+    if hi < 0:
+        return f"{-hi:.0f}-{-lo:.0f} % below"
+    return f"between {lo:+.0f} % and {hi:+.0f} % of"
+
+
 def table3(cfg: CraneConfig, phases: int = TABLE3_PHASES, t_end: float = LIFT_TIME,
            rows=PAPER_TABLE3) -> list[Table3Row]:
     """Average wall-friction power in the hold for the paper's six cases.
@@ -215,6 +232,8 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
     masses, powers = power_vs_mass(cfg, masses)
     t3 = table3(cfg, phases=phases, rows=rows)
     sens = sensitivity(cfg)
+    heavy = {(24000.0, 0.01), (28000.0, 0.01)}
+    light = {(4000.0, 0.01), (8000.0, 0.01)}
     figs = _figures(out, h, masses, powers)
     elapsed = time.time() - t_start
 
@@ -283,20 +302,21 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
         "hangs as an 11 s pendulum, i.e. light, brief touches.",
         "* **With a left-right equaliser (one tension in all four falls) the box tilts until "
         "the CoM is under the attachments** (atan(0.09 / 1.6) = 56 mrad), jams diagonally in "
-        "a 10 mm gap and slides along the walls: 24-28 t then come out within ~20 % of the "
-        "paper (the 'CoM-offset jamming' mechanism of docs/design.md, 'Planar pre-study'), but "
-        "light containers get about half the paper's value and the friction power falls with the "
+        "a 10 mm gap and slides along the walls and, once its top corners are out, with its "
+        "vertical edges on the cell guides' top edge (the 'CoM-offset jamming' mechanism of "
+        f"docs/design.md, 'Planar pre-study'): 24-28 t then come out {_ratio_words(t3, heavy)} "
+        f"the paper, 4-8 t {_ratio_words(t3, light)} it, and the friction power falls with the "
         "gap (a wider gap lets the box tilt further before it jams), while the paper reports "
         "a rise from 1.506 to 2.121 kW. No mechanism in the model makes friction grow with "
         "clearance at a fixed 10 mm ship amplitude; we report the disagreement instead of "
         "tuning a parameter to hide it. The paper does not state the ship amplitude of Table 3,"
         " its contact geometry beyond eqs. 64-77, nor the averaging window.",
-        f"* **A single lift's friction energy is chaotic.** Perturbing the ship phase by 1e-9 "
-        f"rad changes the 28 t friction energy by {100 * sens[0]:.1g} % at 6 s but by "
-        f"{100 * sens[1]:.2g} % at 18 s ({sens[2]:.0f} J): the box rattling in a moving cell "
-        "amplifies differences exponentially (two integrations 1e-10 m apart separate to 1e-4 m"
-        " after ~3 s). Table 3 values are therefore phase averages; the step-convergence test "
-        "compares trajectories over the first 2.5 s only.",
+        f"* **A single lift's friction energy depends on the ship's phase.** Perturbing the "
+        f"phase by 1e-9 rad changes the 28 t friction energy by {100 * sens[0]:.1g} % at 6 s "
+        f"and by {100 * sens[1]:.2g} % at 18 s ({sens[2]:.0f} J), and the lifts of different "
+        "phases differ by the standard deviations of the table. Table 3 values are therefore "
+        "phase averages; the step-convergence test compares trajectories over the first 2.5 s "
+        "only.",
         "* **Z acceleration at lift-off** peaks above the paper's +-2 m/s^2: the drive takes "
         "up the 5 cm rope stretch in 0.1 s at full reference, a snatch that a slower ramp (the "
         "baselines) removes. Once lifted, it stays within the band.",
