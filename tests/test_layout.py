@@ -31,7 +31,7 @@ def test_values_are_those_the_saved_data_use():
             L.P_CHAMFER, L.P_EQUALISED) == (34, 38, 46, 49, 66, 69, 72, 75, 76)
     assert (L.A_SEG_T, L.A_CORNER_FN, L.A_FLOOR_FN, L.A_WALL_FN, L.A_MOTOR_TORQUE,
             L.A_SHIP_POS, L.A_WALL_FORCE, L.A_PEAK_ACC_Z, L.N_AUX) == (
-        4, 8, 16, 20, 24, 30, 42, 48, 89)
+        4, 8, 16, 20, 24, 30, 42, 48, 81)
     assert L.STATE_NAMES[L.S_POS:L.S_POS + 3] == ["x", "y", "z"]
     assert L.AUX_NAMES[L.A_MOTOR_POWER] == "motor_power"
     assert L.LEDGER_NAMES[0] == "motor_work" and len(L.LEDGER_NAMES) == L.N_LEDGER == 13

@@ -48,8 +48,7 @@ def test_equalised_lift_with_a_centre_of_mass_offset_completes_on_the_rim(equali
     assert tr.top_height()[-1] > 0.0 and tr.position[-1, 2] - 1.3 > cfg.hold.depth  # out
     assert closure_error(tr) < 1e-6
     pen = tr.aux[:, L.A_EDGE_PEN:L.A_EDGE_PEN + 8]
-    fn = tr.aux[:, L.A_EDGE_FN:L.A_EDGE_FN + 8]
-    assert fn.max() > 0.0  # the edges do bear on the rim
+    assert pen.max() > 0.0  # the edges do bear on the rim
     bound = penetration_bound(cfg, 28000.0)
     assert bound == pytest.approx(0.0155, abs=5e-4)
     assert pen.max() < bound
@@ -69,7 +68,7 @@ def test_equalised_lift_at_a_large_offset_converges_in_its_step(equalised):
 def test_edge_rim_geometry_against_hand_values():
     wall = 1.0
     # a vertical edge 3 mm beyond the +X rim: penetration 3 mm, pushed along -X
-    pen, sgn, nu, nz, s = G.edge_rim(1.003, -0.5, 0.0, 2.0, 0.0, wall)
+    pen, sgn, nu, nz, s = G.edge_rim(1.003, -0.5, 0.0, 2.0, wall)
     assert (pen, sgn, nu, nz) == pytest.approx((0.003, -1.0, -1.0, 0.0))
     assert s == pytest.approx(0.25)  # the rim's height, a quarter up the edge
     # leaning out by 0.1 rad: the common normal is perpendicular to the edge (into the cell,
@@ -78,7 +77,7 @@ def test_edge_rim_geometry_against_hand_values():
     bx, bz, length = 0.95, -1.0, 2.0
     dx, dz = length * math.sin(th), length * math.cos(th)
     x_rim = bx + dx / dz  # the edge at the rim's height
-    pen, sgn, nu, nz, s = G.edge_rim(bx, bz, dx, dz, 0.0, wall)
+    pen, sgn, nu, nz, s = G.edge_rim(bx, bz, dx, dz, wall)
     assert pen == pytest.approx((x_rim - wall) * math.cos(th), rel=1e-12)
     assert nu * dx + nz * dz == pytest.approx(0.0, abs=1e-15)
     assert (nu, nz) == pytest.approx((-math.cos(th), math.sin(th)))
@@ -87,5 +86,5 @@ def test_edge_rim_geometry_against_hand_values():
     assert (qx - wall) * dx + qz * dz == pytest.approx(0.0, abs=1e-12)
     assert math.hypot(qx - wall, qz) == pytest.approx(abs(pen), rel=1e-12)
     # the -X rim mirrors it
-    pen2, sgn2, nu2, _, _ = G.edge_rim(-1.003, -0.5, 0.0, 2.0, 0.0, wall)
+    pen2, sgn2, nu2, _, _ = G.edge_rim(-1.003, -0.5, 0.0, 2.0, wall)
     assert (pen2, sgn2, nu2) == pytest.approx((0.003, 1.0, 1.0))

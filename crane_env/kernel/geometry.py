@@ -266,7 +266,7 @@ def wall_penetration(rel, wall):
 
 
 @njit(cache=True, inline="always")
-def edge_rim(bx, bz, dx, dz, rel_rim, wall):
+def edge_rim(bx, bz, dx, dz, wall):
     r"""A vertical edge of the box against the top edge (the rim) of the nearer of the two walls
     at ``+-wall`` along one horizontal axis ``u`` (X or Y), in the plane of ``u`` and Z.
 

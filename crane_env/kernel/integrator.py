@@ -43,6 +43,7 @@ from crane_env.kernel.layout import (
     A_U_SHAFT,
     A_WALL_APPROACH,
     N_DYN,
+    N_MEMORY_START,
     N_STATE,
     P_BRAKE_CAP,
     P_BRAKE_DEAD,
@@ -250,7 +251,9 @@ def _classic_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
     k3 = work[2]
     k4 = work[3]
     yt = work[4]
-    n = y.shape[0]
+    n = N_MEMORY_START  # the memory after it has a zero derivative: copied, not integrated
+    for i in range(n, N_STATE):
+        yt[i] = y[i]
     hh = 0.5 * h
     w_mid = w_cmd + w_rate * hh
     w_end = w_cmd + w_rate * h
@@ -488,7 +491,9 @@ def _etd_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
     k3 = work[2]
     k4 = work[3]
     yt = work[4]
-    n = y.shape[0]
+    n = N_MEMORY_START  # the memory after it has a zero derivative: copied, not integrated
+    for i in range(n, N_STATE):
+        yt[i] = y[i]
     hh = 0.5 * h
     w_mid = w_cmd + w_rate * hh
     w_end = w_cmd + w_rate * h

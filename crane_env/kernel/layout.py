@@ -238,9 +238,6 @@ AUX_FIELDS = (
      "edge while it straddles the rim off it, -1 in contact"),
     ("A_EDGE_PEN", [f"edge_penetration_{e}{ax}" for e in range(4) for ax in "xy"],
      "8 penetrations (m, >= 0) of vertical edge e through its nearer X / Y wall's top edge"),
-    ("A_EDGE_FN", [f"edge_force_{e}{ax}" for e in range(4) for ax in "xy"],
-     "8 normal forces (N) of vertical edge e on its nearer X / Y wall's top edge (also in the "
-     "top corner e + 4's A_CORNER_FN)"),
 )
 
 _state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS

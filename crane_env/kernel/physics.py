@@ -35,6 +35,7 @@ from numba import njit
 from crane_env.kernel.geometry import (
     angular_velocity,
     body_moment,
+    body_offset,
     body_point,
     corner_at,
     edge_rim,
@@ -52,7 +53,6 @@ from crane_env.kernel.layout import (
     A_BEARING_FRICTION_POWER,
     A_CORNER_FN,
     A_EDGE_APPROACH,
-    A_EDGE_FN,
     A_EDGE_PEN,
     A_FALL_T,
     A_FLOOR_FN,
@@ -72,8 +72,6 @@ from crane_env.kernel.layout import (
     A_WALL_FN,
     A_WALL_FORCE,
     A_WALL_FRICTION_POWER,
-    N_MEMORY_START,
-    N_STATE,
     P_BETA,
     P_BRAKE_CAP,
     P_BRAKE_DEAD,
@@ -228,6 +226,11 @@ def ship_motion(t, p):
     return sx, sy, sz, svx, svy, svz
 
 
+#: the vertical edges' contact with the rim is evaluated (and its approach speed tracked for the
+#: latch) only within this distance (m) of the rim's line: 5 mm, the refinement's zone
+EDGE_ZONE = 5.0e-3
+
+
 # The kernel's functions allocate nothing, so they are compiled without numba's reference
 # counting (_nrt=False): with it, every call paid atomic increments and decrements of its
 # array arguments (~30 ns per right-hand side).
@@ -246,7 +249,9 @@ def rhs(t, y, p, w_cmd, dy, aux):
     w_cmd : float
         Motor speed command (rad/s) before the drive's ramp.
     dy : float64[N_STATE]
-        Output: derivatives.
+        Output: derivatives. The entries of the memory (layout.MEMORY_FIELDS), whose
+        derivative is zero, are not written: pass a buffer that holds zeros there (the
+        integrator's work buffers, :func:`~crane_env.kernel.integrator.new_work`, do).
     aux : float64[N_AUX]
         Output: forces, powers and energies at this state (layout.A_*).
     """
@@ -567,6 +572,8 @@ def _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, sv
     fcz = 0.0
     for i in range(4):
         aux[A_WALL_FN + i] = 0.0
+    z_bot_min = math.inf
+    z_top_max = -math.inf
     for k in range(8):
         rx, ry, rz = corner_at(k, lx, ly, lz, cx, cy, cz)
         qx, qy, qz, ux, uy, uz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3, rx, ry, rz)
@@ -579,9 +586,15 @@ def _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, sv
         corner_fn = 0.0
         slot = S_WALL_VIMP + 2 * k
         out = A_WALL_APPROACH + 2 * k
-        aux[out] = 0.0
-        aux[out + 1] = 0.0
-        if qz < rim:
+        if k < 4:
+            if qz < z_bot_min:
+                z_bot_min = qz
+        elif qz > z_top_max:
+            z_top_max = qz
+        if qz >= rim:
+            aux[out] = 0.0
+            aux[out + 1] = 0.0
+        else:
             # the walls fade out linearly over the entry chamfer below the rim: factor fade,
             # d(fade)/dt = -rvz / chamfer inside the band
             below = rim - qz
@@ -669,46 +682,48 @@ def _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, sv
     # as the top corner rises above the rim (as the top corner's own wall contact faded out
     # below it) and out as the bottom corner reaches the rim, and the energy of both fades is
     # the rim term
-    for e in range(4):
+    for i in range(8):
+        aux[A_EDGE_APPROACH + i] = 0.0
+        aux[A_EDGE_PEN + i] = 0.0
+    straddle = z_top_max > rim and z_bot_min < rim  # some edge may cross the rim
+    for e in range(4 if straddle else 0):
         eo = A_EDGE_APPROACH + 2 * e
-        for j in range(2):
-            aux[eo + j] = 0.0
-            aux[A_EDGE_PEN + 2 * e + j] = 0.0
-            aux[A_EDGE_FN + 2 * e + j] = 0.0
         rbx, rby, rbz = corner_at(e, lx, ly, lz, cx, cy, cz)
-        rtx, rty, rtz = corner_at(e + 4, lx, ly, lz, cx, cy, cz)
+        rtz = rbz + 2.0 * lz  # the top corner e + 4 is straight above it (body frame)
         zb = pz + a[6] * rbx + a[7] * rby + a[8] * rbz - rim
-        zt = pz + a[6] * rtx + a[7] * rty + a[8] * rtz - rim
+        zt = zb + 2.0 * lz * a[8]
         if zt <= 0.0 or zb >= 0.0:
             continue
-        bx, by, bz, ubx, uby, ubz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                               rbx, rby, rbz)
-        tx, ty, tz, utx, uty, utz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
-                                               rtx, rty, rtz)
-        # the fade's factor and its rate
+        obx, oby, _ = body_offset(a, rbx, rby, rbz)
+        bx = px + obx
+        by = py + oby
+        # the edge, bottom to top, in the world: A (0, 0, 2 lz)
+        ex = 2.0 * lz * a[2]
+        ey = 2.0 * lz * a[5]
+        ez = 2.0 * lz * a[8]
+        # the fade's factor and its rate (the top or bottom corner's vertical speed)
         fade = 1.0
-        dfade = 0.0
+        fade_corner = 0
         if zt < chamfer and zt <= -zb:
             fade = zt / chamfer
-            dfade = (utz - svz) / chamfer
+            fade_corner = 1
         elif -zb < chamfer:
             fade = -zb / chamfer
-            dfade = -(ubz - svz) / chamfer
-        ex = tx - bx
-        ey = ty - by
-        ez = tz - bz
+            fade_corner = -1
         for j in range(2):
             if j == 0:  # the X walls' top edge (along Y)
-                pen, sgn, nu, nz, sp = edge_rim(bx - sx, zb, ex, ez, 0.0, wall_x)
+                pen, sgn, nu, nz, sp = edge_rim(bx - sx, zb, ex, ez, wall_x)
                 nx_ = nu
                 ny_ = 0.0
             else:  # the Y walls' top edge (along X)
-                pen, sgn, nu, nz, sp = edge_rim(by - sy, zb, ey, ez, 0.0, wall_y)
+                pen, sgn, nu, nz, sp = edge_rim(by - sy, zb, ey, ez, wall_y)
                 nx_ = 0.0
                 ny_ = nu
+            if pen < -EDGE_ZONE:  # far from the rim: no contact, no approach to track
+                continue
             # the closest point on the box's edge (body frame) and its velocity
-            rqx = rbx + sp * (rtx - rbx)
-            rqy = rby + sp * (rty - rby)
+            rqx = rbx
+            rqy = rby
             rqz = rbz + sp * (rtz - rbz)
             _, _, _, uqx, uqy, uqz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
                                                 rqx, rqy, rqz)
@@ -735,11 +750,14 @@ def _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, sv
             d_wc += (fn - f_el) * pend
             d_wf += mr * vt * vt
             u_contact += f_el * pen / (nw + 1.0)
-            if dfade != 0.0 and fade > 0.0:
+            if fade_corner != 0 and fade > 0.0:
+                # d(fade)/dt from the vertical speed of the corner that sets it
+                _, _, _, _, _, ucz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3, rbx,
+                                                rby, rtz if fade_corner > 0 else rbz)
+                dfade = fade_corner * (ucz - svz) / chamfer
                 d_rim -= dfade * f_el * pen / ((nw + 1.0) * fade)
             n_contacts += 1.0
             aux[A_EDGE_PEN + 2 * e + j] = pen
-            aux[A_EDGE_FN + 2 * e + j] = fn
             aux[A_CORNER_FN + e + 4] += fn
             aux[A_WALL_FN + (2 * j if sgn < 0.0 else 2 * j + 1)] += fn
             fx += kfx
@@ -889,8 +907,6 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     dy[S_D_FLOOR_FRICTION] = d_ff
     dy[S_D_RIM] = d_rim
     dy[S_D_BRAKE] = d_brake
-    for i in range(N_MEMORY_START, N_STATE):  # the memory changes only between steps
-        dy[i] = 0.0
 
     i1, i2, i3 = p[P_IXX], p[P_IYY], p[P_IZZ]
     aux[A_MOTOR_TORQUE] = m_mot
