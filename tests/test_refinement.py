@@ -37,13 +37,20 @@ def test_refined_step_agrees_with_a_fine_step_through_the_impact(fast):
 
 
 def test_refinement_is_one_where_nothing_is_stiff(fast):
-    """At rest on the floor, in a full-speed lift with wall contact, in free flight."""
+    """At rest on the floor, in a full-speed lift with wall contact, in free flight. Where a
+    vertical edge takes over from its top corner on the rim (issue 13), the contact begins
+    without an impact, so it is damped as at hold.restitution_min_speed (zeta / v_min =
+    143 s/m); its damping rate chi F / m_c under ~26 kN then asks for 2 sub-steps (40 steps
+    of this lift, 11.10-11.13 s)."""
     sc = Scenario(cargo_mass=28000.0, gap_x=0.01, gap_y=0.01, ship_amplitude=(0.0, 0.01, 0.0),
                   ship_frequency=(0.3, 0.3, 0.3))
     tr = simulate(fast, sc, 1.0, t_end=16.0)
     assert tr.aux[:, L.A_N_WALL_CONTACTS].max() > 0  # the lift touches the walls
-    m = [refinement(t, y, tr.params, tr.dt) for t, y in zip(tr.t, tr.states, strict=True)]
-    assert max(m) == 1
+    m = np.array([refinement(t, y, tr.params, tr.dt)
+                  for t, y in zip(tr.t, tr.states, strict=True)])
+    on_rim = tr.aux[:, L.A_EDGE_PEN:L.A_EDGE_PEN + 8].max(axis=1) > 0.0
+    assert m[~on_rim].max() == 1
+    assert m.max() <= 2
 
 
 def test_refinement_grows_with_the_impact_speed_and_is_bounded(fast):

@@ -17,8 +17,10 @@ from numba import njit, prange
 from crane_env.kernel.geometry import (
     PITCH_LIMIT,
     angular_velocity,
+    body_offset,
     body_point,
     corner_offset,
+    edge_rim,
     impact_damping,
     normal_force,
     rot_matrix,
@@ -51,6 +53,7 @@ from crane_env.kernel.layout import (
     P_BRAKE_ON,
     P_BRAKE_WSET,
     P_C12,
+    P_CHAMFER,
     P_CHIF,
     P_COM,
     P_CS,
@@ -703,6 +706,52 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
             vt = math.sqrt(rvx * rvx + rvz * rvz)
             r = _contact_rate(pen, -sgn * rvy, kw, nw,
                               impact_damping(zetaw, y[S_WALL_VIMP + 2 * k + 1], vmin),
+                              stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
+            if r > rate:
+                rate = r
+    # the vertical edges on the walls' top edge (the rim), while they straddle it: the same
+    # rates at the closest point, with the chamfer's fade on the stiffness
+    lz = p[P_LZ]
+    chamfer = p[P_CHAMFER]
+    ex = 2.0 * lz * a[2]
+    ey = 2.0 * lz * a[5]
+    ez = 2.0 * lz * a[8]
+    for e in range(4):
+        rbx, rby, rbz = corner_offset(p, e)
+        obx, oby, obz = body_offset(a, rbx, rby, rbz)
+        zb = y[S_POS + 2] + obz - rim
+        zt = zb + ez
+        if zt <= 0.0 or zb >= 0.0:
+            continue
+        fade = 1.0
+        if zt < chamfer and zt <= -zb:
+            fade = zt / chamfer
+        elif -zb < chamfer:
+            fade = -zb / chamfer
+        for j in range(2):
+            if j == 0:
+                pen, sgn, nu, nz, sp = edge_rim(y[S_POS] + obx - sx, zb, ex, ez, wall_x)
+                nx_ = nu
+                ny_ = 0.0
+            else:
+                pen, sgn, nu, nz, sp = edge_rim(y[S_POS + 1] + oby - sy, zb, ey, ez, wall_y)
+                nx_ = 0.0
+                ny_ = nu
+            if pen < -REFINE_ZONE:
+                continue
+            _, _, _, ux, uy, uz = body_point(a, y[S_POS], y[S_POS + 1], y[S_POS + 2],
+                                             y[S_VEL], y[S_VEL + 1], y[S_VEL + 2], om1, om2,
+                                             om3, rbx, rby, rbz + sp * 2.0 * lz)
+            rvx = ux - svx
+            rvy = uy - svy
+            rvz = uz - svz
+            vn = rvx * nx_ + rvy * ny_ + rvz * nz
+            tvx = rvx - vn * nx_
+            tvy = rvy - vn * ny_
+            tvz = rvz - vn * nz
+            vt = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
+            r = _contact_rate(pen, -vn, fade * kw, nw,
+                              impact_damping(zetaw, y[S_EDGE_VIMP + 2 * e + j], vmin),
                               stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
             if r > rate:
                 rate = r
