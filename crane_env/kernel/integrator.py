@@ -17,8 +17,11 @@ from numba import njit, prange
 from crane_env.kernel.geometry import (
     PITCH_LIMIT,
     angular_velocity,
+    body_offset,
     body_point,
     corner_offset,
+    edge_rim,
+    impact_damping,
     normal_force,
     rot_matrix,
     stribeck_ratio,
@@ -26,6 +29,7 @@ from crane_env.kernel.geometry import (
 )
 from crane_env.kernel.layout import (
     A_CORNER_FN,
+    A_EDGE_APPROACH,
     A_FALL_T,
     A_FLOOR_FN,
     A_KINETIC,
@@ -39,9 +43,18 @@ from crane_env.kernel.layout import (
     A_U_CONTACT,
     A_U_ROPE,
     A_U_SHAFT,
+    A_WALL_APPROACH,
     N_DYN,
+    N_MEMORY_START,
     N_STATE,
-    P_CHIW,
+    P_BRAKE_CAP,
+    P_BRAKE_DEAD,
+    P_BRAKE_K,
+    P_BRAKE_ON,
+    P_BRAKE_WSET,
+    P_C12,
+    P_CHAMFER,
+    P_CHIF,
     P_COM,
     P_CS,
     P_DEPTH,
@@ -52,6 +65,7 @@ from crane_env.kernel.layout import (
     P_GAPX,
     P_GAPY,
     P_IS,
+    P_K12,
     P_KF,
     P_KW,
     P_LSEG,
@@ -66,19 +80,32 @@ from crane_env.kernel.layout import (
     P_NW,
     P_RS,
     P_TAU_ROPE,
+    P_U,
+    P_VIMP_MIN,
     P_VS,
+    P_ZETAW,
     S_ANG,
     S_ANGD,
-    S_D_RIM,
+    S_BRAKE_SET,
+    S_BRAKE_Z,
+    S_D_BRAKE,
     S_D_ROPE,
     S_D_SHAFT,
     S_E_MOTOR,
     S_E_ROPE_PAID,
     S_E_WALL,
+    S_EDGE_VIMP,
+    S_M,
+    S_PHI1,
+    S_PHI2,
     S_POS,
     S_SHEAVE_PHI,
     S_SHEAVE_W,
     S_VEL,
+    S_W1,
+    S_W2,
+    S_WALL_VIMP,
+    S_WREF,
 )
 from crane_env.kernel.physics import rhs, rhs_ship, ship_motion
 
@@ -121,6 +148,65 @@ SHEAVE_TRANSITION_STEP = 1.0e-5
 SHEAVE_TRANSIENT_ENERGY = 1.0e-4
 
 
+@njit(cache=True, inline="always")
+def latch_memory(y, aux):
+    """Update the contact memory of ``y`` (layout.MEMORY_FIELDS) from the right-hand side just
+    evaluated at ``y`` (its ``aux``), before a step's stages: a corner off a wall records its
+    approach speed towards it, a corner in contact keeps the one it had at the onset. A
+    contact that begins within the step therefore takes the approach speed at the step's
+    start (the free flight's, to within the step's gravity-free drift), and no stage of a step
+    sees the memory change. The right-hand side gives the memory a zero derivative."""
+    for i in range(16):
+        v = aux[A_WALL_APPROACH + i]
+        if v >= 0.0:
+            y[S_WALL_VIMP + i] = v
+    for i in range(8):
+        v = aux[A_EDGE_APPROACH + i]
+        if v >= 0.0:
+            y[S_EDGE_VIMP + i] = v
+
+
+#: the brake releases once the motor torque carries the load's torque on the motor shaft to
+#: within this fraction of the brake's capacity (the drive's torque proving); the presliding
+#: spring then holds at most 2 % of the capacity, whose energy (<= 0.03 J at the paper
+#: profile) is dissipated at release
+BRAKE_PROVING_TOLERANCE = 0.02
+
+
+@njit(cache=True, _nrt=False)
+def switch_brake(y, p, w_cmd):
+    """Set or release the holding brake between steps (``S_BRAKE_SET``); returns whether it
+    changed (the caller then re-evaluates the step's ``k1``).
+
+    It sets when the speed command and the ramped reference are within the dead band
+    (``P_BRAKE_DEAD``, "the reference is zero") and the motor turns slower than
+    ``P_BRAKE_WSET``; it releases when the command leaves the dead band and the motor torque
+    carries the load's torque on the motor shaft (``T12 = k12 D12 + c12 D12_dot``) to within
+    :data:`BRAKE_PROVING_TOLERANCE` of the capacity (:func:`~crane_env.kernel.physics._drive`
+    builds it). At release the presliding spring's energy ``k_b z^2 / 2`` goes to the brake's
+    dissipation and ``z`` to 0, so the energy ledger stays closed."""
+    if p[P_BRAKE_ON] < 0.5:
+        return False
+    dead = p[P_BRAKE_DEAD]
+    if y[S_BRAKE_SET] > 0.5:
+        if abs(w_cmd) <= dead:
+            return False
+        u = p[P_U]
+        t12 = p[P_K12] * (y[S_PHI1] - u * y[S_PHI2]) + p[P_C12] * (y[S_W1] - u * y[S_W2])
+        if y[S_M] < t12 - BRAKE_PROVING_TOLERANCE * p[P_BRAKE_CAP]:
+            return False
+        z = y[S_BRAKE_Z]
+        y[S_D_BRAKE] += 0.5 * p[P_BRAKE_K] * z * z
+        y[S_BRAKE_Z] = 0.0
+        y[S_BRAKE_SET] = 0.0
+        return True
+    if abs(w_cmd) <= dead and abs(y[S_WREF]) <= dead and abs(y[S_W1]) <= p[P_BRAKE_WSET]:
+        y[S_BRAKE_Z] = 0.0
+        y[S_BRAKE_SET] = 1.0
+        return True
+    return False
+
+
 @njit(cache=True, _nrt=False)
 def rk4_step(t, y, p, w_cmd, h, work, aux):
     """One step of size ``h`` (s), in place on ``y``: classical RK4, or with sheave inertia its
@@ -132,6 +218,7 @@ def rk4_step(t, y, p, w_cmd, h, work, aux):
 def _rk4_step_ramp(t, y, p, w_cmd, w_rate, h, work, aux):
     """:func:`rk4_step` with the command ``w_cmd + w_rate (tau - t)`` at each stage time."""
     rhs(t, y, p, w_cmd, work[0], aux)
+    latch_memory(y, aux)
     _rk4_after_k1(t, y, p, w_cmd, w_rate, h, work, aux)
 
 
@@ -155,6 +242,7 @@ def _rk4_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
         for j in range(m):
             wj = w_cmd + w_rate * (j * hm)
             rhs(t + j * hm, y, p, wj, work[0], aux)
+            latch_memory(y, aux)
             _classic_after_k1(t + j * hm, y, p, wj, w_rate, hm, work, aux)
 
 
@@ -166,7 +254,9 @@ def _classic_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
     k3 = work[2]
     k4 = work[3]
     yt = work[4]
-    n = y.shape[0]
+    n = N_MEMORY_START  # the memory after it has a zero derivative: copied, not integrated
+    for i in range(n, N_STATE):
+        yt[i] = y[i]
     hh = 0.5 * h
     w_mid = w_cmd + w_rate * hh
     w_end = w_cmd + w_rate * h
@@ -404,7 +494,9 @@ def _etd_after_k1(t, y, p, w_cmd, w_rate, h, work, aux):
     k3 = work[2]
     k4 = work[3]
     yt = work[4]
-    n = y.shape[0]
+    n = N_MEMORY_START  # the memory after it has a zero derivative: copied, not integrated
+    for i in range(n, N_STATE):
+        yt[i] = y[i]
     hh = 0.5 * h
     w_mid = w_cmd + w_rate * hh
     w_end = w_cmd + w_rate * h
@@ -470,7 +562,7 @@ def _ledger_terms(y, aux):
     stored = (aux[A_KINETIC] + aux[A_POTENTIAL] + aux[A_U_ROPE] + aux[A_U_CONTACT]
               + aux[A_U_SHAFT] + y[S_E_ROPE_PAID])
     diss = y[S_D_ROPE]
-    for i in range(S_D_SHAFT, S_D_RIM + 1):
+    for i in range(S_D_SHAFT, S_D_BRAKE + 1):
         diss += y[i]
     return y[S_E_MOTOR], y[S_E_WALL], stored, diss
 
@@ -583,7 +675,8 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
     wall_y = ly + p[P_GAPY]
     rim = sz + p[P_DEPTH]
     m_c = 0.25 * p[P_MASS]
-    kw, nw, chi = p[P_KW], p[P_NW], p[P_CHIW]
+    kw, nw, chif = p[P_KW], p[P_NW], p[P_CHIF]
+    zetaw, vmin = p[P_ZETAW], p[P_VIMP_MIN]
     muw0, muw1, vs, eps = p[P_MUW0], p[P_MUW1], p[P_VS], p[P_EPS]
     kf, muf, epsf = p[P_KF], p[P_MUF], p[P_EPSF]
     rate = 0.0
@@ -597,20 +690,68 @@ def refinement(t, y, p, h, radius=-1.0, in_contact=True):
         rvz = uz - svz
         if k < 4:  # the floor, under the bottom corners
             vt = math.sqrt(rvx * rvx + rvy * rvy)
-            r = _contact_rate(sz - qz, -rvz, kf, nw, chi,
+            r = _contact_rate(sz - qz, -rvz, kf, nw, chif,
                               muf / math.sqrt(vt * vt + epsf * epsf), m_c, h)
             if r > rate:
                 rate = r
         if qz < rim:  # the walls of the cell
             pen, sgn = wall_penetration(qx - sx, wall_x)
             vt = math.sqrt(rvy * rvy + rvz * rvz)
-            r = _contact_rate(pen, -sgn * rvx, kw, nw, chi,
+            r = _contact_rate(pen, -sgn * rvx, kw, nw,
+                              impact_damping(zetaw, y[S_WALL_VIMP + 2 * k], vmin),
                               stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
             if r > rate:
                 rate = r
             pen, sgn = wall_penetration(qy - sy, wall_y)
             vt = math.sqrt(rvx * rvx + rvz * rvz)
-            r = _contact_rate(pen, -sgn * rvy, kw, nw, chi,
+            r = _contact_rate(pen, -sgn * rvy, kw, nw,
+                              impact_damping(zetaw, y[S_WALL_VIMP + 2 * k + 1], vmin),
+                              stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
+            if r > rate:
+                rate = r
+    # the vertical edges on the walls' top edge (the rim), while they straddle it: the same
+    # rates at the closest point, with the chamfer's fade on the stiffness
+    lz = p[P_LZ]
+    chamfer = p[P_CHAMFER]
+    ex = 2.0 * lz * a[2]
+    ey = 2.0 * lz * a[5]
+    ez = 2.0 * lz * a[8]
+    for e in range(4):
+        rbx, rby, rbz = corner_offset(p, e)
+        obx, oby, obz = body_offset(a, rbx, rby, rbz)
+        zb = y[S_POS + 2] + obz - rim
+        zt = zb + ez
+        if zt <= 0.0 or zb >= 0.0:
+            continue
+        fade = 1.0
+        if zt < chamfer and zt <= -zb:
+            fade = zt / chamfer
+        elif -zb < chamfer:
+            fade = -zb / chamfer
+        for j in range(2):
+            if j == 0:
+                pen, sgn, nu, nz, sp = edge_rim(y[S_POS] + obx - sx, zb, ex, ez, wall_x)
+                nx_ = nu
+                ny_ = 0.0
+            else:
+                pen, sgn, nu, nz, sp = edge_rim(y[S_POS + 1] + oby - sy, zb, ey, ez, wall_y)
+                nx_ = 0.0
+                ny_ = nu
+            if pen < -REFINE_ZONE:
+                continue
+            _, _, _, ux, uy, uz = body_point(a, y[S_POS], y[S_POS + 1], y[S_POS + 2],
+                                             y[S_VEL], y[S_VEL + 1], y[S_VEL + 2], om1, om2,
+                                             om3, rbx, rby, rbz + sp * 2.0 * lz)
+            rvx = ux - svx
+            rvy = uy - svy
+            rvz = uz - svz
+            vn = rvx * nx_ + rvy * ny_ + rvz * nz
+            tvx = rvx - vn * nx_
+            tvy = rvy - vn * ny_
+            tvz = rvz - vn * nz
+            vt = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
+            r = _contact_rate(pen, -vn, fade * kw, nw,
+                              impact_damping(zetaw, y[S_EDGE_VIMP + 2 * e + j], vmin),
                               stribeck_ratio(vt, muw0, muw1, vs, eps), m_c, h)
             if r > rate:
                 rate = r
@@ -655,13 +796,19 @@ def advance_ramp(t, y, p, w_cmd, w_rate, h, nsub, work, aux):
     peak_p = -math.inf
     peak_a = 0.0
     rhs(t, y, p, w_cmd, work[0], aux)  # k1 of the first step, and the ledger at the start
+    latch_memory(y, aux)
     m0, e0, s0, d0 = _ledger_terms(y, aux)
+    if switch_brake(y, p, w_cmd):
+        rhs(t, y, p, w_cmd, work[0], aux)
     radius = corner_radius(p)
     for s in range(nsub):
         ts = t + s * h
         ws = w_cmd + w_rate * (s * h)
         if s > 0:
             rhs(ts, y, p, ws, work[0], aux)
+            latch_memory(y, aux)
+            if switch_brake(y, p, ws):
+                rhs(ts, y, p, ws, work[0], aux)
         m = refinement(ts, y, p, h, radius, _touching(aux))
         if m == 1:
             _rk4_after_k1(ts, y, p, ws, w_rate, h, work, aux)
@@ -750,7 +897,8 @@ def new_work(n: int | None = None) -> np.ndarray:
     return np.zeros(shape)
 
 
-__all__ = ["LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
+__all__ = ["BRAKE_PROVING_TOLERANCE", "LEDGER_ABS_TOL", "LEDGER_REL_TOL", "N_DYN", "REFINE_MAX", "REFINE_RATE", "REFINE_TRAVEL", "REFINE_ZONE", "SHEAVE_TRANSIENT_ENERGY", "SHEAVE_TRANSITION_STEP",
            "STATUS_CARDAN", "STATUS_LEDGER", "STATUS_NONFINITE",
            "STATUS_OK", "advance", "advance_ramp", "refinement", "batch_advance",
-           "batch_advance_parallel", "evaluate", "new_work", "record", "rk4_step", "sheave_damping"]
+           "batch_advance_parallel", "evaluate", "latch_memory", "switch_brake", "new_work", "record", "rk4_step",
+           "sheave_damping"]

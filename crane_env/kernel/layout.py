@@ -83,6 +83,29 @@ LEDGER_FIELDS = (
     ("S_D_FLOOR_FRICTION", ["floor_friction"], "friction on the floor"),
     ("S_D_RIM", ["rim_release"],
      "contact energy released as corners pass the cell guides' entry chamfer"),
+    ("S_D_BRAKE", ["brake_friction"],
+     "friction in the holding brake, its presliding spring's energy at release included"),
+)
+#: dynamic states added after the ledger (issue 13), so the indices before stay those of
+#: saved data; integrated like the others
+LATE_DYNAMIC_FIELDS = (
+    ("S_BRAKE_Z", ["brake_z"],
+     "presliding deflection of the set holding brake at the motor shaft (rad; Dahl)"),
+)
+
+#: discrete memory of the contact laws and the brake, stored after the ledger: the right-hand
+#: side reads it and gives it a zero derivative; the integrator updates it between steps
+#: (:func:`crane_env.kernel.integrator.latch_memory`). It lives in the state vector so that a
+#: snapshot of the state (the envs' get_state / set_state, the task kernels' rollback) carries it.
+MEMORY_FIELDS = (
+    ("S_BRAKE_SET", ["brake_set"], "1.0 while the holding brake is set, 0.0 released"),
+    ("S_WALL_VIMP", [f"wall_vimp_{k}{ax}" for k in range(8) for ax in "xy"],
+     "16 approach speeds (m/s) of corner k towards its nearer X (2 k) and Y (2 k + 1) wall: "
+     "tracked while the corner is off that wall, frozen while in contact (the impact speed of "
+     "the Lankarani-Nikravesh damping)"),
+    ("S_EDGE_VIMP", [f"edge_vimp_{e}{ax}" for e in range(4) for ax in "xy"],
+     "8 approach speeds (m/s) of vertical edge e (corners e, e + 4) towards the top edge of its "
+     "nearer X (2 e) and Y (2 e + 1) wall, latched as S_WALL_VIMP"),
 )
 
 # ---------------------------------------------------------------- parameter vector
@@ -140,7 +163,7 @@ PARAM_FIELDS = (
     ("P_GAPY", 1, "gap per side Y (m)"),
     ("P_KW", 1, "wall Hertz stiffness"),
     ("P_NW", 1, "wall exponent"),
-    ("P_CHIW", 1, "wall damping factor (s/m)"),
+    ("P_ZETAW", 1, "dimensionless wall damping zeta(e): chi = zeta / v_impact"),
     ("P_MUW0", 1, "wall static friction coefficient"),
     ("P_MUW1", 1, "wall kinetic friction coefficient"),
     ("P_VS", 1, "Stribeck speed (m/s)"),
@@ -158,6 +181,14 @@ PARAM_FIELDS = (
     ("P_FALL_DX", 1, "X shift of the fall attachments from the pattern about the geometric "
                      "centre, body frame (m): 0, or the CoM offset (model.fall_layout)"),
     ("P_FALL_DY", 1, "Y shift of the same (m)"),
+    # appended (issue 13), so the indices before stay those of saved data
+    ("P_VIMP_MIN", 1, "smallest impact speed of the wall damping (m/s)"),
+    ("P_CHIF", 1, "floor Hunt-Crossley damping factor (s/m)"),
+    ("P_BRAKE_ON", 1, "1.0: the holding brake is fitted (brake.enabled)"),
+    ("P_BRAKE_CAP", 1, "holding brake's torque capacity at the motor shaft (N m)"),
+    ("P_BRAKE_K", 1, "set brake's presliding stiffness at the motor shaft (N m/rad)"),
+    ("P_BRAKE_WSET", 1, "motor speed below which the brake sets at zero reference (rad/s)"),
+    ("P_BRAKE_DEAD", 1, "speed command (and ramped reference) that counts as zero (rad/s)"),
 )
 
 # ---------------------------------------------------------------- auxiliary outputs
@@ -166,7 +197,8 @@ AUX_FIELDS = (
     ("A_SEG_T", _names("segment_tension", 4),
      "4 inter-sheave segment tensions (N): rope r, segment j at A_SEG_T + 2 r + j"),
     ("A_CORNER_FN", _names("corner_normal_force", 8),
-     "8 corner wall normal forces (N), X and Y walls added"),
+     "8 corner wall normal forces (N), X and Y walls added; a top corner's (4-7) includes "
+     "its vertical edge's force on the walls' top edge (the rim)"),
     ("A_FLOOR_FN", _names("floor_force", 4), "4 floor normal forces at the bottom corners (N)"),
     ("A_WALL_FN", ["wall_force_px", "wall_force_mx", "wall_force_py", "wall_force_my"],
      "normal force per wall: +X, -X, +Y, -Y (N)"),
@@ -197,17 +229,31 @@ AUX_FIELDS = (
      "largest motor shaft power M w1 during the last advance() call (W)"),
     ("A_PEAK_ACC_Z", ["peak_acc_z"],
      "largest |vertical acceleration| of the container's CoM, same (m/s^2)"),
+    # appended (issue 13), so the indices before stay those of saved data
+    ("A_WALL_APPROACH", [f"wall_approach_{k}{ax}" for k in range(8) for ax in "xy"],
+     "16 approach speeds (m/s, >= 0) of corner k towards its nearer X / Y wall while off it, "
+     "-1 while in contact with it (read by the integrator's latch)"),
+    ("A_EDGE_APPROACH", [f"edge_approach_{e}{ax}" for e in range(4) for ax in "xy"],
+     "8 approach speeds (m/s, >= 0) of vertical edge e towards its nearer X / Y wall's top "
+     "edge while it straddles the rim off it, -1 in contact"),
+    ("A_EDGE_PEN", [f"edge_penetration_{e}{ax}" for e in range(4) for ax in "xy"],
+     "8 penetrations (m, >= 0) of vertical edge e through its nearer X / Y wall's top edge"),
 )
 
-_state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS)
+_state_index, N_STATE, STATE_NAMES = _offsets(DYNAMIC_FIELDS + LEDGER_FIELDS
+                                              + LATE_DYNAMIC_FIELDS + MEMORY_FIELDS)
 N_DYN = sum(len(names) for _, names, _ in DYNAMIC_FIELDS)  # the ledger starts here
+N_LEDGER = sum(len(names) for _, names, _ in LEDGER_FIELDS)
+N_LATE_DYN = sum(len(names) for _, names, _ in LATE_DYNAMIC_FIELDS)
+N_MEMORY_START = N_DYN + N_LEDGER + N_LATE_DYN  # the memory starts here
 _param_index, N_PARAM, PARAM_NAMES = _offsets(PARAM_FIELDS)
 _aux_index, N_AUX, AUX_NAMES = _offsets(AUX_FIELDS)
 # the generated constants S_*, P_*, A_* as module globals (plain ints)
 globals().update(_state_index)
 globals().update(_param_index)
 globals().update(_aux_index)
-LEDGER_NAMES = STATE_NAMES[N_DYN:]
+LEDGER_NAMES = STATE_NAMES[N_DYN:N_DYN + N_LEDGER]
+MEMORY_NAMES = STATE_NAMES[N_MEMORY_START:]
 
 # corner k of the container in body coordinates: (SX[k] Lx, SY[k] Ly, SZ[k] Lz); the first
 # four are the bottom corners (they rest on the floor)

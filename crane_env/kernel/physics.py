@@ -35,11 +35,14 @@ from numba import njit
 from crane_env.kernel.geometry import (
     angular_velocity,
     body_moment,
+    body_offset,
     body_point,
     corner_at,
+    edge_rim,
     fall_ends_of,
     fall_geometry,
     fall_pattern,
+    impact_damping,
     normal_force,
     rot_matrix,
     stribeck_ratio,
@@ -49,6 +52,8 @@ from crane_env.kernel.layout import (
     A_BEARING_FN,
     A_BEARING_FRICTION_POWER,
     A_CORNER_FN,
+    A_EDGE_APPROACH,
+    A_EDGE_PEN,
     A_FALL_T,
     A_FLOOR_FN,
     A_FLOOR_FRICTION_POWER,
@@ -63,17 +68,21 @@ from crane_env.kernel.layout import (
     A_U_CONTACT,
     A_U_ROPE,
     A_U_SHAFT,
+    A_WALL_APPROACH,
     A_WALL_FN,
     A_WALL_FORCE,
     A_WALL_FRICTION_POWER,
     P_BETA,
+    P_BRAKE_CAP,
+    P_BRAKE_DEAD,
+    P_BRAKE_K,
     P_C2,
     P_C10,
     P_C12,
     P_C910,
     P_CHAMFER,
     P_CHIB,
-    P_CHIW,
+    P_CHIF,
     P_CLEAR,
     P_COM,
     P_CS,
@@ -125,11 +134,16 @@ from crane_env.kernel.layout import (
     P_SHIP_W,
     P_TAU_ROPE,
     P_U,
+    P_VIMP_MIN,
     P_VS,
+    P_ZETAW,
     S_ANG,
     S_ANGD,
+    S_BRAKE_SET,
+    S_BRAKE_Z,
     S_D_BEARING_CONTACT,
     S_D_BEARING_FRICTION,
+    S_D_BRAKE,
     S_D_FLOOR_CONTACT,
     S_D_FLOOR_FRICTION,
     S_D_RIM,
@@ -144,6 +158,7 @@ from crane_env.kernel.layout import (
     S_E_MOTOR,
     S_E_ROPE_PAID,
     S_E_WALL,
+    S_EDGE_VIMP,
     S_M,
     S_PHI1,
     S_PHI2,
@@ -155,6 +170,7 @@ from crane_env.kernel.layout import (
     S_W1,
     S_W2,
     S_W10,
+    S_WALL_VIMP,
     S_WREF,
 )
 
@@ -210,6 +226,11 @@ def ship_motion(t, p):
     return sx, sy, sz, svx, svy, svz
 
 
+#: the vertical edges' contact with the rim is evaluated (and its approach speed tracked for the
+#: latch) only within this distance (m) of the rim's line: 5 mm, the refinement's zone
+EDGE_ZONE = 5.0e-3
+
+
 # The kernel's functions allocate nothing, so they are compiled without numba's reference
 # counting (_nrt=False): with it, every call paid atomic increments and decrements of its
 # array arguments (~30 ns per right-hand side).
@@ -228,7 +249,9 @@ def rhs(t, y, p, w_cmd, dy, aux):
     w_cmd : float
         Motor speed command (rad/s) before the drive's ramp.
     dy : float64[N_STATE]
-        Output: derivatives.
+        Output: derivatives. The entries of the memory (layout.MEMORY_FIELDS), whose
+        derivative is zero, are not written: pass a buffer that holds zeros there (the
+        integrator's work buffers, :func:`~crane_env.kernel.integrator.new_work`, do).
     aux : float64[N_AUX]
         Output: forces, powers and energies at this state (layout.A_*).
     """
@@ -248,11 +271,25 @@ def rhs(t, y, p, w_cmd, dy, aux):
 @njit(cache=True, inline="always")
 def _drive(y, p, w_cmd, dy):
     """The drive (eq. 4, errata): the speed reference's ramp
-    ``dw_ref/dt = clip(K_r (w_cmd - w_ref), +-alpha)`` and the torque lag
-    ``dM/dt = d_v (clip(beta (w_ref - w1), +-M_max) - M)``. Returns the motor torque (N m)."""
+    ``dw_ref/dt = clip(K_r (w_tgt - w_ref), +-alpha)`` and the torque lag
+    ``dM/dt = d_v (clip(beta (w_ref - w1), +-M_max) - M)``. The ramp's target ``w_tgt`` is
+    the command ``w_cmd``, except while the holding brake is set (``S_BRAKE_SET``): then it is
+    0 for a command within the dead band (the drive lets the brake carry the load) and, for a
+    command, at least ``w_hold = T12 / beta``, the slip at which the motor carries the load's
+    torque ``T12`` on the motor shaft (torque proving: the brake releases once it does,
+    :func:`crane_env.kernel.integrator.switch_brake`). Returns the motor torque (N m)."""
     w_ref = y[S_WREF]
     ramp = p[P_RAMP]
-    dw = p[P_RAMP_GAIN] * (w_cmd - w_ref)
+    w_tgt = w_cmd
+    if y[S_BRAKE_SET] > 0.5:
+        if abs(w_cmd) <= p[P_BRAKE_DEAD]:
+            w_tgt = 0.0
+        else:
+            w_hold = (p[P_K12] * (y[S_PHI1] - p[P_U] * y[S_PHI2])
+                      + p[P_C12] * (y[S_W1] - p[P_U] * y[S_W2])) / p[P_BETA]
+            if w_tgt < w_hold:
+                w_tgt = w_hold
+    dw = p[P_RAMP_GAIN] * (w_tgt - w_ref)
     if dw > ramp:
         dw = ramp
     elif dw < -ramp:
@@ -274,7 +311,8 @@ def _shafts(y, p, m_mot, dy):
     """Rotor, gearbox and the two elastic shafts (eqs. 1-3, 5-6, errata: one twist
     ``D12 = phi1 - u_R phi2`` in both equations, ``D910 = phi2 - phi10``). Returns the shaft's
     torque on the drum less its viscous loss (N m), the viscous dissipation rate of shafts,
-    gearbox and drum (W) and the shafts' elastic energy (J)."""
+    gearbox and drum (W), the elastic energy of the shafts and the set brake (J) and the
+    brake's friction dissipation rate (W)."""
     w1 = y[S_W1]
     w2 = y[S_W2]
     w10 = y[S_W10]
@@ -285,15 +323,32 @@ def _shafts(y, p, m_mot, dy):
     d910 = y[S_PHI2] - y[S_PHI10]
     d910d = w2 - w10
     t910 = p[P_K910] * d910 + p[P_C910] * d910d
+    # the holding brake on the motor shaft, while set: a Dahl friction element of capacity C
+    # and presliding stiffness k_b, T_b = -k_b z, dz/dt = w1 - |w1| z / z_max, z_max = C / k_b:
+    # it holds a torque below C at rest without creep, and slides at C. Power into it
+    # k_b z w1 = d(k_b z^2 / 2)/dt + k_b z^2 |w1| / z_max (the second part dissipated)
+    t_brake = 0.0
+    d_brake = 0.0
+    u_brake = 0.0
+    if y[S_BRAKE_SET] > 0.5:
+        kb = p[P_BRAKE_K]
+        z = y[S_BRAKE_Z]
+        inv_zmax = kb / p[P_BRAKE_CAP]
+        t_brake = -kb * z
+        dy[S_BRAKE_Z] = w1 - abs(w1) * z * inv_zmax
+        d_brake = kb * z * z * abs(w1) * inv_zmax
+        u_brake = 0.5 * kb * z * z
+    else:
+        dy[S_BRAKE_Z] = 0.0
     dy[S_PHI1] = w1
-    dy[S_W1] = (m_mot - t12) / p[P_I1]
+    dy[S_W1] = (m_mot - t12 + t_brake) / p[P_I1]
     dy[S_PHI2] = w2
     dy[S_W2] = (u * t12 - t910 - p[P_C2] * w2) / p[P_I2]
     drum_torque = t910 - p[P_C10] * w10
     d_shaft = (p[P_C12] * d12d * d12d + p[P_C910] * d910d * d910d + p[P_C2] * w2 * w2
                + p[P_C10] * w10 * w10)
-    u_shaft = 0.5 * p[P_K12] * d12 * d12 + 0.5 * p[P_K910] * d910 * d910
-    return drum_torque, d_shaft, u_shaft
+    u_shaft = 0.5 * p[P_K12] * d12 * d12 + 0.5 * p[P_K910] * d910 * d910 + u_brake
+    return drum_torque, d_shaft, u_shaft, d_brake
 
 
 @njit(cache=True, inline="always")
@@ -479,11 +534,14 @@ def _wall(pen, sgn, rvn, fade, kw, nw, chiw, mu_ratio):
 
 
 @njit(cache=True, inline="always")
-def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, svy, svz,
+def _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, svy, svz,
                   fx, fy, fz, mb1, mb2, mb3, u_contact, aux):
     """The 8 corners against the hold's moving walls (eqs. 64-77, errata) and the 4 bottom
     corners on the floor (not in the paper): Hunt-Crossley normal forces, vector-regularised
-    Stribeck friction, the walls fading out over the entry chamfer below the rim. Adds the
+    Stribeck friction, the walls fading out over the entry chamfer below the rim. The walls'
+    damping is scaled by each contact's impact speed, latched in the state (``S_WALL_VIMP``;
+    :func:`~crane_env.kernel.geometry.impact_damping`); each corner's approach speed towards
+    its nearer X and Y wall (or -1 in contact) goes to ``aux[A_WALL_APPROACH]``. Adds the
     contact forces and moments to the container's ``f`` and ``mb`` and the contacts' elastic
     energy to ``u_contact``; writes the corner, floor and wall forces. Returns the updated
     accumulators and the rates (W) of wall hysteresis, wall friction, rim release, floor
@@ -496,7 +554,9 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
     rim = sz + p[P_DEPTH]
     kw = p[P_KW]
     nw = p[P_NW]
-    chiw = p[P_CHIW]
+    zetaw = p[P_ZETAW]
+    vmin = p[P_VIMP_MIN]
+    chif = p[P_CHIF]
     muw0, muw1, vs, eps = p[P_MUW0], p[P_MUW1], p[P_VS], p[P_EPS]
     kf, muf, epsf = p[P_KF], p[P_MUF], p[P_EPSF]
     chamfer = p[P_CHAMFER]
@@ -512,6 +572,8 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
     fcz = 0.0
     for i in range(4):
         aux[A_WALL_FN + i] = 0.0
+    z_bot_min = math.inf
+    z_top_max = -math.inf
     for k in range(8):
         rx, ry, rz = corner_at(k, lx, ly, lz, cx, cy, cz)
         qx, qy, qz, ux, uy, uz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3, rx, ry, rz)
@@ -522,7 +584,17 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
         kfy = 0.0
         kfz = 0.0
         corner_fn = 0.0
-        if qz < rim:
+        slot = S_WALL_VIMP + 2 * k
+        out = A_WALL_APPROACH + 2 * k
+        if k < 4:
+            if qz < z_bot_min:
+                z_bot_min = qz
+        elif qz > z_top_max:
+            z_top_max = qz
+        if qz >= rim:
+            aux[out] = 0.0
+            aux[out + 1] = 0.0
+        else:
             # the walls fade out linearly over the entry chamfer below the rim: factor fade,
             # d(fade)/dt = -rvz / chamfer inside the band
             below = rim - qz
@@ -533,9 +605,14 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
                 dfade = -rvz / chamfer
             # X walls: normal along X, friction in the Y-Z plane
             pen, sgn = wall_penetration(qx - sx, wall_x)
-            if pen > 0.0:
+            if pen <= 0.0:
+                vn = -sgn * rvx
+                aux[out] = vn if vn > 0.0 else 0.0
+            else:
+                aux[out] = -1.0
                 vt = math.sqrt(rvy * rvy + rvz * rvz)
-                pend, f_el, fn, mr = _wall(pen, sgn, rvx, fade, kw, nw, chiw,
+                pend, f_el, fn, mr = _wall(pen, sgn, rvx, fade, kw, nw,
+                                           impact_damping(zetaw, y[slot], vmin),
                                            stribeck_ratio(vt, muw0, muw1, vs, eps))
                 kfx += sgn * fn
                 kfy -= mr * rvy
@@ -550,9 +627,14 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
                 aux[A_WALL_FN + (0 if sgn < 0.0 else 1)] += fn
             # Y walls: normal along Y, friction in the X-Z plane
             pen, sgn = wall_penetration(qy - sy, wall_y)
-            if pen > 0.0:
+            if pen <= 0.0:
+                vn = -sgn * rvy
+                aux[out + 1] = vn if vn > 0.0 else 0.0
+            else:
+                aux[out + 1] = -1.0
                 vt = math.sqrt(rvx * rvx + rvz * rvz)
-                pend, f_el, fn, mr = _wall(pen, sgn, rvy, fade, kw, nw, chiw,
+                pend, f_el, fn, mr = _wall(pen, sgn, rvy, fade, kw, nw,
+                                           impact_damping(zetaw, y[slot + 1], vmin),
                                            stribeck_ratio(vt, muw0, muw1, vs, eps))
                 kfy += sgn * fn
                 kfx -= mr * rvx
@@ -572,7 +654,7 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
             fn = 0.0
             if pen > 0.0:
                 pend = -rvz
-                f_el, fn = normal_force(kf, nw, chiw, pen, pend)
+                f_el, fn = normal_force(kf, nw, chif, pen, pend)
                 vt2 = rvx * rvx + rvy * rvy
                 mr = muf * fn / math.sqrt(vt2 + epsf * epsf)
                 kfz += fn
@@ -591,6 +673,101 @@ def _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz, svx, 
             fcz += kfz
             e_wall += kfx * svx + kfy * svy + kfz * svz
             m1, m2, m3 = body_moment(a, rx, ry, rz, kfx, kfy, kfz)
+            mb1 += m1
+            mb2 += m2
+            mb3 += m3
+    # the 4 vertical edges (bottom corner e, top corner e + 4) against the walls' top edge,
+    # while they straddle the rim (the top corner above it, the bottom corner below): the
+    # same contact law as the corners, with friction; it fades in over the chamfer's height
+    # as the top corner rises above the rim (as the top corner's own wall contact faded out
+    # below it) and out as the bottom corner reaches the rim, and the energy of both fades is
+    # the rim term
+    for i in range(8):
+        aux[A_EDGE_APPROACH + i] = 0.0
+        aux[A_EDGE_PEN + i] = 0.0
+    straddle = z_top_max > rim and z_bot_min < rim  # some edge may cross the rim
+    for e in range(4 if straddle else 0):
+        eo = A_EDGE_APPROACH + 2 * e
+        rbx, rby, rbz = corner_at(e, lx, ly, lz, cx, cy, cz)
+        rtz = rbz + 2.0 * lz  # the top corner e + 4 is straight above it (body frame)
+        zb = pz + a[6] * rbx + a[7] * rby + a[8] * rbz - rim
+        zt = zb + 2.0 * lz * a[8]
+        if zt <= 0.0 or zb >= 0.0:
+            continue
+        obx, oby, _ = body_offset(a, rbx, rby, rbz)
+        bx = px + obx
+        by = py + oby
+        # the edge, bottom to top, in the world: A (0, 0, 2 lz)
+        ex = 2.0 * lz * a[2]
+        ey = 2.0 * lz * a[5]
+        ez = 2.0 * lz * a[8]
+        # the fade's factor and its rate (the top or bottom corner's vertical speed)
+        fade = 1.0
+        fade_corner = 0
+        if zt < chamfer and zt <= -zb:
+            fade = zt / chamfer
+            fade_corner = 1
+        elif -zb < chamfer:
+            fade = -zb / chamfer
+            fade_corner = -1
+        for j in range(2):
+            if j == 0:  # the X walls' top edge (along Y)
+                pen, sgn, nu, nz, sp = edge_rim(bx - sx, zb, ex, ez, wall_x)
+                nx_ = nu
+                ny_ = 0.0
+            else:  # the Y walls' top edge (along X)
+                pen, sgn, nu, nz, sp = edge_rim(by - sy, zb, ey, ez, wall_y)
+                nx_ = 0.0
+                ny_ = nu
+            if pen < -EDGE_ZONE:  # far from the rim: no contact, no approach to track
+                continue
+            # the closest point on the box's edge (body frame) and its velocity
+            rqx = rbx
+            rqy = rby
+            rqz = rbz + sp * (rtz - rbz)
+            _, _, _, uqx, uqy, uqz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3,
+                                                rqx, rqy, rqz)
+            rvx = uqx - svx
+            rvy = uqy - svy
+            rvz = uqz - svz
+            vn = rvx * nx_ + rvy * ny_ + rvz * nz
+            pend = -vn
+            if pen <= 0.0:
+                aux[eo + j] = pend if pend > 0.0 else 0.0
+                continue
+            aux[eo + j] = -1.0
+            tvx = rvx - vn * nx_
+            tvy = rvy - vn * ny_
+            tvz = rvz - vn * nz
+            vt = math.sqrt(tvx * tvx + tvy * tvy + tvz * tvz)
+            f_el, fn = normal_force(fade * kw, nw,
+                                    impact_damping(zetaw, y[S_EDGE_VIMP + 2 * e + j], vmin),
+                                    pen, pend)
+            mr = stribeck_ratio(vt, muw0, muw1, vs, eps) * fn
+            kfx = fn * nx_ - mr * tvx
+            kfy = fn * ny_ - mr * tvy
+            kfz = fn * nz - mr * tvz
+            d_wc += (fn - f_el) * pend
+            d_wf += mr * vt * vt
+            u_contact += f_el * pen / (nw + 1.0)
+            if fade_corner != 0 and fade > 0.0:
+                # d(fade)/dt from the vertical speed of the corner that sets it
+                _, _, _, _, _, ucz = body_point(a, px, py, pz, vx, vy, vz, om1, om2, om3, rbx,
+                                                rby, rtz if fade_corner > 0 else rbz)
+                dfade = fade_corner * (ucz - svz) / chamfer
+                d_rim -= dfade * f_el * pen / ((nw + 1.0) * fade)
+            n_contacts += 1.0
+            aux[A_EDGE_PEN + 2 * e + j] = pen
+            aux[A_CORNER_FN + e + 4] += fn
+            aux[A_WALL_FN + (2 * j if sgn < 0.0 else 2 * j + 1)] += fn
+            fx += kfx
+            fy += kfy
+            fz += kfz
+            fcx += kfx
+            fcy += kfy
+            fcz += kfz
+            e_wall += kfx * svx + kfy * svy + kfz * svz
+            m1, m2, m3 = body_moment(a, rqx, rqy, rqz, kfx, kfy, kfz)
             mb1 += m1
             mb2 += m2
             mb3 += m3
@@ -636,7 +813,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     container."""
     g = p[P_G]
     m_mot = _drive(y, p, w_cmd, dy)
-    drum_torque, d_shaft, u_shaft = _shafts(y, p, m_mot, dy)
+    drum_torque, d_shaft, u_shaft, d_brake = _shafts(y, p, m_mot, dy)
     w1 = y[S_W1]
     w2 = y[S_W2]
     w10 = y[S_W10]
@@ -709,7 +886,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     # ------------------------------------------------------------ drum, hold, container
     u_contact, fn_b, p_bf, d_bc = _bearing(y, p, f_drum_x, f_drum_z, drum_torque, 0.0, dy)
     (fx, fy, fz, mb1, mb2, mb3, u_contact, d_wc, d_wf, d_rim, d_fc, d_ff, e_wall, n_contacts,
-     fcx, fcy, fcz) = _hold_contact(p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz,
+     fcx, fcy, fcz) = _hold_contact(y, p, a, px, py, pz, vx, vy, vz, om1, om2, om3, sx, sy, sz,
                                     svx, svy, svz, fx, fy, fz, mb1, mb2, mb3, u_contact, aux)
     dy[S_POS] = vx
     dy[S_POS + 1] = vy
@@ -729,6 +906,7 @@ def rhs_ship(y, p, w_cmd, dy, aux, sx, sy, sz, svx, svy, svz):
     dy[S_D_FLOOR_CONTACT] = d_fc
     dy[S_D_FLOOR_FRICTION] = d_ff
     dy[S_D_RIM] = d_rim
+    dy[S_D_BRAKE] = d_brake
 
     i1, i2, i3 = p[P_IXX], p[P_IYY], p[P_IZZ]
     aux[A_MOTOR_TORQUE] = m_mot
