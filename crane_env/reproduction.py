@@ -51,16 +51,55 @@ TABLE3_SHIP_AMPLITUDE = (0.01, 0.0, 0.0)  # m: Table 3's ship motion, along X on
 TABLE3_PHASES = 8  # ship phases each Table 3 value is averaged over
 
 
+def table3_phases(phases: int = TABLE3_PHASES) -> np.ndarray:
+    """The ``phases`` equally spaced ship phases (rad) that Table 3 values are averaged over."""
+    return np.linspace(0.0, 2 * np.pi, phases, endpoint=False)
+
+
+def table3_scenario(mass: float, gap: float, phase: float = 0.0,
+                    amplitude: float = TABLE3_SHIP_AMPLITUDE[0],
+                    com_offset: float = Scenario().com_offset[0]) -> Scenario:
+    """One Table 3 lift: cargo ``mass`` (kg), ``gap`` per side (m), the ship along X only with
+    ``amplitude`` (m) at 0.30 Hz and ``phase`` (rad), CoM offset ``com_offset`` along X (m)."""
+    return Scenario(cargo_mass=mass, gap_x=gap, gap_y=gap, com_offset=(com_offset, 0.0, 0.0),
+                    ship_amplitude=(amplitude, 0.0, 0.0), ship_phase=(phase, 0.0, 0.0))
+
+
+def friction_power_definitions(traj: Trajectory) -> dict[str, float]:
+    """The wall-friction power of one lift (W) under three averaging windows, with the
+    energies and durations they divide:
+
+    * ``hold``: lift-off to the hold exit (:meth:`Trajectory.mean_wall_friction_power`, the
+      window of the reproduction's Table 3); ``hold_energy`` (J), ``hold_time`` (s);
+    * ``run``: the whole simulated run, t = 0 to its end: ``run_energy`` / ``run_time``;
+    * ``contact``: the whole run's friction energy over the time in wall contact only,
+      ``contact_time`` (s): the control periods in which any corner's wall normal force was
+      positive at a step end (so at the control period's resolution; a period with a brief
+      touch counts whole, which makes this a lower bound of the mean power while touching).
+    """
+    e = traj.energy["wall_friction"]
+    sel = np.flatnonzero(traj.in_hold())
+    if sel.size >= 2:
+        hold_e, hold_t = float(e[sel[-1]] - e[sel[0]]), float(traj.t[sel[-1]] - traj.t[sel[0]])
+    else:
+        hold_e, hold_t = 0.0, 0.0
+    run_e, run_t = float(e[-1] - e[0]), float(traj.t[-1] - traj.t[0])
+    contact_t = float(np.count_nonzero(traj.peak_corner_force[1:] > 0.0)
+                      * traj.control_period)
+    return {"hold": hold_e / hold_t if hold_t > 0 else 0.0, "hold_energy": hold_e,
+            "hold_time": hold_t, "run": run_e / run_t if run_t > 0 else 0.0,
+            "run_energy": run_e, "run_time": run_t,
+            "contact": run_e / contact_t if contact_t > 0 else 0.0, "contact_time": contact_t}
+
+
 def table3_case(cfg: CraneConfig, mass: float, gap: float, phases: int = TABLE3_PHASES,
                 t_end: float = LIFT_TIME) -> np.ndarray:
     """Wall-friction power in the hold (kW) of one Table 3 case at ``phases`` equally spaced
     ship phases: cargo ``mass`` (kg), ``gap`` per side (m), the ship along X only
     (:data:`TABLE3_SHIP_AMPLITUDE`), full-speed lifts."""
-    return np.array([simulate(cfg, Scenario(cargo_mass=mass, gap_x=gap, gap_y=gap,
-                                            ship_amplitude=TABLE3_SHIP_AMPLITUDE,
-                                            ship_phase=(ph, 0.0, 0.0)),
-                              1.0, t_end=t_end).mean_wall_friction_power() / 1e3
-                     for ph in np.linspace(0.0, 2 * np.pi, phases, endpoint=False)])
+    return np.array([simulate(cfg, table3_scenario(mass, gap, ph), 1.0,
+                              t_end=t_end).mean_wall_friction_power() / 1e3
+                     for ph in table3_phases(phases)])
 
 
 def table3(cfg: CraneConfig, phases: int = TABLE3_PHASES, t_end: float = LIFT_TIME,
@@ -199,6 +238,17 @@ def _figures(out: Path, h: dict, masses, powers) -> list[Path]:
     return paths
 
 
+#: the report's pointer to the Table 3 study (scripts/table3_study.py), kept when the report
+#: is regenerated
+TABLE3_STUDY_PARAGRAPH = (
+    "The study [table3_study/table3_study.md](table3_study/table3_study.md) "
+    "(`scripts/table3_study.py`) explains these rows without tuning them: the friction power "
+    "under three averaging windows with its phase spread, the row-by-row ratios, why forces "
+    "that scale with the suspended mass cannot give the paper's mass and gap trends, and a "
+    "grid over the quantities the paper leaves unstated (a study, not a fit: no parameter is "
+    "chosen from it).")
+
+
 def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: int = 8,
                  quick: bool = False) -> Path:
     """Compute everything, write the figures and ``reproduction.md`` into ``out``.
@@ -270,6 +320,8 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
                      f"{ind[0]:.3f} ({ind[1]:.3f}) | {eq[0]:.3f} ({eq[1]:.3f}) |")
     lines += [
         "",
+        TABLE3_STUDY_PARAGRAPH,
+        "",
         "### What agrees and what does not",
         "",
         "* **Lifting power and timing agree.** They follow from the drive and the reeving: "
@@ -330,6 +382,6 @@ def table3_lines(spread: tuple[float, float, float, float]) -> list[str]:
             f"{TABLE3_PHASES} ship phases"]
 
 
-__all__ = ["PAPER_TABLE3", "TABLE3_PHASES", "headline", "power_vs_mass", "summary_lines",
-           "table3", "table3_case", "table3_lines",
-           "write_report"]
+__all__ = ["PAPER_TABLE3", "TABLE3_PHASES", "friction_power_definitions", "headline",
+           "power_vs_mass", "summary_lines", "table3", "table3_case", "table3_lines",
+           "table3_phases", "table3_scenario", "write_report"]

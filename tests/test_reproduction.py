@@ -2,7 +2,7 @@
 
 import crane_env
 from crane_env.cli import main
-from crane_env.reproduction import PAPER_TABLE3
+from crane_env.reproduction import PAPER_TABLE3, TABLE3_STUDY_PARAGRAPH
 
 
 def test_reproduce_quick_writes_figures_and_report(tmp_path):
@@ -12,6 +12,7 @@ def test_reproduce_quick_writes_figures_and_report(tmp_path):
         assert len(png) == 1 and png[0].stat().st_size > 10_000
     text = (tmp_path / "reproduction.md").read_text()
     assert "220" in text and "Table 3" in text
+    assert TABLE3_STUDY_PARAGRAPH in text  # the link to the Table 3 study survives regeneration
     for mass, gap, paper in PAPER_TABLE3[::2]:
         assert f"| {mass / 1e3:.0f} | {gap * 1e3:.0f} | {paper:.3f} |" in text
 
