@@ -53,6 +53,7 @@ DEFINITION_TEXT = {
     "contact": "contact time only (whole run's energy / time in wall contact)",
 }
 MU_KINETIC = 0.20  # hold.wall_friction_kinetic of the paper profile (for the preload example)
+V_HOIST = 0.694  # m/s, full-speed hook speed (docs/design.md, 'Worked numbers')
 
 
 @dataclass(frozen=True)
@@ -314,11 +315,19 @@ def study(grid: list[Cell], phases: int, base_phases: int, t_end: float, workers
             for r in STATED for k in (1.5, 3.0)}
     for js in (*base_jobs.values(), *grid_jobs.values(), *demo.values()):
         jobs += js
-    t0 = time.time()
+    t0, c0 = time.time(), _cpu()
     results = run_jobs(jobs, workers)
-    return {"results": results, "base_jobs": base_jobs, "grid_jobs": grid_jobs, "demo": demo,
+    return {"cpu": _cpu() - c0, "results": results, "base_jobs": base_jobs, "grid_jobs": grid_jobs, "demo": demo,
             "n_lifts": len(results), "elapsed": time.time() - t0, "ph_base": ph_base,
             "ph_grid": ph_grid, "t_end": t_end, "workers": workers}
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children."""
+    import resource
+
+    return sum(resource.getrusage(w).ru_utime + resource.getrusage(w).ru_stime
+               for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
 
 
 def stated_csv(st: dict) -> str:
@@ -361,7 +370,8 @@ def report(st: dict, grid_name: str, total: float) -> str:
         "Issue 13, item 6. Regenerate with `PYTHONPATH=. .venv/bin/python scripts/table3_study.py"
         " --out docs/reproduction/table3_study` (add `--force` to replace this report). This run: "
         f"{st['n_lifts']} lifts of {st['t_end']:g} s in {total:.0f} s with {st['workers']} "
-        f"worker processes on a 2-core machine; grid `{grid_name}`. Data: "
+        f"worker processes on a 2-core machine shared with other jobs ({st['cpu']:.0f} CPU-s "
+        f"in all, so about {st['cpu'] / 2:.0f} s on two free cores); grid `{grid_name}`. Data: "
         "[stated_model.csv](stated_model.csv) (every lift of the stated model), "
         "[cells.csv](cells.csv) (every grid cell), [mechanism.csv](mechanism.csv). Back to the "
         "[reproduction report](../reproduction.md).",
@@ -611,19 +621,26 @@ def report(st: dict, grid_name: str, total: float) -> str:
         strong = [s for s in fin if s["means"][2] >= 0.3]
         xstrong = np.array([s["trends"]["P8/P24"] / s["bound"] for s in strong])
         reach = [s for s in fin if s["p8_p24_extreme"] >= pt["P8/P24"]]
+        low = [s for s in fin if s["trends"]["P8/P24"] < 0.8 * s["bound"]]
+        low_rs = [s for s in low if s["cell"].reeving == "independent"
+                  and s["cell"].layout == "geometric_centre" and s["cell"].com > 0]
         L += [
             f"Over the {len(fin)} cells with a non-zero 24 t value, P(8 t) / P(24 t) (phase "
             f"means) runs from {r824.min():.3f} to {r824.max():.3f} (paper "
-            f"{pt['P8/P24']:.3f}); no cell reaches the paper's ratio"
+            f"{pt['P8/P24']:.3f}); no cell reaches the paper's ratio."
             if r824.max() < pt["P8/P24"] else
             f"Over the {len(fin)} cells with a non-zero 24 t value, P(8 t) / P(24 t) (phase "
             f"means) runs from {r824.min():.3f} to {r824.max():.3f}: some cells reach the "
-            f"paper's {pt['P8/P24']:.3f}",
+            f"paper's {pt['P8/P24']:.3f}.",
             "",
             f"Measured against its own bound, the ratio has a median of {np.median(xs):.3f} "
-            f"(10-90 %: {np.quantile(xs, 0.1):.3f}-{np.quantile(xs, 0.9):.3f}): the mass "
-            f"scaling holds to within about {100 * (np.quantile(xs, 0.9) - 1):.0f} % above "
-            f"and below. {len(over)} cells lie above their bound, so the bound is not strict; "
+            f"(10-90 %: {np.quantile(xs, 0.1):.3f}-{np.quantile(xs, 0.9):.3f}; the middle half "
+            f"{np.quantile(xs, 0.25):.3f}-{np.quantile(xs, 0.75):.3f}); of the "
+            f"{len(low)} cells below 0.8 of it, {len(low_rs)} have independent ropes, "
+            "geometric-centre falls and x_C > 0, the rope-stretch jamming of section 2 "
+            "(heavier boxes jam harder); the high tail stays within "
+            f"{100 * (np.quantile(xs, 0.9) - 1):.0f} % for 90 % of the cells. "
+            f"{len(over)} cells lie above their bound, so the bound is not strict; "
             f"the largest excess is a factor {xs.max():.3f} ({top['cell'].label()}, a cell of "
             f"light touches: {top['means'][1]:.3f} and {top['means'][2]:.3f} kW at 8 and "
             f"24 t); among the {len(strong)} cells with at least 0.3 kW at 24 t it is "
@@ -685,12 +702,13 @@ def report(st: dict, grid_name: str, total: float) -> str:
         L += [
             "Rising cells by ship amplitude: " + ", ".join(f"{a * 1e3:g} mm: {k}"
                                                           for a, k in by_a.items())
-            + ". The rise is a ship-driven effect where the amplitude is comparable to the "
-            "gaps: at 10 mm the wall carries the box along, at wider gaps the box rattles "
-            "across the clearance and meets the walls faster (our reading of the numbers, "
-            "not a separate test). This contradicts the issue's premise that ship-driven "
-            "contact falls as the gap grows; it does so at a fixed amplitude only when that "
-            "amplitude is small against the gap (the 10 mm rows) or large against it (100 mm). "
+            + ". The rise is ship-driven contact at an amplitude comparable to the gaps: "
+            "with a 10 mm gap a 20 mm ship stroke pushes the box along with the wall, with "
+            "30-50 mm the box has room to rattle across the clearance and meets the walls "
+            "faster (our reading of the numbers, not a separate test). So ship-driven contact "
+            "falls with the gap at a fixed amplitude only when the amplitude is small against "
+            "the gaps (10 mm) or large against them (100 mm); in between it rises, which "
+            "contradicts the issue's premise for that regime. "
             f"Of the rising cells, {len(good)} also have P(8 t) / P(24 t) above 0.5; the best "
             f"worst-row error among them is {ferr(brise['worst_log'])} "
             f"({brise['cell'].label()}): they rise, but at a fraction of the paper's level.",
@@ -698,6 +716,10 @@ def report(st: dict, grid_name: str, total: float) -> str:
         ]
 
     # ---- section 4: mechanisms
+    b824 = (PAPER[2] - PAPER[1]) / (24.3 - 8.3)  # kW/t through the 8 t and 24 t rows
+    a824 = PAPER[1] - b824 * 8.3
+    f0 = a824 * 1e3 / (MU_KINETIC * V_HOIST)
+    p4_824 = a824 + b824 * 4.3
     mech = {key: row_values(res, js, ng) for key, js in st["demo"].items()}
     cvs = [v.std() / v.mean() for r in STATED for v in base[r]["hold"] if v.mean() >= 0.05]
     cv_max = 100 * max(cvs) if cvs else math.nan
@@ -722,15 +744,22 @@ def report(st: dict, grid_name: str, total: float) -> str:
     L += md_table(["reeving", "A / gap", "28 t, 10 mm", "28 t, 30 mm", "28 t, 50 mm",
                    "P50/P10", "P8/P24"], rows)
     L += [
-        "It does not change the mass trend: every force is still proportional to M.",
+        "It does not change the mass trend: P(8 t) / P(24 t) stays at "
+        f"{min(ratio(v.mean(1)[1], v.mean(1)[2]) for v in mech.values()):.3f}-"
+        f"{max(ratio(v.mean(1)[1], v.mean(1)[2]) for v in mech.values()):.3f} (scaling value "
+        f"{b0:.3f}), every force still proportional to M. Nor does it rise with the "
+        "equaliser, where jamming, which falls with the gap, dominates.",
         "",
         "**The mass trend: a contact force that does not scale with the suspended mass.** "
         "A spreader's guide arms or flippers pressed on the cell guides, a guide rail the "
         "box is forced along by a misalignment against the structure's own stiffness, or "
         "wind on the exposed part of the box give a normal force F_0 independent of M and a "
-        f"friction power mu_1 F_0 v_hoist (about {MU_KINETIC * 6.3e3 * 0.694 / 1e3:.2f} kW for "
-        f"F_0 = 6.3 kN at mu_1 = {MU_KINETIC:g} and 0.694 m/s). That lifts P(8 t) / P(24 t) "
-        "towards 1. But section 2's affine bound shows it cannot also give the 4 t row: the "
+        "friction power mu_1 F_0 v_hoist that lifts P(8 t) / P(24 t) towards 1. Added to a "
+        "mass-proportional part and chosen to give the 8 t and 24 t rows exactly, it would "
+        f"be {a824:.3f} kW (F_0 = {f0 / 1e3:.1f} kN at mu_1 = {MU_KINETIC:g} and "
+        f"{V_HOIST:g} m/s) plus {b824:.4f} kW/t, and would predict {p4_824:.3f} kW at 4 t, "
+        f"{p4_824 / PAPER[0]:.1f} times the paper's {PAPER[0]:.3f}; the best affine law "
+        f"misses some mass row by a factor {math.exp(aff[0]):.2f} (section 2). The "
         "paper's rows need a friction power that grows faster than M between 4 and 8 t and "
         "far slower between 8 and 24 t, for example a contact that switches on between 4 and "
         "8 t (a rope-stretch tilt that reaches the clearance) and then saturates. The seed's "
