@@ -743,12 +743,16 @@ def report(st: dict, grid_name: str, total: float) -> str:
                      f3(ratio(m[1], m[2]))])
     L += md_table(["reeving", "A / gap", "28 t, 10 mm", "28 t, 30 mm", "28 t, 50 mm",
                    "P50/P10", "P8/P24"], rows)
+    eq_rises = any(v.mean(1)[5] > v.mean(1)[3] for (r, _), v in mech.items()
+                   if r == "equalised")
     L += [
         "It does not change the mass trend: P(8 t) / P(24 t) stays at "
         f"{min(ratio(v.mean(1)[1], v.mean(1)[2]) for v in mech.values()):.3f}-"
         f"{max(ratio(v.mean(1)[1], v.mean(1)[2]) for v in mech.values()):.3f} (scaling value "
-        f"{b0:.3f}), every force still proportional to M. Nor does it rise with the "
-        "equaliser, where jamming, which falls with the gap, dominates.",
+        f"{b0:.3f}), every force still proportional to M. "
+        + ("With the equaliser it does not rise: jamming, which falls with the gap, "
+           "dominates." if not eq_rises else
+           "With the equaliser it rises too."),
         "",
         "**The mass trend: a contact force that does not scale with the suspended mass.** "
         "A spreader's guide arms or flippers pressed on the cell guides, a guide rail the "
@@ -789,20 +793,30 @@ def report(st: dict, grid_name: str, total: float) -> str:
         f"{r824.max() if len(r824) else math.nan:.3f} and "
         + ("none reaches the paper's." if len(r824) and r824.max() < pt["P8/P24"]
            else "some reach the paper's.")
-        + " The unstated spreader mass moves the scaling value most (0.53 at 10 t).",
-        (f"* Gap: jamming falls with the gap, but ship-driven contact at an amplitude "
-         f"comparable to the gaps rises with it ({len(rises)} of {n} cells rise monotonically; "
-         f"median P(50 mm) / P(10 mm) up to {max_rise_med:.3f} for one reeving and "
-         "amplitude): the issue's 'both fall' holds for jamming and for ship amplitudes small "
-         "or large against the gap, not in between. The rising cells stay far from the "
-         "paper's level."
+        + " The unstated spreader mass moves the scaling value itself ("
+        f"{mass_bound(8000, 24000, max(LEVELS['spreader'][0])):.3f} at "
+        f"{max(LEVELS['spreader'][0]) / 1e3:g} t).",
+        (f"* Gap: jamming falls with the gap, but ship-driven contact can rise with it: "
+         f"{len(rises)} of {n} cells rise monotonically (by ship amplitude: "
+         + ", ".join(f"{a * 1e3:g} mm: {sum(s['cell'].amplitude == a for s in rises)}"
+                     for a in LEVELS["amplitude"][0])
+         + f"; median P(50 mm) / P(10 mm) up to {max_rise_med:.3f} for one reeving and "
+         "amplitude), so the issue's 'both fall' does not hold at every amplitude. The best "
+         "worst-row error among the rising cells is "
+         f"{ferr(min(s['worst_log'] for s in rises))}."
          if rises else
          "* Gap: no cell rises with the gap: jamming and ship-driven contact both fall, as "
          "the issue says."),
         f"* Best worst-row error over the grid: {ferr(best['worst_log'])} (factor "
-        f"{math.exp(best['worst_log']):.2f}), {best['cell'].label()}. No cell reproduces all "
-        "six rows; the paper's trends need a mechanism the seed's equations do not contain "
-        "(section 4).",
+        f"{math.exp(best['worst_log']):.2f}), {best['cell'].label()}: no cell gets all six "
+        f"rows within a factor {math.exp(best['worst_log']):.2f}"
+        + (", and none follows both the paper's mass trend (its P(8 t) / P(24 t)) and its "
+           "rise with the gap. " if not rises or not len(r824)
+           or r824.max() < pt["P8/P24"] else
+           ". ")
+        + "The paper's rows need a mechanism the "
+        "seed's equations do not contain (section 4); this study does not add one and "
+        "chooses no parameter.",
         "",
     ]
     return "\n".join(L)
