@@ -4,6 +4,8 @@
     crane-env evaluate --policy full_speed,tuned,runs/ppo --scenarios table3 --out out/eval
     crane-env tune                       # writes runs/tune/seed0[_k]/tuned.json
     crane-env tune --update-shipped      # replaces baselines/tuned.json (after a backup)
+    crane-env evaluate --policy all --n 128 --out out/eval --ray     # the same files, on Ray
+    crane-env plan --n 8 --out out/plan --ray   # the oracle planner, one Ray task per lift
 """
 
 from __future__ import annotations
@@ -47,6 +49,11 @@ def add_parser(sub) -> None:
                    help="policy that the others are compared with, lift by lift "
                         "(DIR/paired.csv and .md: mean difference, standard error, 95 %% "
                         "interval); default: the first policy")
+    from crane_env.distributed import add_ray_arguments
+
+    add_ray_arguments(p, "the (policy, chunk of lifts) pairs")
+    p.add_argument("--chunk", type=int, default=64,
+                   help="lifts per Ray task (1-64; 64 is the local batch)")
     p.set_defaults(func=run_evaluate)
 
     t = sub.add_parser("tune", help="tune the 'tuned' hoist profile (into a new run directory)",
@@ -55,6 +62,7 @@ def add_parser(sub) -> None:
                        "numbered run directory; the shipped "
                        "baselines/tuned.json is replaced only with --update-shipped.")
     _tuning_args(t, "tune", "tuned.json", generations=12)
+    add_ray_arguments(t, "each generation's candidates (one task each)")
     t.set_defaults(func=run_tune)
 
     v = sub.add_parser("tune-v1", help="tune every profile family on CraneLift-v1 (each preset)",
@@ -67,6 +75,7 @@ def add_parser(sub) -> None:
     v.add_argument("--families", default="all", help="comma-separated families, or 'all'")
     _tuning_args(v, "tune_v1", "tuned_v1.json", generations=10)
     v.set_defaults(func=run_tune_v1)
+    _add_plan_parser(sub)
 
 
 def _tuning_args(p, kind: str, result: str, generations: int) -> None:
@@ -143,6 +152,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
     _positive("--n", args.n)
     _positive("--phases", args.phases)
+    _check_ray_args(args)
     if args.seed is not None and args.seed < 0:
         raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
     out = check_writable(Path(args.out))  # before the work, not after it
@@ -161,15 +171,28 @@ def run_evaluate(args: argparse.Namespace) -> int:
             raise ConfigError("--policy", str(exc)) from None
     env_kwargs = {"reward_preset": args.reward_preset} if args.env == "CraneLift-v1" else {}
     results = []
-    labels = []
-    for name, pol in policies:
-        label = Path(name).name if Path(name).exists() else name
-        labels.append(label)
+    labels = [Path(name).name if Path(name).exists() else name for name, _ in policies]
+    if _wants_ray(args):  # the same rows, one Ray task per (policy, chunk of lifts)
+        from crane_env import distributed
+
+        cluster = distributed.connect_from_args(args)
         try:
-            results.extend(evaluate(pol, scenarios, progress=not args.no_progress, name=label,
-                                    env_id=args.env, env_kwargs=env_kwargs))
+            results = distributed.evaluate_ray(
+                cluster, [(name, options, label) for (name, _), label in zip(policies, labels,
+                                                                             strict=True)],
+                scenarios, env_id=args.env, env_kwargs=env_kwargs, chunk=args.chunk,
+                progress=not args.no_progress)
         except ValueError as exc:
             raise ConfigError("--policy", str(exc)) from None
+        finally:
+            distributed.close(cluster)
+    else:
+        for (_name, pol), label in zip(policies, labels, strict=True):
+            try:
+                results.extend(evaluate(pol, scenarios, progress=not args.no_progress,
+                                        name=label, env_id=args.env, env_kwargs=env_kwargs))
+            except ValueError as exc:
+                raise ConfigError("--policy", str(exc)) from None
     reference = args.reference or labels[0]
     if reference not in labels:
         raise ConfigError("--reference", f"{reference!r} is not among the policies "
@@ -209,11 +232,29 @@ def run_tune(args: argparse.Namespace) -> int:
     from baselines.tuning import tune
     from crane_env.io import atomic_write_text
 
+    _check_ray_args(args)
     out = _tuning_run_dir(args, "tune", "tuned.json", TUNED_PATH)
-    data = tune(n_train=args.n_train, popsize=args.popsize, generations=args.generations,
-                seed=args.seed, n_heldout=args.n_heldout, out=None)
+    cluster = None
+    kwargs = {}
+    if _wants_ray(args):  # the seeded CMA-ES here, each candidate a Ray task
+        from crane_env import distributed
+
+        cluster = distributed.connect_from_args(args)
+        kwargs["objective"] = distributed.tune_objective(cluster)
+    try:
+        data = tune(n_train=args.n_train, popsize=args.popsize, generations=args.generations,
+                    seed=args.seed, n_heldout=args.n_heldout, out=None, **kwargs)
+    finally:
+        if cluster is not None:
+            distributed.close(cluster)
+    # the wall time is the run's, not the result's: OUT/timing.json, so that tuned.json is the
+    # same file (byte for byte) however and wherever it was computed
+    timing = {"wall_time_s": data["settings"].pop("wall_time_s", None),
+              "ray": cluster is not None,
+              "cluster_cpus": cluster.cpus if cluster is not None else None}
     text = json.dumps(data, indent=2) + "\n"
     path = atomic_write_text(out / "tuned.json", text)
+    atomic_write_text(out / "timing.json", json.dumps(timing, indent=2) + "\n")
     from crane_env.figures import convergence_figure
 
     fig = convergence_figure(data.get("history") or [], out / "tune.png",
@@ -237,6 +278,144 @@ def _replace_shipped(path: Path, text: str) -> None:
         print(f"kept the previous {path.name} as {bak}")
     atomic_write_text(path, text)
     print(f"replaced the shipped {path}")
+
+
+def _wants_ray(args: argparse.Namespace) -> bool:
+    from crane_env.distributed import wants_ray
+
+    return wants_ray(args)
+
+
+def _check_ray_args(args: argparse.Namespace) -> None:
+    """The Ray arguments, before any work: Ray installed (else exit 2 with the install hint),
+    a positive --num-cpus and --chunk."""
+    from crane_env.distributed import require_ray
+    from crane_env.errors import ConfigError
+
+    chunk = getattr(args, "chunk", 64)
+    if not 1 <= chunk <= 64:
+        raise ConfigError("--chunk", f"{chunk}: 1 to 64 lifts per Ray task")
+    if args.num_cpus is not None and args.num_cpus < 1:
+        raise ConfigError("--num-cpus", f"{args.num_cpus}: at least 1 CPU is required")
+    if _wants_ray(args):
+        require_ray("--address" if args.address and not args.ray else "--ray")
+
+
+PLAN_TIMING = ("wall_time", "rollouts_per_s")  # run-specific: OUT/timing.json, not the tables
+PLAN_SUMMARY = ("lift_time", "friction_energy", "contact_energy", "fc_energy",
+                "peak_power_1ms", "peak_tension_factor", "peak_acc_z", "exit_sway_speed", "cost")
+
+
+def _add_plan_parser(sub) -> None:
+    from baselines.scenario_sets import SETS
+    from crane_env.distributed import add_ray_arguments
+
+    q = sub.add_parser("plan", help="the oracle MPC planner on CraneLift-v1 (heavy: --ray)",
+                       description="Run the oracle cross-entropy planner of baselines/planner.py "
+                       "(full state and true scenario) over a scenario set on CraneLift-v1; "
+                       "write OUT/episodes.csv (one row per lift, the columns of evaluate), "
+                       "OUT/evaluation.csv and .md (the means) and OUT/timing.json (the wall "
+                       "time per lift: the only run-specific figures). Seconds of CPU per lift: "
+                       "--ray runs one lift per task.")
+    q.add_argument("--scenarios", default="heldout", choices=SETS, help="scenario set")
+    q.add_argument("--n", type=int, default=8, help="first N scenarios of the set")
+    q.add_argument("--seed", type=int, default=None, help="base seed of a drawn set")
+    q.add_argument("--preset", default="friction", choices=("friction", "smooth"),
+                   help="reward preset: the return the planner maximises")
+    q.add_argument("--base", default=None,
+                   help="profile the planner corrects (default tuned_v1_<preset>; 'none': "
+                        "plan speed levels directly)")
+    q.add_argument("--sigma", type=float, default=0.15, help="initial spread of the levels")
+    q.add_argument("--candidates", type=int, default=24, help="rollouts per iteration")
+    q.add_argument("--iterations", type=int, default=2, help="cross-entropy iterations")
+    q.add_argument("--horizon", type=float, default=3.0, help="planning horizon (s)")
+    q.add_argument("--replan", type=float, default=1.0, help="re-planning interval (s)")
+    q.add_argument("--out", type=Path, required=True, help="output directory, new or empty")
+    q.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_ray_arguments(q, "the lifts (one task each)")
+    q.set_defaults(func=run_plan)
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    import time
+
+    import numpy as np
+
+    from baselines.evaluate import format_markdown, write_table
+    from baselines.planner import Planner, evaluate_planner
+    from baselines.scenario_sets import get_scenario_set
+    from crane_env.errors import ConfigError
+    from crane_env.io import atomic_dir, atomic_write_text, check_writable
+
+    _positive("--n", args.n)
+    _check_ray_args(args)
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
+    base = args.base or f"tuned_v1_{args.preset}"
+    try:
+        planner = Planner(base=None if base == "none" else base, sigma=args.sigma,
+                          candidates=args.candidates, iterations=args.iterations,
+                          elite=min(6, args.candidates), horizon=args.horizon,
+                          replan=args.replan)
+    except ValueError as exc:
+        raise ConfigError("--" + str(exc).split()[0].split(".")[-1].replace("_", "-"),
+                          str(exc)) from None
+    if planner.base is not None:
+        from baselines.base import as_policy
+
+        try:
+            as_policy(planner.base)
+        except (ValueError, RuntimeError, FileNotFoundError) as exc:
+            raise ConfigError("--base", str(exc)) from None
+    out = Path(args.out)
+    if (out / "episodes.csv").exists():
+        raise ConfigError("--out", f"{out / 'episodes.csv'} exists; choose a new directory")
+    check_writable(out)
+    scenarios = get_scenario_set(args.scenarios, args.n, seed=args.seed)
+    kw = {"reward_preset": args.preset}
+    name = "planner_oracle"
+    t0 = time.perf_counter()
+    cluster = None
+    if _wants_ray(args):
+        from crane_env import distributed
+
+        cluster = distributed.connect_from_args(args)
+        try:
+            rows = distributed.plan_ray(cluster, scenarios, planner, env_kwargs=kw, name=name,
+                                        progress=not args.no_progress)
+        finally:
+            distributed.close(cluster)
+    else:
+        rows = []
+        for i, sc in enumerate(scenarios):  # one lift at a time, as the Ray tasks
+            row = evaluate_planner([sc], planner, env_kwargs=kw, name=name)[0]
+            row["episode"] = i
+            rows.append(row)
+            if not args.no_progress:
+                print(f"  lift {i + 1}/{len(scenarios)}: {row['wall_time']:.1f} s", flush=True)
+    wall = time.perf_counter() - t0
+    timing = {"wall_time_s": round(wall, 2), "ray": cluster is not None,
+              "cluster_cpus": cluster.cpus if cluster is not None else None,
+              "lifts": [{"episode": r["episode"], **{k: round(r[k], 3) for k in PLAN_TIMING}}
+                        for r in rows]}
+    episodes = [{k: v for k, v in r.items() if k not in PLAN_TIMING} for r in rows]
+    summary = {"policy": name, "episodes": len(rows),
+               "success_rate": float(np.mean([r["success"] for r in rows]))}
+    for k in PLAN_SUMMARY:
+        v = np.array([r[k] for r in rows], dtype=float)
+        summary[k] = float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
+    pre = (f"The oracle planner (corrections to `{base}`, sigma {args.sigma:g}, "
+           f"{args.candidates} candidates x {args.iterations} iterations, horizon "
+           f"{args.horizon:g} s, re-planned every {args.replan:g} s) on CraneLift-v1, "
+           f"`{args.preset}` preset, the `{args.scenarios}` set ({len(scenarios)} lifts).")
+    with atomic_dir(out) as tmp:
+        write_table(episodes, tmp / "episodes")
+        write_table([summary], tmp / "evaluation", preamble=pre)
+    atomic_write_text(out / "timing.json", json.dumps(timing, indent=2) + "\n")
+    print(format_markdown([summary]), end="")
+    print(f"wrote {out / 'evaluation.md'}, {out / 'episodes.csv'} and {out / 'timing.json'} "
+          f"({wall:.1f} s)")
+    return 0
 
 
 def run_tune_v1(args: argparse.Namespace) -> int:
@@ -266,4 +445,4 @@ def run_tune_v1(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["add_parser", "policy_list", "run_evaluate", "run_tune", "run_tune_v1"]
+__all__ = ["add_parser", "policy_list", "run_evaluate", "run_plan", "run_tune", "run_tune_v1"]

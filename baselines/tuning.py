@@ -135,9 +135,14 @@ def cma_es(f, x0: np.ndarray, sigma0: float, *, popsize: int, generations: int,
 
 
 def tune(*, n_train: int = 48, popsize: int = 8, generations: int = 12, seed: int = 0,
-         out: Path | None = TUNED_PATH, n_heldout: int = 64, log=print) -> dict:
+         out: Path | None = TUNED_PATH, n_heldout: int = 64, log=print,
+         objective=batch_objective) -> dict:
     """Tune the family on ``n_train`` scenarios of the ``train`` set; evaluate the result and
-    the seeds on the first ``n_heldout`` of the ``heldout`` set; write ``out`` (JSON)."""
+    the seeds on the first ``n_heldout`` of the ``heldout`` set; write ``out`` (JSON).
+
+    ``objective``: how a list of candidates is scored (default :func:`batch_objective`, all
+    in one batch; :func:`crane_env.distributed.tune_objective`: one Ray task per candidate,
+    the same values)."""
     t0 = time.time()
     train = get_scenario_set("train", n_train)
     log(f"tuning {', '.join(KEYS)} on {n_train} train scenarios: CMA-ES, population "
@@ -146,7 +151,7 @@ def tune(*, n_train: int = 48, popsize: int = 8, generations: int = 12, seed: in
 
     def f(xs):
         count[0] += len(xs)
-        return batch_objective([from_unit(x) for x in xs], train)
+        return objective([from_unit(x) for x in xs], train)
 
     seeds = [to_unit(s) for s in SEEDS]
     x0 = seeds[0]
@@ -155,9 +160,9 @@ def tune(*, n_train: int = 48, popsize: int = 8, generations: int = 12, seed: in
     # the rounded parameters (those written to the JSON) are the ones evaluated: single lifts
     # are chaotic, so even a 1e-7 change of a parameter changes the figures
     params = {k: round(v, 6) for k, v in from_unit(best_x).items()}
-    train_j = float(batch_objective([params], train)[0])
+    train_j = float(objective([params], train)[0])
     held = get_scenario_set("heldout", n_heldout)
-    held_j = float(batch_objective([params], held)[0]) if n_heldout else None
+    held_j = float(objective([params], held)[0]) if n_heldout else None
     data = {
         "family": "Tuned (two-phase + exit zone + S-curve limits)",
         "params": params,
