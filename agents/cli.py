@@ -65,6 +65,124 @@ def add_parser(sub) -> None:
                    help="the GIF of --render rgb_array")
     q.add_argument("--stochastic", action="store_true", help="sample the policy's actions")
     q.set_defaults(func=enjoy)
+    _add_sweep_parser(sub)
+
+
+def _add_sweep_parser(sub) -> None:
+    from crane_env.distributed import add_ray_arguments
+
+    w = sub.add_parser(
+        "sweep", help="Ray Tune over hyperparameters or reward weights (one SB3 run per trial)",
+        description="Sample training configs (an Optuna TPE, Optuna CMA-ES or random sampler, "
+        "seeded) with ASHA early stopping; each trial is one `crane-env train` run in "
+        "OUT/trials/<trial id>/ with its checkpoints, reporting every evaluation to Tune. "
+        "Writes OUT/sweep.csv and OUT/sweep.md (the best trial first). Parameters are "
+        "dotted config keys: --param hyperparams.learning_rate=loguniform:1e-4:1e-3 "
+        "env.reward_weights.friction=uniform:1:10 hyperparams.n_epochs=int:2:10 "
+        "hyperparams.policy_kwargs.net_arch=choice:[64,64],[256,256]. Needs the dist extra.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    w.add_argument("--algo", choices=ALGOS, required=True)
+    w.add_argument("--config", type=Path, default=None,
+                   help="training YAML (default: configs/agents/<algo>.yaml)")
+    w.add_argument("--entry", default=None, help="the entry of a keyed config file")
+    w.add_argument("--param", nargs="+", required=True, metavar="KEY=DIST:LOW:HIGH",
+                   help="a swept parameter: uniform, loguniform, int (inclusive) or "
+                        "choice:V1,V2,...")
+    w.add_argument("--num-samples", type=int, default=8, help="trials")
+    w.add_argument("--search", choices=("optuna", "cma", "random"), default="optuna",
+                   help="sampler (optuna: TPE; cma: Optuna's CMA-ES)")
+    w.add_argument("--metric", default="mean_reward",
+                   choices=("mean_reward", "friction_plus_contact", "friction_energy",
+                            "contact_energy", "success_rate", "lift_time"),
+                   help="the evaluation figure compared (max for mean_reward and success_rate,"
+                        " min for the others); reward-weight sweeps change the reward, so "
+                        "compare them on a physical figure")
+    w.add_argument("--reduction-factor", type=int, default=2, help="ASHA's reduction factor")
+    w.add_argument("--max-concurrent", type=int, default=None,
+                   help="trials at once (default: one per CPU)")
+    w.add_argument("--seed", type=int, default=0, help="sampler seed and every trial's seed")
+    w.add_argument("--total-timesteps", type=int, default=None, help="steps per trial")
+    w.add_argument("--eval-freq", type=int, default=None, metavar="STEPS",
+                   help="evaluate (and report to Tune) every STEPS steps")
+    w.add_argument("--save-freq", type=int, default=None, metavar="STEPS",
+                   help="checkpoint every STEPS steps")
+    w.add_argument("--hyperparams", nargs="+", default=None, metavar="KEY=VALUE",
+                   help="fixed SB3 hyperparameter overrides (as crane-env train)")
+    w.add_argument("--out", type=Path, default=None,
+                   help="sweep directory on storage every node can write, new or empty "
+                        "(default: runs/sweep/<algo>_seed<seed>, numbered _2, _3...)")
+    w.add_argument("--quiet", action="store_true", help="no Tune progress table")
+    add_ray_arguments(w, "the trials")
+    w.set_defaults(func=run_sweep)
+
+
+def run_sweep(args) -> int:
+    from agents.sweep import check_searcher, parse_params, sweep
+    from agents.train import parse_overrides
+    from crane_env import distributed
+    from crane_env.errors import ConfigError
+    from crane_env.io import check_writable, numbered_dir
+
+    distributed.require_ray("--ray" if not args.address else "--address")
+    if args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed}: a seed is an integer >= 0")
+    for flag, v in (("--num-samples", args.num_samples), ("--total-timesteps",
+                    args.total_timesteps), ("--eval-freq", args.eval_freq),
+                    ("--save-freq", args.save_freq), ("--max-concurrent", args.max_concurrent),
+                    ("--num-cpus", args.num_cpus)):
+        if v is not None and v < 1:
+            raise ConfigError(flag, f"{v}: at least 1 is required")
+    if args.reduction_factor < 2:
+        raise ConfigError("--reduction-factor", f"{args.reduction_factor}: at least 2")
+    check_searcher(args.search)
+    params = parse_params(args.param)
+    overrides: dict = {}
+    if args.total_timesteps is not None:
+        overrides["total_timesteps"] = args.total_timesteps
+    if args.eval_freq is not None:
+        overrides["eval"] = {"freq": args.eval_freq}
+    if args.save_freq is not None:
+        overrides["checkpoint"] = {"freq": args.save_freq}
+    hp = parse_overrides(args.hyperparams)
+    if hp:
+        overrides_hp = {f"hyperparams.{k}": v for k, v in hp.items()}
+        clash = set(overrides_hp) & set(params)
+        if clash:
+            raise ConfigError("--hyperparams", f"{sorted(clash)[0]} is also swept (--param)")
+    else:
+        overrides_hp = {}
+    config_path = args.config or CONFIG_DIR / f"{args.algo}.yaml"
+    if args.out is None:
+        out = numbered_dir(Path("runs") / "sweep" / f"{args.algo}_seed{args.seed}")
+    else:
+        out = Path(args.out)
+        if out.is_file():
+            raise ConfigError("--out", f"{out} is a file; a sweep directory is expected")
+        if out.is_dir() and any(out.iterdir()):
+            raise ConfigError("--out", f"{out} is not empty; choose a new directory (earlier "
+                                       "trials are never overwritten)")
+        check_writable(out)
+    fixed = {**overrides}
+    if overrides_hp:  # fixed hyperparameters travel with every trial's sampled values
+        from agents.sweep import _nested
+        from agents.train import deep_update
+
+        for k, v in overrides_hp.items():
+            deep_update(fixed, _nested(k, v))
+    cluster = distributed.connect_from_args(args)
+    try:
+        rows = sweep(algo=args.algo, out=out, params=params, num_samples=args.num_samples,
+                     config_path=config_path, entry=args.entry, overrides=fixed,
+                     seed=args.seed, metric=args.metric, search=args.search,
+                     reduction_factor=args.reduction_factor,
+                     max_concurrent=args.max_concurrent, cluster=cluster,
+                     verbose=0 if args.quiet else 1)
+    finally:
+        distributed.close(cluster)
+    best = rows[0] if rows else None
+    print(f"wrote {out / 'sweep.csv'} and {out / 'sweep.md'}"
+          + (f"; best trial {best['trial']} ({best['run_dir']})" if best else ""))
+    return 0
 
 
 def run(args) -> int:
@@ -183,4 +301,4 @@ def enjoy(args) -> int:
     return 0
 
 
-__all__ = ["add_parser", "enjoy", "run"]
+__all__ = ["add_parser", "enjoy", "run", "run_sweep"]

@@ -413,9 +413,11 @@ def _callbacks_module():
         """EvalCallback that also records the final energies, lift time and success of each
         evaluation episode (logged as ``eval/...`` and saved to ``eval/energies.npz``)."""
 
-        def __init__(self, *args, energy_path: Path | None = None, **kwargs):
+        def __init__(self, *args, energy_path: Path | None = None, on_evaluation=None,
+                     **kwargs):
             super().__init__(*args, **kwargs)
             self.energy_path = energy_path
+            self.on_evaluation = on_evaluation
             self._final_infos: list[dict] = []
             self.history: dict[str, list] = {"timesteps": []}
 
@@ -443,6 +445,9 @@ def _callbacks_module():
                     print(f"  eval: success {m['success_rate']:.2f}, lift {m['lift_time']:.2f} s, "
                           f"friction {m['friction_energy']:.0f} J, contact "
                           f"{m['contact_energy']:.0f} J")
+                if self.on_evaluation is not None:
+                    self.on_evaluation(int(self.num_timesteps),
+                                       {**m, "mean_reward": float(self.last_mean_reward)})
             return cont
 
     return SaveBestCallback, EnergyEvalCallback, CheckpointEvery, StopOnSignal
@@ -614,7 +619,7 @@ class TrainingInterrupted(Exception):
 def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agent",
           total_timesteps: int | None = None, resume: str | Path | None = None,
           config_path: str | Path | None = None, verbose: int = 1,
-          force: bool = False) -> Path:
+          force: bool = False, on_evaluation=None) -> Path:
     """Train (or resume) one run; returns the run directory.
 
     ``out`` must be new or empty (see :func:`prepare_run_dir`; ``force`` moves an existing
@@ -627,6 +632,10 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
     buffer) are saved and :class:`TrainingInterrupted` is raised; the run resumes with
     ``resume=out``. Every file of the run is written atomically (the monitor and TensorBoard
     logs, written as training goes, excepted).
+
+    ``on_evaluation(num_timesteps, figures)``, if given, is called after each evaluation on the
+    evaluation set with its figures (:func:`~agents.envs.episode_metrics` and ``mean_reward``);
+    ``crane-env sweep`` reports them to Ray Tune.
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList
@@ -726,7 +735,8 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
                          log_path=None, best_model_save_path=None,
                          deterministic=True, verbose=verbose,
                          callback_on_new_best=SaveBest(out / "best"),
-                         energy_path=out / "eval" / "energies.npz")
+                         energy_path=out / "eval" / "energies.npz",
+                         on_evaluation=on_evaluation)
     if resume is not None:
         prev = out / "eval" / "energies.npz"
         if prev.exists():
