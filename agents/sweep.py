@@ -199,10 +199,17 @@ def sweep(*, algo: str, out: Path, params: Mapping[str, tuple], num_samples: int
         trial_id = tune.get_context().get_trial_id()
         cfg = trial_config(algo, config_path, entry, overrides, values)
 
+        last: dict = {}
+
         def report(num_timesteps: int, figures: dict) -> None:
-            tune.report({"timesteps": num_timesteps, **figures})
+            last.clear()
+            last.update({"timesteps": num_timesteps, **figures})
+            if num_timesteps < total:  # the last one after the run is saved (a stop kills it)
+                tune.report(dict(last))
 
         train(cfg, seed=seed, out=trials_dir / trial_id, verbose=0, on_evaluation=report)
+        if last and last["timesteps"] >= total:
+            tune.report(last)
 
     scheduler = ASHAScheduler(time_attr="timesteps", metric=metric, mode=mode,
                               grace_period=step, max_t=2 * total,  # never cut a last evaluation

@@ -18,12 +18,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import TINY_PPO
 
 from crane_env import distributed
 from crane_env.cli import main
 from crane_env.errors import ConfigError
-
-from conftest import TINY_PPO  # noqa: I001
 
 
 def _files(d: Path) -> dict[str, bytes]:
