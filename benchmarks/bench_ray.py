@@ -26,8 +26,8 @@ JOBS = {
     # 48 train lifts, population 8 (+ 4 seeds in generation 1), 3 generations
     "tune": ["tune", "--n-train", "48", "--popsize", "8", "--generations", "3",
              "--n-heldout", "16"],
-    # the reports' planner (corrections to tuned_v1_friction) on 6 held-out lifts
-    "plan": ["plan", "--n", "6", "--no-progress"],
+    # the reports' planner (corrections to tuned_v1_friction) on 8 held-out lifts
+    "plan": ["plan", "--n", "8", "--no-progress"],
 }
 
 
@@ -46,12 +46,21 @@ def same(a: Path, b: Path) -> bool:
 
 
 def warm_driver(cpus: int, jobs: list[str], root: Path) -> dict[str, float]:
-    """The Ray part of each job in one driver whose cluster is already up and warm."""
+    """The Ray part of each job in one driver whose cluster is already up and warm; also the
+    start-up (``ray.init``) and the warm-up of the cluster it starts."""
+    import ray
+
     from crane_env import distributed
     from crane_env.cli import main
 
-    cluster = distributed.connect(num_cpus=cpus, log=None)
-    out = {}
+    t0 = time.perf_counter()
+    cluster = distributed.connect(num_cpus=cpus, log=None, warm=False)
+    t1 = time.perf_counter()
+    distributed.warm_up(cluster, log=None)
+    t2 = time.perf_counter()
+    distributed.warm_up(cluster, log=None)
+    out = {"start": t1 - t0, "warm-up": t2 - t1, "warm-up again": time.perf_counter() - t2}
+    assert ray.is_initialized()
     try:
         for job in jobs:
             d = root / f"{job}_warm"
@@ -80,7 +89,9 @@ def main() -> None:
         rows.append([job, t_local, t_ray, ok])
         print(f"{job}: local {t_local:.1f} s, ray {t_ray:.1f} s, identical {ok}", flush=True)
     warm = warm_driver(args.cpus, jobs, args.out)
-    print(f"\nload average: {os.getloadavg()[0]:.1f} (1 min)\n")
+    print(f"\nload average: {os.getloadavg()[0]:.1f} (1 min); local cluster of {args.cpus} "
+          f"CPUs: ray.init {warm['start']:.1f} s, first warm-up {warm['warm-up']:.1f} s (new "
+          f"worker, numba cache warm), a second one {warm['warm-up again']:.2f} s\n")
     print("| job | local (s) | `--ray`, cold cluster (s) | speed-up | `--ray`, warm cluster "
           "(s) | speed-up | outputs identical |")
     print("|---|---:|---:|---:|---:|---:|---|")

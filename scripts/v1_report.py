@@ -2,7 +2,7 @@
 lifts, paired against the best fixed profile, with a Pareto figure.
 
     .venv/bin/python scripts/v1_report.py --preset friction --n 256 --out docs/agents_v1/friction \
-        --agents agents/trained/ppo_v1_friction --planner-n 32
+        --agents agents/trained/ppo_v1_friction --planner-n 32 [--ray]
 
 Writes OUT/evaluation.{csv,md} (means per policy), OUT/paired.{csv,md} (per-lift differences
 against the reference ``tuned_v1_<preset>``: mean, SE, Student-t 95 % interval) and
@@ -65,6 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--planner-n", type=int, default=0, help="lifts for the planner (0: none)")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--force", action="store_true")
+    from crane_env.distributed import add_ray_arguments, connect_from_args, wants_ray
+
+    add_ray_arguments(ap, "the policies' lifts and the planner's (one lift per task)")
     args = ap.parse_args(argv)
     if args.n < 1 or args.planner_n < 0:
         print("v1_report: --n must be >= 1 and --planner-n >= 0", file=sys.stderr)
@@ -80,11 +83,27 @@ def main(argv: list[str] | None = None) -> int:
     policies = ["full_speed", "tuned", ref] + [f"{ref}_{f}" for f in FAMILIES if f != best]
     policies += [a for a in args.agents.split(",") if a]
     results = []
-    for pol in policies:
-        name = Path(pol).name if Path(pol).exists() else pol
-        print(f"evaluating {name} on {len(scen)} lifts", flush=True)
-        results += evaluate(pol, scen, env_id="CraneLift-v1", env_kwargs=kw, progress=False,
-                            name=name)
+    cluster = None
+    if wants_ray(args):  # the same rows, on Ray
+        from crane_env.errors import ConfigError
+
+        try:
+            cluster = connect_from_args(args)
+        except ConfigError as exc:  # Ray not installed, or no cluster at --address
+            print(f"v1_report: {exc}", file=sys.stderr)
+            return 2
+    if cluster is not None:
+        from crane_env.distributed import evaluate_ray
+
+        results = evaluate_ray(cluster, [(p, {}, Path(p).name if Path(p).exists() else p)
+                                         for p in policies], scen, env_id="CraneLift-v1",
+                               env_kwargs=kw, progress=False)
+    else:
+        for pol in policies:
+            name = Path(pol).name if Path(pol).exists() else pol
+            print(f"evaluating {name} on {len(scen)} lifts", flush=True)
+            results += evaluate(pol, scen, env_id="CraneLift-v1", env_kwargs=kw,
+                                progress=False, name=name)
     rows = summarize(results)
     pair = paired(results, ref, METRICS)
     if args.planner_n:
@@ -93,7 +112,13 @@ def main(argv: list[str] | None = None) -> int:
         sub = scen[:args.planner_n]
         print(f"planner on {len(sub)} lifts", flush=True)
         # corrections around the reference profile (the profile itself is a candidate)
-        plan = evaluate_planner(sub, Planner(base=ref, sigma=0.15), env_kwargs=kw)
+        if cluster is not None:
+            from crane_env.distributed import plan_ray
+
+            plan = plan_ray(cluster, sub, Planner(base=ref, sigma=0.15), env_kwargs=kw,
+                            progress=False)
+        else:
+            plan = evaluate_planner(sub, Planner(base=ref, sigma=0.15), env_kwargs=kw)
         ref_sub = [r for r in results if r["policy"] == ref][:len(sub)]
         pair += paired(plan + ref_sub, ref, METRICS)
         prow = {"policy": "planner_oracle", "episodes": len(plan),
@@ -102,6 +127,10 @@ def main(argv: list[str] | None = None) -> int:
             v = np.array([r[k] for r in plan], dtype=float)
             prow[k] = float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
         rows.append(prow)
+    if cluster is not None:
+        from crane_env.distributed import close
+
+        close(cluster)
     keep = ("policy", "episodes", "success_rate", *METRICS)
     table = [{k: r.get(k, float("nan")) for k in keep} for r in rows]
     pre = (f"CraneLift-v1, `{args.preset}` preset, held-out lifts (seed 10 000 + i, n = "

@@ -231,7 +231,7 @@ def test_tune_never_touches_the_shipped_file_by_default(tmp_path, monkeypatch, c
         data = json.loads((tmp_path / "runs" / "tune" / d / "tuned.json").read_text())
         assert data["settings"]["generations"] == 1 and data["objective"]["heldout"] is None
         assert sorted(p.name for p in (tmp_path / "runs" / "tune" / d).iterdir()) == [
-            "tune.png", "tuned.json"]  # the result and its convergence plot
+            "timing.json", "tune.png", "tuned.json"]  # the result, its plot, the wall time
     assert main(["tune", *TINY_TUNE, "--out", "runs/tune/seed0"]) == 2
     assert "exists" in capsys.readouterr().err
 
