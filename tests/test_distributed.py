@@ -55,6 +55,20 @@ def test_bad_ray_arguments_are_refused_before_any_work(tmp_path, capsys):
     assert "--num-cpus: 0: at least 1 CPU" in capsys.readouterr().err
 
 
+def test_plan_refuses_bad_settings_and_a_used_directory(tmp_path, capsys):
+    for argv, words in ((["--candidates", "0"], "--candidates: Planner.candidates must be a "
+                                                "positive integer"),
+                        (["--replan", "5"], "--replan: Planner.replan (5.0) must not exceed"),
+                        (["--base", "nope"], "--base: "), (["--n", "0"], "--n: 0")):
+        assert main(["plan", *argv, "--out", str(tmp_path / "p")]) == 2
+        assert words in capsys.readouterr().err
+    (tmp_path / "p").mkdir(exist_ok=True)
+    (tmp_path / "p" / "episodes.csv").write_text("earlier\n")
+    assert main(["plan", "--n", "1", "--out", str(tmp_path / "p")]) == 2
+    assert "exists; choose a new directory" in capsys.readouterr().err
+    assert (tmp_path / "p" / "episodes.csv").read_text() == "earlier\n"
+
+
 def test_sweep_parameters_are_parsed_and_checked():
     from agents.sweep import parse_param, parse_params
 
@@ -187,3 +201,12 @@ def test_a_sweep_of_two_trials_writes_their_run_directories(cluster, tmp_path):
     # a sweep never writes into a used directory
     assert main(["sweep", "--algo", "ppo", "--config", str(cfg), "--param",
                  "hyperparams.gamma=uniform:0.9:0.99", "--out", str(out), "--ray"]) == 2
+
+
+@pytest.mark.slow
+def test_every_baseline_on_128_lifts_in_many_tasks_gives_the_same_files(cluster, tmp_path):
+    """The issue's check at full size: 7 baselines x 128 lifts, here in 91 tasks of <= 10."""
+    base = ["evaluate", "--policy", "all", "--n", "128", "--episodes", "--no-progress"]
+    assert main([*base, "--out", str(tmp_path / "local")]) == 0
+    assert main([*base, "--out", str(tmp_path / "ray"), "--ray", "--chunk", "10"]) == 0
+    assert _files(tmp_path / "ray") == _files(tmp_path / "local")
