@@ -98,6 +98,8 @@ def connect(address: str | None = None, *, num_cpus: int | None = None,
     env = runtime_env(numba_cache_dir)
     address = address or os.environ.get("RAY_ADDRESS") or None
     started = False
+    if address and not ray.is_initialized():
+        _check_reachable(address)  # ray.init would retry for minutes
     if ray.is_initialized():
         pass  # a session of this process (a test's, or a caller's): use it, leave it running
     else:
@@ -125,6 +127,25 @@ def connect(address: str | None = None, *, num_cpus: int | None = None,
     if warm:
         warm_up(cluster, log=log)
     return cluster
+
+
+def _check_reachable(address: str) -> None:
+    """A ``HOST:PORT`` address answers a TCP connection within 5 s (``auto`` and ``ray://``
+    addresses are left to Ray); else a ConfigError naming ``--address``."""
+    import socket
+
+    if address == "auto" or "://" in address:
+        return
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit():
+        raise ConfigError("--address", f"{address!r}: expected HOST:PORT (the head's GCS port, "
+                                       "6379 by default), 'auto' or ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=5.0).close()
+    except OSError as exc:
+        raise ConfigError("--address", f"nothing answers at {address} ({exc.strerror or exc}): "
+                                       "is the head started (`ray start --head --port "
+                                       f"{port}`)?") from None
 
 
 @contextlib.contextmanager

@@ -69,6 +69,19 @@ def test_plan_refuses_bad_settings_and_a_used_directory(tmp_path, capsys):
     assert (tmp_path / "p" / "episodes.csv").read_text() == "earlier\n"
 
 
+def test_an_address_where_nothing_answers_is_refused_at_once():
+    import socket
+
+    with socket.socket() as s:  # a free loopback port, closed again: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with pytest.raises(ConfigError, match=f"--address: nothing answers at 127.0.0.1:{port}"):
+        distributed._check_reachable(f"127.0.0.1:{port}")  # connect() does this before ray.init
+    with pytest.raises(ConfigError, match="expected HOST:PORT"):
+        distributed._check_reachable("headnode")
+    distributed._check_reachable("auto")  # left to Ray
+
+
 def test_sweep_parameters_are_parsed_and_checked():
     from agents.sweep import parse_param, parse_params
 
