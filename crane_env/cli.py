@@ -141,12 +141,19 @@ def _add_reproduce(sub) -> None:
     p.add_argument("--config", default="paper")
     p.add_argument("--phases", type=int, default=8, help="ship phases averaged in Table 3")
     p.add_argument("--quick", action="store_true", help="reduced grid (for tests)")
+    p.add_argument("--force", action="store_true",
+                   help="replace a report already in --out (the shipped docs/reproduction too)")
     p.set_defaults(func=_reproduce)
 
 
 def _reproduce(args) -> int:
     from crane_env.reproduction import write_report
 
+    if (args.out / "reproduction.md").exists() and not args.force:
+        print(f"crane-env reproduce: error: {args.out} already holds a report "
+              f"({args.out / 'reproduction.md'}); give another --out, or --force to replace it",
+              file=sys.stderr)
+        return 2
     report = write_report(args.out, config=args.config, phases=args.phases, quick=args.quick)
     print(f"wrote {report} and the figures beside it")
     return 0

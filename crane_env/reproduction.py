@@ -293,7 +293,7 @@ def write_report(out: str | Path, config: str | CraneConfig = "paper", phases: i
     lines = [
         "# Reproduction of the paper's results",
         "",
-        "Regenerate with `crane-env reproduce --out docs/reproduction` "
+        "Regenerate with `crane-env reproduce --out docs/reproduction --force` "
         f"(this run: {elapsed:.0f} s on a 2-core machine). Profile `{cfg.name}` "
         f"(drum support {cfg.model.drum_support}, sheaves {cfg.model.sheaves}, reeving "
         f"{cfg.model.reeving}), full-speed hoisting (speed reference 1.0), default scenario "

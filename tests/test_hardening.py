@@ -515,3 +515,14 @@ def test_cli_reports_os_errors_and_interrupts_without_a_traceback(monkeypatch, c
         monkeypatch.setattr(cli, "_simulate", fn)
         assert cli.main(["simulate"]) == rc
         assert words in capsys.readouterr().err
+
+
+def test_reproduce_never_replaces_a_report_by_default(tmp_path, capsys):
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "reproduction.md").write_text("an earlier report\n")
+    assert main(["reproduce", "--out", str(out), "--quick"]) == 2
+    assert "already holds a report" in capsys.readouterr().err
+    assert (out / "reproduction.md").read_text() == "an earlier report\n"
+    assert main(["reproduce", "--out", str(out), "--quick", "--force"]) == 0
+    assert (out / "reproduction.md").read_text().startswith("# Reproduction")
