@@ -6,6 +6,7 @@
     crane-env tune --update-shipped      # replaces baselines/tuned.json (after a backup)
     crane-env evaluate --policy all --n 128 --out out/eval --ray     # the same files, on Ray
     crane-env plan --n 8 --out out/plan --ray   # the oracle planner, one Ray task per lift
+    crane-env plan --n 8 --observing --out out/plan_obs   # from the observation alone
 """
 
 from __future__ import annotations
@@ -310,9 +311,11 @@ def _add_plan_parser(sub) -> None:
     from baselines.scenario_sets import SETS
     from crane_env.distributed import add_ray_arguments
 
-    q = sub.add_parser("plan", help="the oracle MPC planner on CraneLift-v1 (heavy: --ray)",
-                       description="Run the oracle cross-entropy planner of baselines/planner.py "
-                       "(full state and true scenario) over a scenario set on CraneLift-v1; "
+    q = sub.add_parser("plan", help="the MPC planner on CraneLift-v1 (heavy: --ray)",
+                       description="Run the cross-entropy planner of baselines/planner.py "
+                       "(the oracle, from the full state and the true scenario, or with "
+                       "--observing from the observation alone) over a scenario set on "
+                       "CraneLift-v1; "
                        "write OUT/episodes.csv (one row per lift, the columns of evaluate), "
                        "OUT/evaluation.csv and .md (the means) and OUT/timing.json (the wall "
                        "time per lift: the only run-specific figures). Seconds of CPU per lift: "
@@ -330,6 +333,10 @@ def _add_plan_parser(sub) -> None:
     q.add_argument("--iterations", type=int, default=2, help="cross-entropy iterations")
     q.add_argument("--horizon", type=float, default=3.0, help="planning horizon (s)")
     q.add_argument("--replan", type=float, default=1.0, help="re-planning interval (s)")
+    q.add_argument("--observing", action="store_true",
+                   help="the observing planner: scenario estimated from the observation, the "
+                        "model's state the nominal one with the observed lateral state "
+                        "(default: the oracle)")
     q.add_argument("--out", type=Path, required=True, help="output directory, new or empty")
     q.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_ray_arguments(q, "the lifts (one task each)")
@@ -356,7 +363,7 @@ def run_plan(args: argparse.Namespace) -> int:
         planner = Planner(base=None if base == "none" else base, sigma=args.sigma,
                           candidates=args.candidates, iterations=args.iterations,
                           elite=min(6, args.candidates), horizon=args.horizon,
-                          replan=args.replan)
+                          replan=args.replan, oracle=not args.observing)
     except ValueError as exc:
         raise ConfigError("--" + str(exc).split()[0].split(".")[-1].replace("_", "-"),
                           str(exc)) from None
@@ -373,7 +380,7 @@ def run_plan(args: argparse.Namespace) -> int:
     check_writable(out)
     scenarios = get_scenario_set(args.scenarios, args.n, seed=args.seed)
     kw = {"reward_preset": args.preset}
-    name = "planner_oracle"
+    name = "planner_observing" if args.observing else "planner_oracle"
     t0 = time.perf_counter()
     cluster = None
     if _wants_ray(args):

@@ -171,3 +171,16 @@ def test_observing_planner_never_reads_the_lifts_state(monkeypatch):
         plan_lift(LIGHT, SMALL)  # the oracle does
     with pytest.raises(ValueError, match="oracle"):
         Planner(oracle=1)
+
+
+def test_plan_command_runs_the_observing_planner(tmp_path, capsys):
+    import csv
+
+    from crane_env.cli import main
+
+    argv = ["plan", "--n", "1", "--candidates", "3", "--iterations", "1", "--horizon", "1",
+            "--replan", "1", "--no-progress", "--observing", "--out", str(tmp_path / "p")]
+    assert main(argv) == 0
+    rows = list(csv.DictReader((tmp_path / "p" / "episodes.csv").open()))
+    assert [r["policy"] for r in rows] == ["planner_observing"]
+    assert rows[0]["success"] == "True"
