@@ -191,8 +191,8 @@ class ScenarioEstimator:
               + self._h * math.tan(float(self._get(obs, "tilt_y"))))
         # the two falls of a rope share its tension (massless sheaves), so the Y offset shows
         # as the roll that brings the centre of mass under the falls: th1 = -atan(cy / h)
-        # (the falls' inclination, neglected here, resists the roll: this reads 0.4-0.9 of
-        # the offset on the held-out lifts)
+        # (the falls' inclination, neglected here, resists the roll: this reads 0.3-1.2 of
+        # the offset on the first 8 held-out lifts)
         cy = -self._h * math.tan(float(self._get(obs, "tilt_x")))
         self._samples.append((mass, cx, cy))
 
