@@ -438,7 +438,7 @@ def report(st: dict, grid_name: str, total: float) -> str:
     # phase spread: 4 of the 8 phases against all 8
     step = nb // ng
     L += [f"### Phase spread: {ng} phases (the grid's) against {nb}", "",
-          f"The grid averages over {ng} ship phases, every {step}th of the {nb} above (the "
+          f"The grid averages over {ng} ship phases, one in {step} of the {nb} above (the "
           "same lifts). Lift-off to hold exit, kW.", ""]
     rows = []
     for r in STATED:
