@@ -705,13 +705,12 @@ def report(st: dict, grid_name: str, total: float) -> str:
             + ". The rise is ship-driven contact at an amplitude comparable to the gaps: "
             "with a 10 mm gap a 20 mm ship stroke pushes the box along with the wall, with "
             "30-50 mm the box has room to rattle across the clearance and meets the walls "
-            "faster (our reading of the numbers, not a separate test). So ship-driven contact "
-            "falls with the gap at a fixed amplitude only when the amplitude is small against "
-            "the gaps (10 mm) or large against them (100 mm); in between it rises, which "
-            "contradicts the issue's premise for that regime. "
+            "faster (our reading of the numbers, not a separate test). So whether ship-driven "
+            "contact falls with the gap depends on the amplitude (the counts above): the "
+            "issue's premise that it falls does not hold in general. "
             f"Of the rising cells, {len(good)} also have P(8 t) / P(24 t) above 0.5; the best "
             f"worst-row error among them is {ferr(brise['worst_log'])} "
-            f"({brise['cell'].label()}): they rise, but at a fraction of the paper's level.",
+            f"({brise['cell'].label()}).",
             "",
         ]
 
