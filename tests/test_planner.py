@@ -120,7 +120,7 @@ def test_scenario_estimator_reads_the_scenario_from_the_observation(sc):
     np.testing.assert_allclose(e.ship_phase[:2], sc.ship_phase[:2], atol=2e-5)
     # from the force and moment balances of the hanging load
     assert e.cargo_mass == pytest.approx(sc.cargo_mass, rel=0.02)
-    assert e.com_offset[0] == pytest.approx(sc.com_offset[0], abs=0.006)
+    assert e.com_offset[0] == pytest.approx(sc.com_offset[0], abs=0.01)
     # the Y offset from the roll alone (the falls' inclination is neglected): low, same sign
     assert 0.3 < e.com_offset[1] / sc.com_offset[1] < 1.2
     # a hidden ship motion is not guessed

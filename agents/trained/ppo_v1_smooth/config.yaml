@@ -11,6 +11,8 @@ config:
     num_envs: 32
     id: CraneLift-v1
     reward_preset: smooth
+    reward_weights: &id001
+      time: 1.0
     observe_ship: full
   normalize:
     norm_obs: true
@@ -53,33 +55,33 @@ config:
   residual:
     baseline: tuned_v1_smooth
     scale: 0.3
-    family: s_curve
+    family: linear_ramp
     params:
-      v_max: 0.999309004042357
-      accel: 0.9582722558951549
-      jerk: 0.3455807133281659
+      v_max: 0.9989309127351188
+      t_ramp: 1.6659784966521625
   tensorboard: false
   progress_bar: false
 env_kwargs:
   num_envs: 32
   id: CraneLift-v1
   reward_preset: smooth
+  reward_weights: *id001
   observe_ship: full
 eval_scenarios:
   num: 64
   seed: 900000
-git_revision: 9b43ee78a6b6493e5ae0dcbcde9f5faec40508a2
+git_revision: 84ddce11c790c4bc805ac308338b58bdb96abf02
 versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
   gymnasium: 1.4.0
   numpy: 2.4.6
-started: '2026-12-16T20:12:14'
+started: '2026-12-16T22:31:31'
 resumed_from: null
 resumed_at_timesteps: null
 num_timesteps: 1507328
-wall_time_s: 426.8
-finished: '2026-12-16T20:19:21'
-steps_per_s: 3531.7
+wall_time_s: 704.1
+finished: '2026-12-16T22:43:15'
+steps_per_s: 2140.8
 interrupted: false
 exported: best
