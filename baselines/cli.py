@@ -75,6 +75,7 @@ def add_parser(sub) -> None:
     v.add_argument("--presets", default="friction,smooth", help="comma-separated presets")
     v.add_argument("--families", default="all", help="comma-separated families, or 'all'")
     _tuning_args(v, "tune_v1", "tuned_v1.json", generations=10)
+    add_ray_arguments(v, "each generation's candidates (one task each)")
     v.set_defaults(func=run_tune_v1)
     _add_plan_parser(sub)
 
@@ -440,12 +441,29 @@ def run_tune_v1(args: argparse.Namespace) -> int:
     for f in families:
         if f not in FAMILIES:
             raise ConfigError("--families", f"{f!r}; allowed: all, {', '.join(FAMILIES)}")
+    _check_ray_args(args)
     out = _tuning_run_dir(args, "tune_v1", "tuned_v1.json", TUNED_V1_PATH)
-    data = tune_v1(presets=presets, families=families, n_train=args.n_train,
-                   popsize=args.popsize, generations=args.generations, seed=args.seed,
-                   n_heldout=args.n_heldout)
+    cluster = None
+    kwargs = {}
+    if _wants_ray(args):  # the seeded CMA-ES here, each candidate a Ray task
+        from crane_env import distributed
+
+        cluster = distributed.connect_from_args(args)
+        kwargs["objective"] = distributed.tune_v1_objective(cluster)
+    try:
+        data = tune_v1(presets=presets, families=families, n_train=args.n_train,
+                       popsize=args.popsize, generations=args.generations, seed=args.seed,
+                       n_heldout=args.n_heldout, **kwargs)
+    finally:
+        if cluster is not None:
+            distributed.close(cluster)
+    # the wall time is the run's: OUT/timing.json, so that tuned_v1.json is the same file
+    # however and wherever it was computed
+    timing = {"wall_time_s": data.pop("wall_time_s", None), "ray": cluster is not None,
+              "cluster_cpus": cluster.cpus if cluster is not None else None}
     text = json.dumps(data, indent=2) + "\n"
     print(f"wrote {atomic_write_text(out / 'tuned_v1.json', text)}")
+    atomic_write_text(out / "timing.json", json.dumps(timing, indent=2) + "\n")
     if args.update_shipped:  # the presets not retuned here are kept
         old = json.loads(TUNED_V1_PATH.read_text()) if TUNED_V1_PATH.exists() else None
         _replace_shipped(TUNED_V1_PATH, json.dumps(merge_presets(old, data), indent=2) + "\n")

@@ -156,8 +156,12 @@ def batch_objective(family: str, candidates: Sequence[Mapping[str, float]],
 
 def tune_family(family: str, preset: str, scenarios: Sequence[Scenario], t_full: np.ndarray,
                 *, popsize: int = 8, generations: int = 12, seed: int = 0, sigma0: float = 0.25,
-                log: Callable[[str], None] = print) -> dict[str, Any]:
-    """CMA-ES (``cma``, seeded with ``seed + 1``: 0 means random there) on one family."""
+                log: Callable[[str], None] = print,
+                objective: Callable[..., np.ndarray] = batch_objective) -> dict[str, Any]:
+    """CMA-ES (``cma``, seeded with ``seed + 1``: 0 means random there) on one family.
+    ``objective`` scores a generation (:func:`batch_objective`'s signature; default: all
+    candidates in one batch; :func:`crane_env.distributed.tune_v1_objective`: one Ray task per
+    candidate, the optimiser staying here)."""
     import cma
 
     x0 = to_unit(family, defaults(family))
@@ -169,8 +173,7 @@ def tune_family(family: str, preset: str, scenarios: Sequence[Scenario], t_full:
         xs = es.ask()
         if g == 0:
             xs[0] = x0.copy()  # the default profile is a candidate
-        js = batch_objective(family, [from_unit(family, x) for x in xs], scenarios, t_full,
-                             preset)
+        js = objective(family, [from_unit(family, x) for x in xs], scenarios, t_full, preset)
         es.tell(xs, js.tolist())
         i = int(np.argmin(js))
         if js[i] < best_j:
@@ -183,8 +186,10 @@ def tune_family(family: str, preset: str, scenarios: Sequence[Scenario], t_full:
 
 def tune_v1(*, presets: Sequence[str] = PRESETS, families: Sequence[str] = tuple(FAMILIES),
             n_train: int = 48, popsize: int = 8, generations: int = 12, seed: int = 0,
-            n_heldout: int = 64, log: Callable[[str], None] = print) -> dict[str, Any]:
-    """Tune every family for every preset; returns the data of ``tuned_v1.json``."""
+            n_heldout: int = 64, log: Callable[[str], None] = print,
+            objective: Callable[..., np.ndarray] = batch_objective) -> dict[str, Any]:
+    """Tune every family for every preset; returns the data of ``tuned_v1.json``
+    (``objective``: see :func:`tune_family`)."""
     for p in presets:
         if p not in PRESETS:
             raise ValueError(f"unknown preset {p!r}; presets: {', '.join(PRESETS)}")
@@ -207,10 +212,9 @@ def tune_v1(*, presets: Sequence[str] = PRESETS, families: Sequence[str] = tuple
         out: dict[str, Any] = {}
         for fam in families:
             r = tune_family(fam, preset, train, t_full, popsize=popsize,
-                            generations=generations, seed=seed, log=log)
+                            generations=generations, seed=seed, log=log, objective=objective)
             if n_heldout:
-                r["heldout"] = float(batch_objective(fam, [r["params"]], held, t_held,
-                                                     preset)[0])
+                r["heldout"] = float(objective(fam, [r["params"]], held, t_held, preset)[0])
             out[fam] = r
         best = min(out, key=lambda f: out[f]["objective"])
         data["presets"][preset] = {"best": best, "families": out,

@@ -361,6 +361,30 @@ def tune_objective(cluster: Cluster) -> Callable:
     return objective
 
 
+def candidate_objective_v1(family: str, candidate: dict, scenarios: list, t_full,
+                           preset: str) -> float:
+    """One Ray task of ``tune-v1 --ray``: the objective of one candidate of one family."""
+    from baselines.tuning_v1 import batch_objective
+
+    _one_thread()
+    return float(batch_objective(family, [candidate], scenarios, t_full, preset)[0])
+
+
+def tune_v1_objective(cluster: Cluster) -> Callable:
+    """A drop-in for :func:`baselines.tuning_v1.batch_objective` that evaluates each candidate
+    of a generation as its own Ray task (the CMA-ES stays in the driver)."""
+    import numpy as np
+
+    def objective(family, candidates, scenarios, t_full, preset):
+        scen = list(scenarios)
+        vals = ordered_map(cluster, candidate_objective_v1,
+                           [(family, dict(c), scen, np.asarray(t_full), preset)
+                            for c in candidates])
+        return np.array(vals, dtype=float)
+
+    return objective
+
+
 def plan_one(scenario, planner, env_kwargs: dict | None, index: int, name: str) -> dict:
     """One Ray task of ``plan --ray``: the oracle planner on one lift (row ``index``)."""
     from baselines.planner import evaluate_planner
@@ -395,4 +419,5 @@ __all__ = ["INSTALL_HINT", "LOCAL_OBJECT_STORE", "THREAD_VARS", "Cluster", "add_
            "candidate_objective", "close", "compile_kernels", "connect", "connect_from_args",
            "evaluate_chunk", "evaluate_ray", "ordered_map", "plan_one", "plan_ray",
            "ray_available", "require_ray", "runtime_env", "session", "tune_objective",
+           "candidate_objective_v1", "tune_v1_objective",
            "warm_up", "wants_ray"]

@@ -33,6 +33,7 @@ def _files(d: Path) -> dict[str, bytes]:
 @pytest.mark.parametrize("argv", [
     ["evaluate", "--policy", "full_speed", "--n", "1", "--ray"],
     ["tune", "--n-train", "1", "--popsize", "2", "--generations", "1", "--ray"],
+    ["tune-v1", "--n-train", "1", "--popsize", "2", "--generations", "1", "--ray"],
     ["plan", "--n", "1", "--ray"],
     ["evaluate", "--policy", "full_speed", "--n", "1", "--address", "127.0.0.1:6379"],
     ["sweep", "--algo", "ppo", "--param", "hyperparams.gamma=uniform:0.9:0.99"],
@@ -164,6 +165,20 @@ def test_tune_with_ray_writes_the_same_tuned_json(cluster, tmp_path):
     data = yaml.safe_load(remote["timing.json"])
     assert data["ray"] is True and data["cluster_cpus"] == 2
     assert "wall_time_s" not in yaml.safe_load(local["tuned.json"])["settings"]
+
+
+def test_tune_v1_with_ray_writes_the_same_tuned_v1_json(cluster, tmp_path):
+    base = ["tune-v1", "--presets", "friction", "--families", "linear_ramp,s_curve",
+            "--n-train", "2", "--popsize", "3", "--generations", "2", "--n-heldout", "2"]
+    assert main([*base, "--out", str(tmp_path / "local")]) == 0
+    assert main([*base, "--out", str(tmp_path / "ray"), "--ray"]) == 0
+    local, remote = _files(tmp_path / "local"), _files(tmp_path / "ray")
+    assert set(local) == {"tuned_v1.json", "timing.json"}
+    assert remote["tuned_v1.json"] == local["tuned_v1.json"]
+    assert yaml.safe_load(remote["timing.json"])["ray"] is True
+    data = yaml.safe_load(local["tuned_v1.json"])
+    assert "wall_time_s" not in data
+    assert set(data["presets"]["friction"]["families"]) == {"linear_ramp", "s_curve"}
 
 
 def test_plan_with_ray_writes_the_same_rows(cluster, tmp_path):
