@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 from pathlib import Path
 
@@ -236,19 +237,9 @@ def run_tune(args: argparse.Namespace) -> int:
 
     _check_ray_args(args)
     out = _tuning_run_dir(args, "tune", "tuned.json", TUNED_PATH)
-    cluster = None
-    kwargs = {}
-    if _wants_ray(args):  # the seeded CMA-ES here, each candidate a Ray task
-        from crane_env import distributed
-
-        cluster = distributed.connect_from_args(args)
-        kwargs["objective"] = distributed.tune_objective(cluster)
-    try:
+    with _tuning_objective(args, "tune_objective") as (cluster, kwargs):
         data = tune(n_train=args.n_train, popsize=args.popsize, generations=args.generations,
                     seed=args.seed, n_heldout=args.n_heldout, out=None, **kwargs)
-    finally:
-        if cluster is not None:
-            distributed.close(cluster)
     # the wall time is the run's, not the result's: OUT/timing.json, so that tuned.json is the
     # same file (byte for byte) however and wherever it was computed
     timing = {"wall_time_s": data["settings"].pop("wall_time_s", None),
@@ -267,6 +258,23 @@ def run_tune(args: argparse.Namespace) -> int:
     else:
         print(f"the shipped {TUNED_PATH} is unchanged (use it with --update-shipped)")
     return 0
+
+
+@contextlib.contextmanager
+def _tuning_objective(args: argparse.Namespace, factory: str):
+    """``(cluster, kwargs)`` for a tuner: with ``--ray`` a connected cluster and
+    ``{"objective": crane_env.distributed.<factory>(cluster)}`` (the seeded CMA-ES stays here,
+    each candidate is a Ray task), closed on exit; else ``(None, {})``."""
+    if not _wants_ray(args):
+        yield None, {}
+        return
+    from crane_env import distributed
+
+    cluster = distributed.connect_from_args(args)
+    try:
+        yield cluster, {"objective": getattr(distributed, factory)(cluster)}
+    finally:
+        distributed.close(cluster)
 
 
 def _replace_shipped(path: Path, text: str) -> None:
@@ -443,20 +451,10 @@ def run_tune_v1(args: argparse.Namespace) -> int:
             raise ConfigError("--families", f"{f!r}; allowed: all, {', '.join(FAMILIES)}")
     _check_ray_args(args)
     out = _tuning_run_dir(args, "tune_v1", "tuned_v1.json", TUNED_V1_PATH)
-    cluster = None
-    kwargs = {}
-    if _wants_ray(args):  # the seeded CMA-ES here, each candidate a Ray task
-        from crane_env import distributed
-
-        cluster = distributed.connect_from_args(args)
-        kwargs["objective"] = distributed.tune_v1_objective(cluster)
-    try:
+    with _tuning_objective(args, "tune_v1_objective") as (cluster, kwargs):
         data = tune_v1(presets=presets, families=families, n_train=args.n_train,
                        popsize=args.popsize, generations=args.generations, seed=args.seed,
                        n_heldout=args.n_heldout, **kwargs)
-    finally:
-        if cluster is not None:
-            distributed.close(cluster)
     # the wall time is the run's: OUT/timing.json, so that tuned_v1.json is the same file
     # however and wherever it was computed
     timing = {"wall_time_s": data.pop("wall_time_s", None), "ray": cluster is not None,
