@@ -38,9 +38,10 @@ from crane_env.scenario import Scenario
 
 TIME_FACTOR = 1.05
 #: cost units per second of lift time beyond TIME_FACTOR x the full-speed time. The smooth
-#: preset's peaks all fall as the lift slows, so a mild penalty is a price, not a limit: at 1
+#: preset's cost falls as the lift slows, so a mild penalty is a price, not a limit: at 1
 #: per s its best profile took 1.098 x the full-speed time. At 20 per s a 0.1 s overrun costs
-#: 2 units (its whole cost is ~5), which keeps the profile within the 1.05 x of the targets.
+#: 2 units (the best profile's whole cost is 6.5), which keeps it within the 1.05 x of the
+#: targets (1.042 x on the held-out lifts).
 TIME_PENALTY = {"friction": 1.0, "smooth": 20.0}
 FAILURE_PENALTY = 50.0
 ENV_ID = "CraneLift-v1"

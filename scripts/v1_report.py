@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = summarize(results)
     pair = paired(results, ref, METRICS)
     planned: list[dict] = []  # the planners' lifts
-    for kind in (args.planners.split(",") if args.planner_n else []):
+    for kind in (kinds if args.planner_n else []):
         from baselines.planner import Planner, evaluate_planner
 
         sub = scen[:args.planner_n]

@@ -299,13 +299,12 @@ def spec_time_limit(env: Any, time_limit: float | None) -> float:
     return steps * env.task.control_period
 
 
-def env_control_period(config: CraneConfig | str | Path | None, fidelity: str | None,
-                       control_period: Any) -> float:
-    """The control period of an environment (s): ``control_period`` when given; else the
-    config's ``numerics.control_period`` when it is set (> 0); else
-    :data:`DEFAULT_CONTROL_PERIOD`. An argument that contradicts a set config value is refused
-    (``ValueError`` naming both), so neither is silently ignored."""
-    from_config = resolve_config(config, fidelity).numerics.control_period
+def env_control_period(cfg: CraneConfig, control_period: Any) -> float:
+    """The control period of an environment with the (resolved) config ``cfg`` (s):
+    ``control_period`` when given; else the config's ``numerics.control_period`` when it is
+    set (> 0); else :data:`DEFAULT_CONTROL_PERIOD`. An argument that contradicts a set config
+    value is refused (``ValueError`` naming both), so neither is silently ignored."""
+    from_config = cfg.numerics.control_period
     if control_period is None:
         return from_config or DEFAULT_CONTROL_PERIOD
     cp = check_control_period(control_period)
@@ -344,15 +343,18 @@ def _positive_int(v: Any) -> bool:
 def set_task_arguments(task: Any, num_envs: Any, config: Any, fidelity: Any,
                        control_period: Any, substeps: Any,
                        time_limit: Any, distribution: Any, rated_load: Any,
-                       overload_factor: Any, max_contact_force: Any, clear_margin: Any) -> None:
+                       overload_factor: Any, max_contact_force: Any,
+                       clear_margin: Any) -> CraneConfig:
     """Check the arguments every batched task (v0 and v1) takes and set them on ``task``:
     ``n``, ``control_period`` (:func:`env_control_period`), ``_substeps_arg``, ``time_limit``,
     ``distribution``, ``rated_load``, ``overload_factor``, ``max_contact_force``,
-    ``clear_margin``."""
+    ``clear_margin``. Returns the resolved config (:func:`resolve_config`), for the task's
+    first :meth:`set_config`."""
     if not _positive_int(num_envs):
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
     task.n = int(num_envs)
-    cp = env_control_period(config, fidelity, control_period)
+    cfg = resolve_config(config, fidelity)
+    cp = env_control_period(cfg, control_period)
     task.control_period = cp
     if substeps is not None and not _positive_int(substeps):
         raise ValueError(f"substeps must be a positive integer or None, got {substeps!r}")
@@ -373,6 +375,7 @@ def set_task_arguments(task: Any, num_envs: Any, config: Any, fidelity: Any,
     task.overload_factor = positive_number("overload_factor", overload_factor)
     task.max_contact_force = positive_number("max_contact_force", max_contact_force)
     task.clear_margin = float(clear_margin)
+    return cfg
 
 
 # ------------------------------------------------------------------ the batched task
@@ -397,9 +400,9 @@ class LiftTask:
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
                  parallel: bool | None = None):
-        set_task_arguments(self, num_envs, config, fidelity, control_period, substeps,
-                           time_limit, distribution, rated_load, overload_factor,
-                           max_contact_force, clear_margin)
+        cfg = set_task_arguments(self, num_envs, config, fidelity, control_period, substeps,
+                                 time_limit, distribution, rated_load, overload_factor,
+                                 max_contact_force, clear_margin)
         n = self.n
         weights = dict(DEFAULT_REWARD_WEIGHTS)
         for k, v in (reward_weights or {}).items():
@@ -431,7 +434,7 @@ class LiftTask:
         self._sc_values = np.zeros((n, SC_WIDTH))  # info["scenario_*"], see SCENARIO_FIELDS
         self.obs = np.zeros((n, OBS_DIM), dtype=np.float32)
         self._diverged = np.zeros(n, dtype=bool)
-        self.set_config(config)
+        self.set_config(cfg)
 
     _VIEWS = ("status", "t", "steps", "_prev_motor", "_prev_fric", "_prev_height",
               "action_clipped", "obs_clipped", "_inv_scale", "_local", "_wall", "_com", "terms",
@@ -488,7 +491,7 @@ class LiftTask:
     def set_config(self, config: CraneConfig | str | Path) -> None:
         """Use another parameter set from the next :meth:`reset` of each env on."""
         cfg = resolve_config(config, self.fidelity)
-        env_control_period(cfg, None, self.control_period)  # a set period must agree
+        env_control_period(cfg, self.control_period)  # a set period must agree
         self.config = cfg
         self.substeps = choose_substeps(cfg, self.control_period, self._substeps_arg)
         self.dt = self.control_period / self.substeps

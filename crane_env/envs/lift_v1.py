@@ -75,9 +75,9 @@ class LiftTaskV1:
                  rated_load: float = 40000.0, overload_factor: float = 2.5,
                  max_contact_force: float = 1.0e6, clear_margin: float = 0.1,
                  parallel: bool | None = None):
-        set_task_arguments(self, num_envs, config, fidelity, control_period, substeps,
-                           time_limit, distribution, rated_load, overload_factor,
-                           max_contact_force, clear_margin)
+        cfg = set_task_arguments(self, num_envs, config, fidelity, control_period, substeps,
+                                 time_limit, distribution, rated_load, overload_factor,
+                                 max_contact_force, clear_margin)
         n = self.n
         self.reward_preset = reward_preset
         self.reward_weights = S.reward_weights(reward_preset, reward_weights)
@@ -107,7 +107,7 @@ class LiftTaskV1:
         self.scenarios: list[Scenario | None] = [None] * n
         self.obs_low = S.OBS_LOW.copy()
         self.obs_high = S.OBS_HIGH.copy()
-        self.set_config(config)
+        self.set_config(cfg)
 
     # ---------------------------------------------------------------- views
     @property
@@ -149,7 +149,7 @@ class LiftTaskV1:
     def set_config(self, config: CraneConfig | str | Path | None) -> None:
         """Use another parameter set from the next :meth:`reset` of each env on."""
         cfg = resolve_config(config, self.fidelity)
-        env_control_period(cfg, None, self.control_period)  # a set period must agree
+        env_control_period(cfg, self.control_period)  # a set period must agree
         self.config = cfg
         self.substeps = choose_substeps(cfg, self.control_period, self._substeps_arg)
         self.dt = self.control_period / self.substeps

@@ -40,6 +40,7 @@ from crane_env.envs.lift import (
     as_scenario,
     check_options,
     env_control_period,
+    resolve_config,
     scenario_dict,
 )
 from crane_env.envs.viewing import RenderMixin, check_render_mode
@@ -116,8 +117,9 @@ class CraneLiftSB3VecEnv(RenderMixin, VecEnv):
         if max_episode_steps is not None and max_episode_steps <= 0:
             max_episode_steps = None
         self.max_episode_steps = max_episode_steps
-        control_period = env_control_period(kwargs.get("config"), kwargs.get("fidelity"),
-                                            control_period)
+        # parsed once, for the period and the task
+        kwargs["config"] = resolve_config(kwargs.get("config"), kwargs.get("fidelity"))
+        control_period = env_control_period(kwargs["config"], control_period)
         if time_limit is None and max_episode_steps is not None:
             time_limit = max_episode_steps * control_period
         self.task = self.task_class(num_envs, time_limit=time_limit,

@@ -47,6 +47,7 @@ from crane_env.envs.lift import (
     as_scenario,
     check_options,
     env_control_period,
+    resolve_config,
 )
 from crane_env.envs.viewing import RENDER_MODES, RenderMixin, check_render_mode, render_metadata
 from crane_env.params import CraneConfig
@@ -154,7 +155,8 @@ class CraneLiftVectorEnv(RenderMixin, VectorEnv):
         if max_episode_steps is not None and max_episode_steps <= 0:
             max_episode_steps = None
         self.max_episode_steps = max_episode_steps
-        control_period = env_control_period(config, fidelity, control_period)
+        config = resolve_config(config, fidelity)  # parsed once, for the period and the task
+        control_period = env_control_period(config, control_period)
         if time_limit is None and max_episode_steps is not None:
             time_limit = max_episode_steps * control_period
         self.task = self.task_class(num_envs, config=config, fidelity=fidelity,

@@ -3,7 +3,7 @@
 # container's lateral state, the contact state and the ship's motion (observe_ship: full).
 # Plain YAML only: the activation function is a name, the learning-rate schedule a mapping.
 # The time weight is raised from the preset's 0.2 to 1 per s: the targets allow at most 1.05 x
-# the full-speed lift time, and the preset's peaks all fall as the lift slows.
+# the full-speed lift time, and the preset's cost falls as the lift slows.
 algo: ppo
 policy: MlpPolicy
 total_timesteps: 1500000
