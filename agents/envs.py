@@ -217,6 +217,17 @@ def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
     return PROFILE_CLASSES[name](**params), params
 
 
+def wrap_memory(venv, frame_stack: int | None):
+    """``venv`` with SB3's ``VecFrameStack`` when ``frame_stack`` > 1 (the policy sees its last
+    ``frame_stack`` observations, oldest first, zeros before the reset's); else ``venv``. It
+    wraps the residual wrapper, whose base profile reads the current observation alone."""
+    if not frame_stack or int(frame_stack) <= 1:
+        return venv
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    return VecFrameStack(venv, int(frame_stack))
+
+
 def wrap_residual(venv, spec: Mapping[str, Any] | None):
     """``venv`` with the residual action wrapper when ``spec`` is set (else ``venv``)."""
     if not spec:

@@ -135,13 +135,24 @@ class SB3Policy(HoistPolicy):
 
             self.base, _ = make_base_policy(spec)
             self.residual_scale = float(spec.get("scale", 0.5))
+        # an agent trained on stacked observations (config frame_stack: k) keeps its last k
+        # observations per env, as SB3's VecFrameStack did in training
+        self.frame_stack = int((self.record.get("config") or {}).get("frame_stack") or 1)
+        self._stack: np.ndarray | None = None
         name = Path(self.model_path).parent.name
         self.name = f"{self.algo}" if name in ("", ".") else f"{self.algo}:{name}"
 
     @property
     def observation_space(self):
-        """The observation space the model was trained on (the harness checks the shape)."""
-        return self.model.observation_space
+        """The observation space of one env step that the model was trained on (the harness
+        checks the shape); one frame of it for a frame-stacking agent."""
+        space = self.model.observation_space
+        if self.frame_stack <= 1:
+            return space
+        import gymnasium as gym
+
+        dim = space.shape[-1] // self.frame_stack
+        return gym.spaces.Box(space.low[..., -dim:], space.high[..., -dim:], dtype=space.dtype)
 
     def set_observation_spec(self, spec) -> None:
         """Pass a ``CraneLift-v1`` observation spec to the residual base profile."""
@@ -151,6 +162,7 @@ class SB3Policy(HoistPolicy):
     # the HoistPolicy interface
     def reset(self, num_envs: int) -> None:
         self.num_envs = int(num_envs)
+        self._stack = None
         if self.base is not None:
             self.base.reset(self.num_envs)
 
@@ -168,13 +180,28 @@ class SB3Policy(HoistPolicy):
         single = obs.ndim == 1
         if single:
             obs = obs[None, :]
-        actions, _ = self.model.predict(self.normalize(obs), deterministic=self.deterministic)
+        actions, _ = self.model.predict(self.normalize(self._stacked(obs)),
+                                        deterministic=self.deterministic)
         actions = np.asarray(actions, dtype=np.float64).reshape(len(obs), -1)
         if self.base is not None:
             base = np.asarray(self.base.act(obs), dtype=np.float64).reshape(len(obs), -1)
             actions = base + self.residual_scale * np.clip(actions, -1.0, 1.0)
         actions = np.clip(actions, -1.0, 1.0).astype(np.float32)
         return actions[0] if single else actions
+
+    def _stacked(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` (n, dim) with the earlier frames of this episode before it (frame stacking);
+        the first call after :meth:`reset` pads with zeros, as ``VecFrameStack`` does."""
+        k = self.frame_stack
+        if k <= 1:
+            return obs
+        dim = obs.shape[1]
+        if self._stack is None or self._stack.shape != (len(obs), k * dim):
+            self._stack = np.zeros((len(obs), k * dim), dtype=np.float32)
+        else:
+            self._stack = np.roll(self._stack, -dim, axis=1)
+        self._stack[:, -dim:] = obs
+        return self._stack
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return self.act(obs)

@@ -257,6 +257,7 @@ SCHEMA: dict[str, Callable] = {
     "residual": optional(mapping({"baseline": string(), "scale": number(0.0, lo_open=True),
                                   "family": optional(string()),
                                   "params": optional(mapping(values=number()))})),
+    "frame_stack": optional(integer(1)),
     "tensorboard": boolean,
     "progress_bar": boolean,
 }

@@ -46,6 +46,7 @@ from agents.envs import (
     make_fixed_vec_env,
     make_vec_env,
     scenario_set,
+    wrap_memory,
     wrap_residual,
 )
 from crane_env.errors import ConfigError
@@ -70,6 +71,7 @@ DEFAULTS: dict[str, Any] = {
     "initial_action": None,
     "prefill": None,
     "residual": None,
+    "frame_stack": None,
     "tensorboard": True,
     "progress_bar": True,
 }
@@ -667,7 +669,8 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
         base, params = make_base_policy(cfg["residual"])
         cfg["residual"] = {**dict(cfg["residual"]), "family": base.NAME, "params": params}
     start_steps = 0
-    venv = wrap_residual(make_vec_env(num_envs, **kwargs), cfg.get("residual"))
+    venv = wrap_memory(wrap_residual(make_vec_env(num_envs, **kwargs), cfg.get("residual")),
+                       cfg.get("frame_stack"))
     if resume_files is not None:
         model_path, vn_path, rb_path = resume_files
         try:
@@ -724,8 +727,9 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
     ev = dict(cfg["eval"])
     eval_scen = scenario_set(int(ev.get("num_scenarios", 32)), int(ev.get("seed", EVAL_SEED)),
                              kwargs.get("distribution"))
-    eval_venv = VecMonitor(wrap_residual(make_fixed_vec_env(eval_scen, **kwargs),
-                                         cfg.get("residual")))
+    eval_venv = VecMonitor(wrap_memory(wrap_residual(make_fixed_vec_env(eval_scen, **kwargs),
+                                                     cfg.get("residual")),
+                                       cfg.get("frame_stack")))
     eval_env = VecNormalize(eval_venv, training=False, norm_obs=train_env.norm_obs,
                             norm_reward=False, clip_obs=train_env.clip_obs, gamma=gamma)
     SaveBest, EnergyEval, CheckpointEvery, StopOnSignal = _callbacks_module()

@@ -99,6 +99,50 @@ def test_agent_trains_and_evaluates_on_v1(tmp_path):
         evaluate(str(run), scen, progress=False)  # a v1 agent on v0 observations
 
 
+def test_frame_stacking_agent_acts_as_in_training(tmp_path):
+    """An agent trained on stacked observations (frame_stack: 3): SB3Policy rebuilds the stack
+    frame by frame exactly as VecFrameStack + VecNormalize fed the model in training, and the
+    harness evaluates it on the env's own observation shape."""
+    from conftest import TINY_PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.envs import make_fixed_vec_env, wrap_memory, wrap_residual
+    from agents.policy import SB3Policy
+    from agents.train import load_train_config, train
+
+    cfg = copy.deepcopy(TINY_PPO)
+    cfg["env"] = {"id": "CraneLift-v1", "num_envs": 4, "max_episode_steps": 200,
+                  "reward_preset": "friction"}
+    cfg["residual"] = {"baseline": "two_phase", "scale": 0.3}
+    cfg["frame_stack"] = 3
+    cfg["initial_action"] = 0.0
+    run = train(load_train_config(None, "ppo", cfg), seed=2, out=tmp_path / "run", verbose=0)
+    pol = SB3Policy(run)
+    dim = pol.observation_space.shape[0]
+    assert pol.frame_stack == 3 and pol.model.observation_space.shape == (3 * dim,)
+    scen = get_scenario_set("heldout", 2)
+    env_kw = {"reward_preset": "friction", "max_episode_steps": 200}
+    venv = wrap_memory(wrap_residual(make_fixed_vec_env(scen, id="CraneLift-v1", **env_kw),
+                                     pol.record["config"]["residual"]), 3)
+    vn = VecNormalize.load(str(run / "vecnormalize.pkl"), venv)
+    vn.training = False
+    vn.norm_reward = False
+    vn.reset()
+    pol.reset(2)
+    pol.set_observation_spec(venv.unwrapped.task.observation_spec(0))
+    for k in range(40):
+        stacked = vn.get_original_obs()
+        if k == 0:  # zeros before the reset's frame
+            assert not stacked[:, :2 * dim].any()
+        model_in = vn.normalize_obs(stacked)
+        np.testing.assert_allclose(pol.normalize(pol._stacked(stacked[:, -dim:].copy())),
+                                   model_in, rtol=0, atol=1e-6)
+        a, _ = pol.model.predict(model_in, deterministic=True)
+        vn.step(a)
+    res = evaluate(str(run), scen, env_id="CraneLift-v1", progress=False, name="stacked")
+    assert len(res) == 2 and all(np.isfinite(r["fc_energy"]) for r in res)
+
+
 def test_presets_tuned_in_separate_runs_are_merged():
     from baselines.tuning_v1 import merge_presets
 
