@@ -27,6 +27,11 @@ planner, which sees only what the observation gives it (:class:`ScenarioEstimato
   balance) once the load hangs in the ropes, the distribution's mean mass and no offset
   before; what no observation shows (the offset's Z, the ship's Z motion) from the
   distribution's defaults;
+* the load is **matched to the model**: those balances are biased (the Y offset's reading
+  neglects the falls' inclination and reads 0.6-0.95 of it), so at each plan the nominal model
+  is read the same way and its mass and offset are moved by the difference between the lift's
+  reading and the model's reading of itself (a fixed-point iteration, one step per plan: the
+  offset comes out to about 1 %);
 * its model's state at each plan is the nominal model's (the estimated scenario, run from
   the reset through the actions applied so far) with the container's observed lateral state
   put in: X, Y position and velocity relative to the cell, the three angles and their rates.
@@ -196,18 +201,24 @@ class ScenarioEstimator:
         cy = -self._h * math.tan(float(self._get(obs, "tilt_x")))
         self._samples.append((mass, cx, cy))
 
-    def scenario(self) -> Scenario:
-        """The estimate: the means of the last 20 load samples (about 2 s); the prior before
-        any sample."""
-        if self._samples:
-            # the means over about 2 s: the pitch and roll swing (0.7 s period at 28 t) about
-            # their static values, and the tensions with them
-            m, cx, cy = np.mean(self._samples[-20:], axis=0)
-        else:
-            m, cx, cy = self.prior_mass, 0.0, 0.0
+    def load(self) -> np.ndarray | None:
+        """The load reading ``(mass (kg), com x (m), com y (m))``: the means of the last 20
+        load samples (about 2 s: the pitch and roll swing, 0.7 s period at 28 t, about their
+        static values, and the tensions with them); None before any sample."""
+        if not self._samples:
+            return None
+        return np.mean(self._samples[-20:], axis=0)
+
+    def scenario(self, load: Sequence[float] | None = None) -> Scenario:
+        """The estimate: the reading of :meth:`load` (the prior before any sample), or
+        ``load`` when given (a model-matched one, see :func:`plan_lift`)."""
+        if load is None:
+            load = self.load()
+        m, cx, cy = (self.prior_mass, 0.0, 0.0) if load is None else load
         return Scenario(cargo_mass=float(np.clip(m, 500.0, 60000.0)),
-                        com_offset=(float(cx), float(cy), 0.0), initial_slack=0.0,
-                        **self._fixed)
+                        com_offset=(float(np.clip(cx, -0.8, 0.8)),
+                                    float(np.clip(cy, -0.8, 0.8)), 0.0),
+                        initial_slack=0.0, **self._fixed)
 
 
 def inject_observed_state(task: LiftTaskV1, row: int, obs: np.ndarray,
@@ -278,6 +289,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         estimator.start(obs)
         model_scenario = estimator.scenario()
         twin = LiftTaskV1(1, parallel=False, **kw)
+        model_load = None  # the model's (mass, com x, com y), matched to the readings
     sim = LiftTaskV1(planner.candidates, parallel=False, **kw)
     sim.reset(range(planner.candidates), [model_scenario] * planner.candidates)
     rng = np.random.default_rng(planner.seed)
@@ -305,7 +317,17 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         if twin is None:
             state = env.get_state()
         else:
-            state = _observed_state(twin, estimator.scenario(), actions, obs, spec)
+            # the readings' bias (e.g. the roll's, with the falls' inclination neglected) is
+            # taken out by reading the nominal model the same way: its load is moved by the
+            # difference between the lift's reading and the model's reading of itself
+            probe = ScenarioEstimator(spec, env.task.ps[0], estimator.spreader_mass,
+                                      env.task.distribution)
+            state = _observed_state(twin, estimator.scenario(model_load), actions, obs, spec,
+                                    probe)
+            reading, seen = estimator.load(), probe.load()
+            if reading is not None:
+                model_load = (reading.copy() if model_load is None or seen is None
+                              else model_load + (reading - seen))
         sd = np.full(planner.knots, planner.sigma)
         best_seq, best_ret = None, -math.inf
         if state is None:  # keep the current plan
@@ -358,19 +380,25 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     return {"info": info, "actions": np.array(actions), "observations": np.array(observations),
             "base_actions": np.array(base_actions), "wall_time": wall,
             "rollout_steps": rollout_steps, "steps": len(actions),
-            "estimate": None if estimator is None else estimator.scenario(),
+            "estimate": None if estimator is None else estimator.scenario(model_load),
             "twin_stopped": twin_stopped}
 
 
 def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], obs: np.ndarray,
-                    spec: S.ObservationSpec) -> dict[str, Any] | None:
+                    spec: S.ObservationSpec, probe: ScenarioEstimator | None = None
+                    ) -> dict[str, Any] | None:
     """The observing planner's model state: the nominal model of ``sc`` run from the reset
     through ``actions``, with the observed lateral state put in and the env's observation (the
-    base profile reads it); None when the model's lift ended before the real one."""
+    base profile reads it); None when the model's lift ended before the real one. ``probe``,
+    if given, reads the model's own observations on the way."""
     twin.reset([0], [sc])
+    if probe is not None:
+        probe.start(twin.obs[0])
     for a in actions:
         if twin.step(np.array([a]))[0]:
             return None
+        if probe is not None:
+            probe.update(twin.obs[0])
     inject_observed_state(twin, 0, obs, spec)
     state = twin.get_state(0)
     state["obs"] = np.asarray(obs, dtype=np.float32).copy()

@@ -92,14 +92,17 @@ def _lift_under(policy_name, sc, steps, **env_kwargs):
     return env, seen
 
 
-@pytest.mark.parametrize("sc", [
+ESTIMATOR_CASES = [
     Scenario(cargo_mass=28000.0, gap_x=0.03, gap_y=0.015, com_offset=(-0.1, 0.03, 0.0),
              ship_amplitude=(0.008, 0.012, 0.0), ship_frequency=(0.35, 0.25, 0.3),
              ship_phase=(-1.2, 2.4, 0.0), initial_offset=(-0.007, 0.004)),
     Scenario(cargo_mass=3300.0, gap_x=0.024, gap_y=0.045, com_offset=(0.06, -0.02, 0.0),
              ship_amplitude=(0.001, 0.007, 0.0), ship_frequency=(0.21, 0.39, 0.3),
              ship_phase=(2.7, -0.9, 0.0), initial_offset=(0.008, -0.01)),
-])
+]
+
+
+@pytest.mark.parametrize("sc", ESTIMATOR_CASES)
 def test_scenario_estimator_reads_the_scenario_from_the_observation(sc):
     from baselines.planner import ScenarioEstimator
 
@@ -129,6 +132,19 @@ def test_scenario_estimator_reads_the_scenario_from_the_observation(sc):
                             env.task.config.container.spreader_mass)
     est.start(seen[0])
     assert est.scenario().ship_amplitude == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("sc", ESTIMATOR_CASES)
+def test_observing_planner_matches_its_model_to_the_load_reading(sc):
+    """The raw reading of the Y offset is biased low (above: 0.3-1.2 of it); the observing
+    planner moves its model's load until the model, read the same way, reads as the lift does:
+    the bias goes and the offset comes out to about 1 %."""
+    obs_planner = Planner(horizon=1.0, replan=1.0, knots=2, candidates=4, elite=2,
+                          iterations=1, base="two_phase", sigma=0.1, oracle=False)
+    e = plan_lift(sc, obs_planner)["estimate"]
+    assert e.cargo_mass == pytest.approx(sc.cargo_mass, rel=2e-3)
+    assert e.com_offset[0] == pytest.approx(sc.com_offset[0], abs=1e-3)
+    assert e.com_offset[1] == pytest.approx(sc.com_offset[1], rel=0.03)
 
 
 def test_observed_lateral_state_is_put_into_a_model_exactly():
