@@ -43,6 +43,7 @@ planner, which sees only what the observation gives it (:class:`ScenarioEstimato
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -68,7 +69,9 @@ class Planner:
     ``elite``, ``iterations``, ``sigma`` (initial spread of the levels), ``v_min`` / ``v_max``
     (range of the levels, fractions of full speed), ``seed``, ``base`` and ``delta_max`` (the
     profile corrected and the corrections' range), ``oracle`` (the true state and scenario, or
-    only the observation).
+    only the observation), ``given`` (for ablations of the observing planner: the
+    :class:`~crane_env.scenario.Scenario` fields it takes from the true scenario instead of
+    estimating them).
     """
 
     horizon: float = 3.0
@@ -84,6 +87,7 @@ class Planner:
     base: str | None = None
     delta_max: float = 0.3
     oracle: bool = True
+    given: tuple[str, ...] = ()
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -105,6 +109,15 @@ class Planner:
             raise ValueError("Planner.delta_max must lie in (0, 1]")
         if not isinstance(self.oracle, bool):
             raise ValueError(f"Planner.oracle must be True or False, got {self.oracle!r}")
+        names = [f.name for f in dataclasses.fields(Scenario)]
+        self.given = tuple(self.given)
+        bad = [g for g in self.given if g not in names]
+        if bad:
+            raise ValueError(f"Planner.given: {', '.join(map(repr, bad))} not a Scenario field; "
+                             f"fields: {', '.join(names)}")
+        if self.given and self.oracle:
+            raise ValueError("Planner.given is for the observing planner (oracle=False); the "
+                             "oracle is given the whole scenario")
 
 
 class ScenarioEstimator:
@@ -123,8 +136,10 @@ class ScenarioEstimator:
     STEADY = 0.05
 
     def __init__(self, spec: S.ObservationSpec, params: np.ndarray, spreader_mass: float,
-                 distribution: ScenarioDistribution = DEFAULT_DISTRIBUTION):
+                 distribution: ScenarioDistribution = DEFAULT_DISTRIBUTION,
+                 given: Mapping[str, Any] | None = None):
         self.spec = spec
+        self.given = dict(given or {})  # Scenario fields known, not estimated (ablations)
         d = distribution
         medium = 1.0 - d.heavy_fraction - d.light_fraction
         self.prior_mass = (d.heavy_fraction * np.mean(d.heavy_mass)
@@ -215,10 +230,10 @@ class ScenarioEstimator:
         if load is None:
             load = self.load()
         m, cx, cy = (self.prior_mass, 0.0, 0.0) if load is None else load
-        return Scenario(cargo_mass=float(np.clip(m, 500.0, 60000.0)),
-                        com_offset=(float(np.clip(cx, -0.8, 0.8)),
-                                    float(np.clip(cy, -0.8, 0.8)), 0.0),
-                        initial_slack=0.0, **self._fixed)
+        est = {"cargo_mass": float(np.clip(m, 500.0, 60000.0)),
+               "com_offset": (float(np.clip(cx, -0.8, 0.8)), float(np.clip(cy, -0.8, 0.8)), 0.0),
+               "initial_slack": 0.0, **self._fixed}
+        return Scenario(**{**est, **self.given})
 
 
 def inject_observed_state(task: LiftTaskV1, row: int, obs: np.ndarray,
@@ -282,10 +297,12 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     estimator = twin = None
     if planner.oracle:
         model_scenario = scenario
-    else:  # the observing planner never reads `scenario` or the env's state
+    else:  # the observing planner never reads `scenario` (but its `given` fields) or the
+        # env's state
         estimator = ScenarioEstimator(spec, env.task.ps[0],
                                       env.task.config.container.spreader_mass,
-                                      env.task.distribution)
+                                      env.task.distribution,
+                                      given={g: getattr(scenario, g) for g in planner.given})
         estimator.start(obs)
         model_scenario = estimator.scenario()
         twin = LiftTaskV1(1, parallel=False, **kw)

@@ -147,6 +147,30 @@ def test_observing_planner_matches_its_model_to_the_load_reading(sc):
     assert e.com_offset[1] == pytest.approx(sc.com_offset[1], rel=0.03)
 
 
+def test_observing_planner_given_the_whole_scenario_plans_as_the_oracle():
+    """Its model state (the nominal model replayed, the observed lateral state put in) is the
+    lift's to the observation's float32: given the true scenario, it applies the oracle's
+    actions; given part of it, it differs (the estimate of the rest is not exact)."""
+    import dataclasses
+
+    sc = dataclasses.replace(ESTIMATOR_CASES[1], gap_x=0.012, gap_y=0.012,
+                             ship_amplitude=(0.01, 0.01, 0.0))
+    kw = dict(horizon=1.0, replan=1.0, knots=2, candidates=4, elite=2, iterations=1,
+              base="two_phase", sigma=0.1)
+    every = tuple(f.name for f in dataclasses.fields(Scenario))
+    oracle = plan_lift(sc, Planner(**kw))
+    given = plan_lift(sc, Planner(**kw, oracle=False, given=every))
+    np.testing.assert_array_equal(given["actions"], oracle["actions"])
+    assert given["estimate"] == sc
+    part = plan_lift(sc, Planner(**kw, oracle=False, given=("com_offset",)))
+    assert part["estimate"].com_offset == sc.com_offset
+    assert part["estimate"].cargo_mass != sc.cargo_mass
+    with pytest.raises(ValueError, match="not a Scenario field"):
+        Planner(oracle=False, given=("com",))
+    with pytest.raises(ValueError, match="observing planner"):
+        Planner(given=("com_offset",))
+
+
 def test_observed_lateral_state_is_put_into_a_model_exactly():
     """A model of the same lift whose container is elsewhere gets the observed lateral state:
     afterwards its measurements of it equal the lift's (to the observation's float32)."""
@@ -200,3 +224,23 @@ def test_plan_command_runs_the_observing_planner(tmp_path, capsys):
     rows = list(csv.DictReader((tmp_path / "p" / "episodes.csv").open()))
     assert [r["policy"] for r in rows] == ["planner_observing"]
     assert rows[0]["success"] == "True"
+
+
+def test_planner_ablation_script_checks_its_arguments_and_keeps_earlier_output(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scripts" / "planner_ablation.py"
+    spec = importlib.util.spec_from_file_location("planner_ablation", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert set(mod.GROUPS) >= {"oracle", "observing", "given all"}
+    every = {f.name for f in __import__("dataclasses").fields(Scenario)}
+    assert set(mod.GROUPS["given all"]) == every  # "all" really is the whole scenario
+    assert mod.main(["--n", "4", "--variants", "oracle,psychic", "--out",
+                     str(tmp_path / "a")]) == 2
+    assert "psychic" in capsys.readouterr().err
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "ablation.md").write_text("an earlier run")
+    assert mod.main(["--n", "4", "--out", str(tmp_path / "b")]) == 2
+    assert (tmp_path / "b" / "ablation.md").read_text() == "an earlier run"
