@@ -21,6 +21,7 @@ from baselines.tuning_v1 import (
     tune_family,
     tune_v1,
 )
+from crane_env.errors import ConfigError
 from crane_env.scenario import Scenario
 
 
@@ -157,11 +158,15 @@ def test_shipped_v1_training_configs_are_valid():
     from agents.train import build_hyperparams, load_train_config
     from crane_env.config import CONFIG_DIR
 
-    for preset in ("friction", "smooth"):
-        cfg = load_train_config(CONFIG_DIR / "agents" / f"ppo_v1_{preset}.yaml", "ppo")
+    for name in ("friction", "smooth", "friction_memory"):
+        preset = name.split("_")[0]
+        cfg = load_train_config(CONFIG_DIR / "agents" / f"ppo_v1_{name}.yaml", "ppo")
         assert cfg["env"]["id"] == "CraneLift-v1" and cfg["env"]["reward_preset"] == preset
         assert cfg["residual"]["baseline"] == f"tuned_v1_{preset}"
+        assert cfg["frame_stack"] == (8 if name.endswith("memory") else None)
         build_hyperparams("ppo", cfg["hyperparams"])
+    with pytest.raises(ConfigError, match="frame_stack"):
+        load_train_config(None, "ppo", {"frame_stack": 0})
 
 
 @pytest.mark.slow
