@@ -31,7 +31,8 @@ planner, which sees only what the observation gives it (:class:`ScenarioEstimato
   neglects the falls' inclination and reads 0.6-0.95 of it), so at each plan the nominal model
   is read the same way and its mass and offset are moved by the difference between the lift's
   reading and the model's reading of itself (a fixed-point iteration, one step per plan: the
-  offset comes out to about 1 %);
+  offset's Y component comes out within about 1 % on five of the first eight held-out lifts,
+  5-10 % on the other three);
 * its model's state at each plan is the nominal model's (the estimated scenario, run from
   the reset through the actions applied so far) with the container's observed lateral state
   put in: X, Y position and velocity relative to the cell, the three angles and their rates.

@@ -11,3 +11,39 @@ def test_cranelift_v1_doc_tables_match_the_spec():
     assert body.strip() == markdown_tables().strip(), (
         "docs/cranelift_v1.md is out of date: regenerate its tables with "
         "`python -m crane_env.envs.spec`")
+
+
+def test_agents_v1_results_table_is_the_reports():
+    """Every figure of docs/agents.md's CraneLift-v1 results table is the one its report in
+    docs/agents_v1/<preset>/ holds (evaluation.csv, paired.csv), to the digits shown."""
+    import csv
+
+    from test_docs import AGENTS, ROOT, agrees, numbers, table
+
+    t = table(AGENTS, "preset", "difference against the best fixed profile")
+    names = {"best fixed profile": "tuned_v1_{}", "PPO agent": "ppo_v1_{}",
+             "oracle planner": "planner_oracle", "observing planner": "planner_observing"}
+    checked = 0
+    for row in t.body:
+        preset = row[0].split()[0]
+        label = row[1]
+        policy = next(v for k, v in names.items() if label.startswith(k)).format(preset)
+        rep = ROOT / "docs" / "agents_v1" / preset
+        ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation.csv"))}
+        pair = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / "paired.csv"))}
+        said = {h: row[i] for i, h in enumerate(t.header)}
+        assert agrees(numbers(said["cost"])[0], ev[policy]["cost"]), (label, said["cost"])
+        ratio = float(ev[policy]["lift_time"]) / float(ev["full_speed"]["lift_time"])
+        assert agrees(numbers(said["lift time / full speed"])[0], repr(ratio)), label
+        if "(" in label and "lifts)" in label:  # the planners: on their subset
+            assert numbers(label)[0] == ev[policy]["episodes"], label
+        diff = numbers(said["difference against the best fixed profile"])
+        if policy.startswith("tuned_v1"):
+            assert diff == []
+        else:
+            p = pair[(policy, "cost")]
+            source = [p["difference"], p["ci95_low"], p["ci95_high"],
+                      repr(100 * float(p["relative"]))]
+            assert len(diff) == 4 and all(map(agrees, diff, source)), (label, diff, source)
+        checked += 1
+    assert checked >= 8
