@@ -72,7 +72,8 @@ class Planner:
     profile corrected and the corrections' range), ``oracle`` (the true state and scenario, or
     only the observation), ``given`` (for ablations of the observing planner: the
     :class:`~crane_env.scenario.Scenario` fields it takes from the true scenario instead of
-    estimating them).
+    estimating them) and ``given_from`` (the lift time in s from which it has them; its
+    estimate before).
     """
 
     horizon: float = 3.0
@@ -89,6 +90,7 @@ class Planner:
     delta_max: float = 0.3
     oracle: bool = True
     given: tuple[str, ...] = ()
+    given_from: float = 0.0
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -116,6 +118,9 @@ class Planner:
         if bad:
             raise ValueError(f"Planner.given: {', '.join(map(repr, bad))} not a Scenario field; "
                              f"fields: {', '.join(names)}")
+        if not (isinstance(self.given_from, (int, float)) and self.given_from >= 0.0):
+            raise ValueError(f"Planner.given_from must be a time >= 0 (s), got "
+                             f"{self.given_from!r}")
         if self.given and self.oracle:
             raise ValueError("Planner.given is for the observing planner (oracle=False); the "
                              "oracle is given the whole scenario")
@@ -138,9 +143,10 @@ class ScenarioEstimator:
 
     def __init__(self, spec: S.ObservationSpec, params: np.ndarray, spreader_mass: float,
                  distribution: ScenarioDistribution = DEFAULT_DISTRIBUTION,
-                 given: Mapping[str, Any] | None = None):
+                 given: Mapping[str, Any] | None = None, given_from: float = 0.0):
         self.spec = spec
         self.given = dict(given or {})  # Scenario fields known, not estimated (ablations)
+        self.given_from = float(given_from)  # ... from this lift time on (s)
         d = distribution
         medium = 1.0 - d.heavy_fraction - d.light_fraction
         self.prior_mass = (d.heavy_fraction * np.mean(d.heavy_mass)
@@ -234,7 +240,8 @@ class ScenarioEstimator:
         est = {"cargo_mass": float(np.clip(m, 500.0, 60000.0)),
                "com_offset": (float(np.clip(cx, -0.8, 0.8)), float(np.clip(cy, -0.8, 0.8)), 0.0),
                "initial_slack": 0.0, **self._fixed}
-        return Scenario(**{**est, **self.given})
+        now = 0.0 if self._last is None else self._last[0]  # the last observation's time (s)
+        return Scenario(**{**est, **(self.given if now >= self.given_from - 1e-9 else {})})
 
 
 def inject_observed_state(task: LiftTaskV1, row: int, obs: np.ndarray,
@@ -303,7 +310,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         estimator = ScenarioEstimator(spec, env.task.ps[0],
                                       env.task.config.container.spreader_mass,
                                       env.task.distribution,
-                                      given={g: getattr(scenario, g) for g in planner.given})
+                                      given={g: getattr(scenario, g) for g in planner.given},
+                                      given_from=planner.given_from)
         estimator.start(obs)
         model_scenario = estimator.scenario()
         twin = LiftTaskV1(1, parallel=False, **kw)

@@ -5,7 +5,8 @@ rebuilds its model's state by replaying the nominal model with the observed late
 in. This script runs it on the first N held-out lifts of CraneLift-v1 as it is, with each group
 of scenario fields taken from the truth instead (``Planner(given=...)``), with all of them, and
 the oracle, and pairs every variant against the best fixed profile of the preset on the same
-lifts. A group whose knowledge brings the observing planner to the oracle is what its estimate
+lifts. "from 1 s": the fields only from the second plan on (the first plans the first second
+of the lift from the estimate, before the load hangs in the ropes). A group whose knowledge brings the observing planner to the oracle is what its estimate
 misses; "all" equal to the oracle shows that the state reconstruction itself loses nothing.
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
@@ -35,6 +36,7 @@ GROUPS: dict[str, tuple[str, ...] | None] = {
     "given mass and com_offset": ("cargo_mass", "com_offset"),
     "given ship motion": ("ship_amplitude", "ship_frequency", "ship_phase"),
     "given gaps and offset": ("gap_x", "gap_y", "initial_offset"),
+    "given mass and com_offset from 1 s": ("cargo_mass", "com_offset"),
     "given all": ("cargo_mass", "gap_x", "gap_y", "com_offset", "ship_amplitude",
                   "ship_frequency", "ship_phase", "initial_offset", "initial_slack"),
 }
@@ -66,7 +68,8 @@ def main(argv: list[str] | None = None) -> int:
                        name=ref)
     for name in names:
         given = GROUPS[name]
-        planner = Planner(base=ref, sigma=0.15, oracle=given is None, given=given or ())
+        planner = Planner(base=ref, sigma=0.15, oracle=given is None, given=given or (),
+                          given_from=1.0 if name.endswith("from 1 s") else 0.0)
         print(f"{name} on {len(scen)} lifts", flush=True)
         results += evaluate_planner(scen, planner, env_kwargs=kw, name=name)
     pair = {(r["policy"], r["metric"]): r for r in paired(results, ref,

@@ -165,6 +165,15 @@ def test_observing_planner_given_the_whole_scenario_plans_as_the_oracle():
     part = plan_lift(sc, Planner(**kw, oracle=False, given=("com_offset",)))
     assert part["estimate"].com_offset == sc.com_offset
     assert part["estimate"].cargo_mass != sc.cargo_mass
+    late = plan_lift(sc, Planner(**kw, oracle=False, given=every, given_from=1.0))
+    early = plan_lift(sc, Planner(**kw, oracle=False))
+    # the first plan (the first second) from the estimate, as without `given`; then the truth
+    np.testing.assert_array_equal(late["actions"][:10], early["actions"][:10])
+    assert late["estimate"] == sc
+    never = plan_lift(sc, Planner(**kw, oracle=False, given=every, given_from=1e6))
+    np.testing.assert_array_equal(never["actions"], early["actions"])
+    with pytest.raises(ValueError, match="given_from"):
+        Planner(oracle=False, given=every, given_from=-1.0)
     with pytest.raises(ValueError, match="not a Scenario field"):
         Planner(oracle=False, given=("com",))
     with pytest.raises(ValueError, match="observing planner"):
