@@ -31,8 +31,8 @@ planner, which sees only what the observation gives it (:class:`ScenarioEstimato
   neglects the falls' inclination and reads 0.6-0.95 of it), so at each plan the nominal model
   is read the same way and its mass and offset are moved by the difference between the lift's
   reading and the model's reading of itself (a fixed-point iteration, one step per plan: the
-  offset's Y component comes out within about 1 % on five of the first eight held-out lifts,
-  5-10 % on the other three);
+  offset's Y component comes out within 1.1 % on five of the first eight held-out lifts,
+  4.7-10.1 % off on the other three);
 * its model's state at each plan is the nominal model's (the estimated scenario, run from
   the reset through the actions applied so far) with the container's observed lateral state
   put in: X, Y position and velocity relative to the cell, the three angles and their rates.
@@ -315,6 +315,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         estimator.start(obs)
         model_scenario = estimator.scenario()
         twin = LiftTaskV1(1, parallel=False, **kw)
+        probe = ScenarioEstimator(spec, env.task.ps[0], estimator.spreader_mass,
+                                  env.task.distribution)  # reads the model as the lift is read
         model_load = None  # the model's (mass, com x, com y), matched to the readings
     sim = LiftTaskV1(planner.candidates, parallel=False, **kw)
     sim.reset(range(planner.candidates), [model_scenario] * planner.candidates)
@@ -346,8 +348,6 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             # the readings' bias (e.g. the roll's, with the falls' inclination neglected) is
             # taken out by reading the nominal model the same way: its load is moved by the
             # difference between the lift's reading and the model's reading of itself
-            probe = ScenarioEstimator(spec, env.task.ps[0], estimator.spreader_mass,
-                                      env.task.distribution)
             state = _observed_state(twin, estimator.scenario(model_load), actions, obs, spec,
                                     probe)
             reading, seen = estimator.load(), probe.load()
@@ -411,20 +411,18 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
 
 
 def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], obs: np.ndarray,
-                    spec: S.ObservationSpec, probe: ScenarioEstimator | None = None
+                    spec: S.ObservationSpec, probe: ScenarioEstimator
                     ) -> dict[str, Any] | None:
     """The observing planner's model state: the nominal model of ``sc`` run from the reset
     through ``actions``, with the observed lateral state put in and the env's observation (the
-    base profile reads it); None when the model's lift ended before the real one. ``probe``,
-    if given, reads the model's own observations on the way."""
+    base profile reads it); None when the model's lift ended before the real one. ``probe``
+    (restarted here) reads the model's own observations on the way."""
     twin.reset([0], [sc])
-    if probe is not None:
-        probe.start(twin.obs[0])
+    probe.start(twin.obs[0])
     for a in actions:
         if twin.step(np.array([a]))[0]:
             return None
-        if probe is not None:
-            probe.update(twin.obs[0])
+        probe.update(twin.obs[0])
     inject_observed_state(twin, 0, obs, spec)
     state = twin.get_state(0)
     state["obs"] = np.asarray(obs, dtype=np.float32).copy()

@@ -5,9 +5,10 @@ rebuilds its model's state by replaying the nominal model with the observed late
 in. This script runs it on the first N held-out lifts of CraneLift-v1 as it is, with each group
 of scenario fields taken from the truth instead (``Planner(given=...)``), with all of them, and
 the oracle, and pairs every variant against the best fixed profile of the preset on the same
-lifts. "from 1 s": the fields only from the second plan on (the first plans the first second
-of the lift from the estimate, before the load hangs in the ropes). A group whose knowledge brings the observing planner to the oracle is what its estimate
-misses; "all" equal to the oracle shows that the state reconstruction itself loses nothing.
+lifts. A group whose knowledge brings the observing planner to the oracle is what its
+estimate misses; "all" equal to the oracle shows that the state reconstruction itself loses
+nothing. "from 1 s": the fields only from the second plan on (the first plans the first second
+of the lift from the estimate, before the load hangs in the ropes).
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -19,6 +20,7 @@ OUT is refused unless --force. Each variant costs about 5-13 s of CPU per lift.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -26,19 +28,20 @@ from baselines.evaluate import evaluate, paired, write_table
 from baselines.planner import Planner, evaluate_planner
 from baselines.scenario_sets import get_scenario_set
 from crane_env.io import atomic_dir
+from crane_env.scenario import Scenario
 
-#: the variants: name -> Scenario fields given to the observing planner (None: the oracle)
-GROUPS: dict[str, tuple[str, ...] | None] = {
-    "oracle": None,
-    "observing": (),
-    "given com_offset": ("com_offset",),
-    "given cargo_mass": ("cargo_mass",),
-    "given mass and com_offset": ("cargo_mass", "com_offset"),
-    "given ship motion": ("ship_amplitude", "ship_frequency", "ship_phase"),
-    "given gaps and offset": ("gap_x", "gap_y", "initial_offset"),
-    "given mass and com_offset from 1 s": ("cargo_mass", "com_offset"),
-    "given all": ("cargo_mass", "gap_x", "gap_y", "com_offset", "ship_amplitude",
-                  "ship_frequency", "ship_phase", "initial_offset", "initial_slack"),
+#: the variants: name -> the Scenario fields given to the observing planner (None: the
+#: oracle), and the lift time (s) from which it has them
+GROUPS: dict[str, tuple[tuple[str, ...] | None, float]] = {
+    "oracle": (None, 0.0),
+    "observing": ((), 0.0),
+    "given com_offset": (("com_offset",), 0.0),
+    "given cargo_mass": (("cargo_mass",), 0.0),
+    "given mass and com_offset": (("cargo_mass", "com_offset"), 0.0),
+    "given ship motion": (("ship_amplitude", "ship_frequency", "ship_phase"), 0.0),
+    "given gaps and offset": (("gap_x", "gap_y", "initial_offset"), 0.0),
+    "given mass and com_offset from 1 s": (("cargo_mass", "com_offset"), 1.0),
+    "given all": (tuple(f.name for f in dataclasses.fields(Scenario)), 0.0),
 }
 
 
@@ -67,9 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     results = evaluate(ref, scen, env_id="CraneLift-v1", env_kwargs=kw, progress=False,
                        name=ref)
     for name in names:
-        given = GROUPS[name]
+        given, since = GROUPS[name]
         planner = Planner(base=ref, sigma=0.15, oracle=given is None, given=given or (),
-                          given_from=1.0 if name.endswith("from 1 s") else 0.0)
+                          given_from=since)
         print(f"{name} on {len(scen)} lifts", flush=True)
         results += evaluate_planner(scen, planner, env_kwargs=kw, name=name)
     pair = {(r["policy"], r["metric"]): r for r in paired(results, ref,
@@ -88,7 +91,9 @@ def main(argv: list[str] | None = None) -> int:
         table.append(row)
     pre = (f"CraneLift-v1, `{args.preset}` preset, the first {args.n} held-out lifts (seed "
            f"10 000 + i); F+C in kJ, paired against `{ref}`. Command: `python "
-           f"scripts/planner_ablation.py --preset {args.preset} --n {args.n} --out DIR`.")
+           f"scripts/planner_ablation.py --preset {args.preset} --n {args.n}"
+           + ("" if names == list(GROUPS) else f" --variants \"{','.join(names)}\"")
+           + " --out DIR`.")
     with atomic_dir(args.out) as tmp:
         write_table(table, tmp / "ablation", preamble=pre)
         # the profile's and the planners' rows have different columns: write their union

@@ -245,7 +245,7 @@ def test_planner_ablation_script_checks_its_arguments_and_keeps_earlier_output(t
     spec.loader.exec_module(mod)
     assert set(mod.GROUPS) >= {"oracle", "observing", "given all"}
     every = {f.name for f in __import__("dataclasses").fields(Scenario)}
-    assert set(mod.GROUPS["given all"]) == every  # "all" really is the whole scenario
+    assert set(mod.GROUPS["given all"][0]) == every  # "all" really is the whole scenario
     assert mod.main(["--n", "4", "--variants", "oracle,psychic", "--out",
                      str(tmp_path / "a")]) == 2
     assert "psychic" in capsys.readouterr().err
