@@ -290,11 +290,19 @@ def _tile(policy, k: int):
 
 def plan_lift(scenario: Scenario, planner: Planner | None = None,
               env_kwargs: Mapping[str, Any] | None = None,
-              max_steps: int = 400) -> dict[str, Any]:
+              max_steps: int = 400, told: Scenario | None = None) -> dict[str, Any]:
     """Lift ``scenario`` under the planner in a :class:`CraneLiftV1Env`; returns the final
     ``info``, the applied actions with the observations they were taken on (and, with a base,
-    the base profile's actions), and the cost figures (wall time, rollout steps)."""
+    the base profile's actions), and the cost figures (wall time, rollout steps).
+
+    ``told``: the scenario the observing planner's ``given`` fields are read from (default
+    ``scenario``, the truth); a slightly wrong one (say, the centre of mass 2 mm off) measures
+    how exactly the planner must know them. The lift itself always runs ``scenario``."""
     planner = planner or Planner()
+    if told is not None and not planner.given:
+        raise ValueError("plan_lift(told=...) needs a planner with `given` fields (the "
+                         "observing planner's ablations); the oracle uses the true scenario")
+    told = scenario if told is None else told
     kw = dict(env_kwargs or {})
     env = CraneLiftV1Env(**kw)
     obs, info = env.reset(seed=0, options={"scenario": scenario})
@@ -310,7 +318,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         estimator = ScenarioEstimator(spec, env.task.ps[0],
                                       env.task.config.container.spreader_mass,
                                       env.task.distribution,
-                                      given={g: getattr(scenario, g) for g in planner.given},
+                                      given={g: getattr(told, g) for g in planner.given},
                                       given_from=planner.given_from)
         estimator.start(obs)
         model_scenario = estimator.scenario()
@@ -430,14 +438,19 @@ def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], ob
 
 
 def evaluate_planner(scenarios: Sequence[Scenario], planner: Planner | None = None, *,
-                     env_kwargs: Mapping[str, Any] | None = None, name: str = "planner_oracle"
-                     ) -> list[dict]:
+                     env_kwargs: Mapping[str, Any] | None = None, name: str = "planner_oracle",
+                     told: Sequence[Scenario] | None = None) -> list[dict]:
     """One row per lift in the harness's format (:func:`baselines.evaluate.evaluate` with
     ``env_id="CraneLift-v1"``), so :func:`baselines.evaluate.paired` compares it with the
-    profiles; plus ``wall_time`` (s) and ``rollouts_per_s`` (rollout env steps per second)."""
+    profiles; plus ``wall_time`` (s) and ``rollouts_per_s`` (rollout env steps per second).
+    ``told``: per lift, what the planner's ``given`` fields are read from (see
+    :func:`plan_lift`)."""
+    if told is not None and len(told) != len(scenarios):
+        raise ValueError(f"evaluate_planner: told has {len(told)} scenarios for "
+                         f"{len(scenarios)} lifts")
     rows = []
     for i, sc in enumerate(scenarios):
-        out = plan_lift(sc, planner, env_kwargs)
+        out = plan_lift(sc, planner, env_kwargs, told=None if told is None else told[i])
         info = out["info"]
         ok = bool(info["is_success"])
         rows.append({

@@ -8,7 +8,10 @@ the oracle, and pairs every variant against the best fixed profile of the preset
 lifts. A group whose knowledge brings the observing planner to the oracle is what its
 estimate misses; "all" equal to the oracle shows that the state reconstruction itself loses
 nothing. "from 1 s": the fields only from the second plan on (the first plans the first second
-of the lift from the estimate, before the load hangs in the ropes).
+of the lift from the estimate, before the load hangs in the ropes). "told com 2 mm off" and
+the other "told" variants: the whole scenario, but the load slightly wrong (the centre of mass
+moved by that much in a random horizontal direction, or the mass scaled; seeded by the lift's
+index), which measures how exactly the oracle's saving needs the load known.
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -23,34 +26,72 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
 
 from baselines.evaluate import evaluate, paired, write_table
 from baselines.planner import Planner, evaluate_planner
 from baselines.scenario_sets import get_scenario_set
+from baselines.sensitivity import shift_load
 from crane_env.io import atomic_dir
 from crane_env.scenario import Scenario
 
-#: the variants: name -> the Scenario fields given to the observing planner (None: the
-#: oracle), and the lift time (s) from which it has them
-GROUPS: dict[str, tuple[tuple[str, ...] | None, float]] = {
-    "oracle": (None, 0.0),
-    "observing": ((), 0.0),
-    "given com_offset": (("com_offset",), 0.0),
-    "given cargo_mass": (("cargo_mass",), 0.0),
-    "given mass and com_offset": (("cargo_mass", "com_offset"), 0.0),
-    "given ship motion": (("ship_amplitude", "ship_frequency", "ship_phase"), 0.0),
-    "given gaps and offset": (("gap_x", "gap_y", "initial_offset"), 0.0),
-    "given mass and com_offset from 1 s": (("cargo_mass", "com_offset"), 1.0),
-    "given all": (tuple(f.name for f in dataclasses.fields(Scenario)), 0.0),
+
+class Variant(NamedTuple):
+    """The Scenario fields given to the observing planner (None: the oracle), the lift time
+    (s) from which it has them, and the error of the load it is told: its centre of mass
+    moved by ``com_error`` m, its mass scaled by ``1 +- mass_error``."""
+
+    given: tuple[str, ...] | None
+    since: float = 0.0
+    com_error: float = 0.0
+    mass_error: float = 0.0
+
+
+ALL = tuple(f.name for f in dataclasses.fields(Scenario))
+#: the variants by name
+GROUPS: dict[str, Variant] = {
+    "oracle": Variant(None),
+    "observing": Variant(()),
+    "given com_offset": Variant(("com_offset",)),
+    "given cargo_mass": Variant(("cargo_mass",)),
+    "given mass and com_offset": Variant(("cargo_mass", "com_offset")),
+    "given ship motion": Variant(("ship_amplitude", "ship_frequency", "ship_phase")),
+    "given gaps and offset": Variant(("gap_x", "gap_y", "initial_offset")),
+    "given mass and com_offset from 1 s": Variant(("cargo_mass", "com_offset"), 1.0),
+    "given all": Variant(ALL),
+    "told com 0.5 mm off": Variant(ALL, com_error=0.0005),
+    "told com 2 mm off": Variant(ALL, com_error=0.002),
+    "told mass 0.3 % off": Variant(ALL, mass_error=0.003),
 }
+
+#: what runs without --variants: all but the "told" ones
+DEFAULT = [name for name in GROUPS if not name.startswith("told ")]
+
+
+def told_scenarios(scenarios: list[Scenario], v: Variant) -> list[Scenario] | None:
+    """What the planner of variant ``v`` is told about each lift (None: the truth); lift i's
+    error direction and sign from ``numpy.random.default_rng(i)``."""
+    if not (v.com_error or v.mass_error):
+        return None
+    out = []
+    for i, sc in enumerate(scenarios):
+        rng = np.random.default_rng(i)
+        direction = rng.uniform(0.0, 2.0 * np.pi)
+        sign = rng.choice((-1.0, 1.0))
+        out.append(shift_load(sc, com_shift=v.com_error, direction=direction,
+                              mass_factor=1.0 + sign * v.mass_error))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--preset", default="friction", choices=("friction", "smooth"))
     ap.add_argument("--n", type=int, default=16, help="held-out lifts (the first N)")
-    ap.add_argument("--variants", default=",".join(GROUPS),
-                    help=f"comma-separated, from: {', '.join(GROUPS)}")
+    ap.add_argument("--variants", default=",".join(DEFAULT),
+                    help=f"comma-separated, from: {', '.join(GROUPS)} (default: all but the "
+                         f"'told' ones)")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--force", action="store_true", help="replace an existing OUT")
     args = ap.parse_args(argv)
@@ -70,11 +111,12 @@ def main(argv: list[str] | None = None) -> int:
     results = evaluate(ref, scen, env_id="CraneLift-v1", env_kwargs=kw, progress=False,
                        name=ref)
     for name in names:
-        given, since = GROUPS[name]
-        planner = Planner(base=ref, sigma=0.15, oracle=given is None, given=given or (),
-                          given_from=since)
+        v = GROUPS[name]
+        planner = Planner(base=ref, sigma=0.15, oracle=v.given is None, given=v.given or (),
+                          given_from=v.since)
         print(f"{name} on {len(scen)} lifts", flush=True)
-        results += evaluate_planner(scen, planner, env_kwargs=kw, name=name)
+        results += evaluate_planner(scen, planner, env_kwargs=kw, name=name,
+                                    told=told_scenarios(scen, v))
     pair = {(r["policy"], r["metric"]): r for r in paired(results, ref,
                                                           ("fc_energy", "lift_time"))}
     table = []
@@ -92,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     pre = (f"CraneLift-v1, `{args.preset}` preset, the first {args.n} held-out lifts (seed "
            f"10 000 + i); F+C in kJ, paired against `{ref}`. Command: `python "
            f"scripts/planner_ablation.py --preset {args.preset} --n {args.n}"
-           + ("" if names == list(GROUPS) else f" --variants \"{','.join(names)}\"")
+           + ("" if names == DEFAULT else f" --variants \"{','.join(names)}\"")
            + " --out DIR`.")
     with atomic_dir(args.out) as tmp:
         write_table(table, tmp / "ablation", preamble=pre)

@@ -180,6 +180,34 @@ def test_observing_planner_given_the_whole_scenario_plans_as_the_oracle():
         Planner(given=("com_offset",))
 
 
+def test_planner_told_a_wrong_load_plans_for_it_and_lifts_the_true_one():
+    """``told``: the given fields are read from it, not from the lift; the lift runs the true
+    scenario (its F+C differs from the oracle's, and the estimate is what it was told)."""
+    import dataclasses
+
+    from baselines.sensitivity import shift_load
+
+    sc = dataclasses.replace(ESTIMATOR_CASES[1], gap_x=0.012, gap_y=0.012)
+    kw = dict(horizon=1.0, replan=1.0, knots=2, candidates=4, elite=2, iterations=1,
+              base="two_phase", sigma=0.1)
+    every = tuple(f.name for f in dataclasses.fields(Scenario))
+    oracle = plan_lift(sc, Planner(**kw))
+    truth = plan_lift(sc, Planner(**kw, oracle=False, given=every), told=sc)
+    np.testing.assert_array_equal(truth["actions"], oracle["actions"])  # told the truth
+    wrong = shift_load(sc, com_shift=0.2, direction=1.0, mass_factor=1.3)  # (a small error
+    # leaves this tiny planner's choice alone)
+    out = plan_lift(sc, Planner(**kw, oracle=False, given=every), told=wrong)
+    assert out["estimate"] == wrong
+    assert not np.array_equal(out["actions"], oracle["actions"])
+    rows = evaluate_planner([sc], Planner(**kw, oracle=False, given=every), told=[wrong])
+    assert rows[0]["cargo_mass_t"] == pytest.approx(sc.cargo_mass / 1e3)
+    assert rows[0]["fc_energy"] == pytest.approx(out["info"]["ep_fc_energy"] / 1e3)
+    with pytest.raises(ValueError, match="given"):
+        plan_lift(sc, Planner(**kw), told=wrong)  # the oracle is never told
+    with pytest.raises(ValueError, match="told has 2 scenarios for 1 lifts"):
+        evaluate_planner([sc], Planner(**kw, oracle=False, given=every), told=[sc, sc])
+
+
 def test_observed_lateral_state_is_put_into_a_model_exactly():
     """A model of the same lift whose container is elsewhere gets the observed lateral state:
     afterwards its measurements of it equal the lift's (to the observation's float32)."""
@@ -245,7 +273,14 @@ def test_planner_ablation_script_checks_its_arguments_and_keeps_earlier_output(t
     spec.loader.exec_module(mod)
     assert set(mod.GROUPS) >= {"oracle", "observing", "given all"}
     every = {f.name for f in __import__("dataclasses").fields(Scenario)}
-    assert set(mod.GROUPS["given all"][0]) == every  # "all" really is the whole scenario
+    assert set(mod.GROUPS["given all"].given) == every  # "all" really is the whole scenario
+    told = mod.told_scenarios([LIGHT, LIGHT], mod.GROUPS["told com 2 mm off"])
+    for t in told:  # the whole scenario but the centre of mass, moved by exactly 2 mm
+        assert math.hypot(*np.subtract(t.com_offset, LIGHT.com_offset)[:2]) == pytest.approx(
+            0.002)
+        assert t.cargo_mass == LIGHT.cargo_mass
+    assert told[0].com_offset != told[1].com_offset  # each lift its own direction
+    assert mod.told_scenarios([LIGHT], mod.GROUPS["given all"]) is None
     assert mod.main(["--n", "4", "--variants", "oracle,psychic", "--out",
                      str(tmp_path / "a")]) == 2
     assert "psychic" in capsys.readouterr().err

@@ -1,0 +1,138 @@
+"""How much one lift's outcome moves under perturbations too small for any policy to see.
+
+The wall friction and contact energy (F+C) of a lift in a narrow cell is decided by which
+corners touch which walls, and when. :func:`perturbed_runs` runs one policy on ``k`` copies
+of a lift that differ by a small, fixed-size perturbation and returns the harness's rows for
+all of them (copy 0 unperturbed), so the spread of F+C shows how sensitive the lift is:
+
+* ``"com"``: the load's centre of mass moved by ``size`` m in the horizontal plane, each
+  copy in its own random direction (the observing planner reads the X offset to about 2 mm);
+* ``"mass"``: the cargo mass scaled by ``1 +- size`` (random sign; the planner reads it to
+  about 0.3 %);
+* ``"speed"``: the policy's speed reference plus a slow jitter, linear between knots
+  :data:`KNOT_PERIOD` apart drawn from N(0, ``size``) (fractions of full speed).
+
+:func:`shift_load` is the perturbation of one scenario, shared with the planner ablation
+(``scripts/planner_ablation.py``, the planner told a slightly wrong load).
+
+    from baselines.sensitivity import perturbed_runs
+    rows = perturbed_runs("tuned_v1_friction", scenario, kind="com", size=0.002, k=32)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from baselines.base import HoistPolicy, as_policy
+from baselines.evaluate import evaluate
+from crane_env.scenario import Scenario
+
+KINDS = ("com", "mass", "speed")
+#: time between the speed jitter's knots (s)
+KNOT_PERIOD = 1.0
+
+
+def shift_load(scenario: Scenario, *, com_shift: float = 0.0, direction: float = 0.0,
+               mass_factor: float = 1.0) -> Scenario:
+    """``scenario`` with its centre of mass moved by ``com_shift`` m in the horizontal
+    ``direction`` (rad from +X) and its cargo mass multiplied by ``mass_factor``."""
+    if not (math.isfinite(com_shift) and com_shift >= 0.0):
+        raise ValueError(f"com_shift must be a distance >= 0 (m), got {com_shift!r}")
+    if not (math.isfinite(mass_factor) and mass_factor > 0.0):
+        raise ValueError(f"mass_factor must be > 0, got {mass_factor!r}")
+    cx, cy, cz = scenario.com_offset
+    return dataclasses.replace(
+        scenario, cargo_mass=scenario.cargo_mass * mass_factor,
+        com_offset=(cx + com_shift * math.cos(direction), cy + com_shift * math.sin(direction),
+                    cz))
+
+
+class JitteredPolicy(HoistPolicy):
+    """``inner``'s speed reference plus a slow random jitter per env (see the module
+    docstring); env 0 of every batch is left unjittered. A row's jitter restarts at its
+    reset (its ``time_fraction`` observation goes back)."""
+
+    def __init__(self, inner: Any, size: float, seed: int = 0, control_period: float = 0.1):
+        self.inner = as_policy(inner)
+        self.name = f"{self.inner.name}+jitter"
+        self.size = float(size)
+        self.seed = int(seed)
+        self.knot_steps = max(1, round(KNOT_PERIOD / control_period))
+        self._time_index: int | None = None
+
+    def set_observation_spec(self, spec) -> None:
+        if hasattr(self.inner, "set_observation_spec"):
+            self.inner.set_observation_spec(spec)
+        self._time_index = spec.names.index("time_fraction")
+
+    def reset(self, num_envs: int) -> None:
+        self.inner.reset(num_envs)
+        self._rng = np.random.default_rng(self.seed)
+        self._n = num_envs
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._last_time = np.full(num_envs, np.inf)
+        self._knots = np.zeros((num_envs, 2))
+        self._new_knots(np.arange(num_envs))
+
+    def _new_knots(self, rows: np.ndarray) -> None:
+        fresh = self._rng.normal(0.0, self.size, (len(rows), 2))
+        fresh[rows == 0] = 0.0
+        self._knots[rows] = fresh
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        a = self.inner.act(obs)
+        if self._time_index is not None:  # a row whose time went back has started anew
+            t = obs[:, self._time_index]
+            new = np.flatnonzero((t < self._last_time - 1e-9) & (self._steps > 0))
+            self._last_time = t.astype(np.float64)
+            if new.size:
+                self._steps[new] = 0
+                self._new_knots(new)
+        phase = self._steps % self.knot_steps
+        roll = np.flatnonzero((phase == 0) & (self._steps > 0))
+        if roll.size:  # the next segment starts where the last one ended
+            self._knots[roll, 0] = self._knots[roll, 1]
+            self._knots[roll, 1] = self._rng.normal(0.0, self.size, roll.size)
+            self._knots[roll[roll == 0], 1] = 0.0
+        f = phase / self.knot_steps
+        jitter = self._knots[:, 0] * (1.0 - f) + self._knots[:, 1] * f
+        self._steps += 1
+        return np.clip(a + jitter[:, None], -1.0, 1.0).astype(np.float32)
+
+
+def perturbed_runs(policy: Any, scenario: Scenario, *, kind: str, size: float, k: int = 32,
+                   seed: int = 0, env_kwargs: Mapping[str, Any] | None = None
+                   ) -> list[dict]:
+    """``k`` lifts of ``scenario`` under ``policy`` in ``CraneLift-v1`` (one batch), copy 0 as
+    it is and copies 1..k-1 perturbed by ``kind`` of ``size`` (see the module docstring);
+    the harness's rows (:func:`baselines.evaluate.evaluate`), ``episode`` = the copy."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
+    if not (isinstance(size, (int, float)) and math.isfinite(size) and size > 0):
+        raise ValueError(f"size must be a positive number, got {size!r}")
+    if not (isinstance(k, int) and k >= 2):
+        raise ValueError(f"k must be an integer >= 2 (copy 0 is the unperturbed lift), got {k!r}")
+    rng = np.random.default_rng(seed)
+    copies = [scenario]
+    for _ in range(k - 1):
+        if kind == "com":
+            copies.append(shift_load(scenario, com_shift=size,
+                                     direction=rng.uniform(0.0, 2.0 * math.pi)))
+        elif kind == "mass":
+            copies.append(shift_load(scenario, mass_factor=1.0 + size * rng.choice((-1, 1))))
+        else:
+            copies.append(scenario)
+    kw = dict(env_kwargs or {})
+    pol = as_policy(policy)
+    if kind == "speed":
+        pol = JitteredPolicy(pol, size, seed, kw.get("control_period") or 0.1)
+    return evaluate(pol, copies, env_id="CraneLift-v1", env_kwargs=kw, progress=False,
+                    batch=k, name=getattr(pol, "name", None))
+
+
+__all__ = ["JitteredPolicy", "KINDS", "KNOT_PERIOD", "perturbed_runs", "shift_load"]
