@@ -9,14 +9,18 @@ from pathlib import Path
 
 from agents import ALGOS, CONFIG_DIR
 
+#: what `crane-env train` trains: the committed agents' algorithms and sb3-contrib's
+#: RecurrentPPO (no default config: --config, e.g. configs/agents/recurrent_ppo_v1_friction.yaml)
+TRAIN_ALGOS = (*ALGOS, "recurrent_ppo")
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "train", help="train a PPO / SAC / TD3 agent on CraneLift-v0",
+        "train", help="train a PPO / SAC / TD3 / RecurrentPPO agent on CraneLift-v0 or -v1",
         description="Train a Stable-Baselines3 agent on the native SB3 VecEnv with "
         "VecNormalize, evaluation on a fixed scenario set, checkpoints and TensorBoard logs.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--algo", choices=ALGOS, required=True)
+    p.add_argument("--algo", choices=TRAIN_ALGOS, required=True)
     p.add_argument("--config", type=Path, default=None,
                    help="training YAML (default: configs/agents/<algo>.yaml; with --resume: the "
                         "run's own config.yaml)")
@@ -234,6 +238,11 @@ def run(args) -> int:
                                     overrides, entry=args.entry, hyperparams=hp)
     else:
         config_path = config_path or CONFIG_DIR / f"{args.algo}.yaml"
+        if args.config is None and not config_path.exists():
+            print(f"crane-env train: --algo {args.algo} has no default config "
+                  f"({config_path} does not exist); pass --config, e.g. "
+                  f"{CONFIG_DIR / (args.algo + '_v1_friction.yaml')}", file=sys.stderr)
+            return 2
         cfg = load_train_config(config_path, args.algo, overrides, entry=args.entry,
                                 hyperparams=hp)
     if out is None:

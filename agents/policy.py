@@ -18,6 +18,7 @@ import yaml
 
 from agents.train import ALGO_CLASSES
 from baselines.base import HoistPolicy
+from crane_env.envs.lift import O_TIME
 from crane_env.errors import ConfigError
 
 
@@ -139,6 +140,14 @@ class SB3Policy(HoistPolicy):
         # observations per env, as SB3's VecFrameStack did in training
         self.frame_stack = int((self.record.get("config") or {}).get("frame_stack") or 1)
         self._stack: np.ndarray | None = None
+        # a recurrent agent keeps its LSTM state per env, restarted where a row's time goes
+        # back (a new lift), as SB3 restarted it at each episode start in training
+        from agents.train import RECURRENT_ALGOS
+
+        self.recurrent = self.algo in RECURRENT_ALGOS
+        self._memory: Any = None
+        self._last_time: np.ndarray | None = None
+        self._time_index = O_TIME  # CraneLift-v0's; a v1 spec gives its own
         name = Path(self.model_path).parent.name
         self.name = f"{self.algo}" if name in ("", ".") else f"{self.algo}:{name}"
 
@@ -155,7 +164,9 @@ class SB3Policy(HoistPolicy):
         return gym.spaces.Box(space.low[..., -dim:], space.high[..., -dim:], dtype=space.dtype)
 
     def set_observation_spec(self, spec) -> None:
-        """Pass a ``CraneLift-v1`` observation spec to the residual base profile."""
+        """Pass a ``CraneLift-v1`` observation spec to the residual base profile (and take
+        the position of its time from it)."""
+        self._time_index = spec.names.index("time_fraction")
         if self.base is not None and hasattr(self.base, "set_observation_spec"):
             self.base.set_observation_spec(spec)
 
@@ -163,6 +174,7 @@ class SB3Policy(HoistPolicy):
     def reset(self, num_envs: int) -> None:
         self.num_envs = int(num_envs)
         self._stack = None
+        self._memory = self._last_time = None
         if self.base is not None:
             self.base.reset(self.num_envs)
 
@@ -180,14 +192,32 @@ class SB3Policy(HoistPolicy):
         single = obs.ndim == 1
         if single:
             obs = obs[None, :]
-        actions, _ = self.model.predict(self.normalize(self._stacked(obs)),
-                                        deterministic=self.deterministic)
+        model_in = self.normalize(self._stacked(obs))
+        if self.recurrent:
+            actions = self._recurrent_predict(obs, model_in)
+        else:
+            actions, _ = self.model.predict(model_in, deterministic=self.deterministic)
         actions = np.asarray(actions, dtype=np.float64).reshape(len(obs), -1)
         if self.base is not None:
             base = np.asarray(self.base.act(obs), dtype=np.float64).reshape(len(obs), -1)
             actions = base + self.residual_scale * np.clip(actions, -1.0, 1.0)
         actions = np.clip(actions, -1.0, 1.0).astype(np.float32)
         return actions[0] if single else actions
+
+    def _recurrent_predict(self, obs: np.ndarray, model_in: np.ndarray) -> np.ndarray:
+        """The model's action with its memory: a row starts anew at the first call after
+        :meth:`reset` and wherever its time observation went back."""
+        t = obs[:, self._time_index].astype(np.float64)
+        if self._last_time is None or len(self._last_time) != len(obs):
+            starts = np.ones(len(obs), dtype=bool)
+            self._memory = None
+        else:
+            starts = t < self._last_time - 1e-9
+        self._last_time = t
+        actions, self._memory = self.model.predict(model_in, state=self._memory,
+                                                   episode_start=starts,
+                                                   deterministic=self.deterministic)
+        return actions
 
     def _stacked(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` (n, dim) with the earlier frames of this episode before it (frame stacking);

@@ -240,7 +240,7 @@ ENV: dict[str, Callable] = {
 #: the top level of a training config: each section and its check
 SCHEMA: dict[str, Callable] = {
     "algo": optional(string()),
-    "policy": string(("MlpPolicy",)),
+    "policy": string(("MlpPolicy", "MlpLstmPolicy")),
     "total_timesteps": integer(1),
     "torch_threads": integer(1, 256),
     "env": mapping(ENV, unknown="unknown env argument"),

@@ -1,5 +1,6 @@
-"""Train a Stable-Baselines3 agent (PPO, SAC or TD3) on the native SB3 VecEnv of
-``CraneLift-v0``.
+"""Train a Stable-Baselines3 agent (PPO, SAC or TD3; sb3-contrib's RecurrentPPO as
+``recurrent_ppo``, with ``policy: MlpLstmPolicy``) on the native SB3 VecEnv of ``CraneLift-v0``
+or ``CraneLift-v1``.
 
 A run directory holds::
 
@@ -54,7 +55,12 @@ from crane_env.io import atomic_path, atomic_write_text, check_writable
 
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
                "gelu": "GELU", "silu": "SiLU"}
-ALGO_CLASSES = {"ppo": "PPO", "sac": "SAC", "td3": "TD3", "a2c": "A2C", "ddpg": "DDPG"}
+ALGO_CLASSES = {"ppo": "PPO", "sac": "SAC", "td3": "TD3", "a2c": "A2C", "ddpg": "DDPG",
+                "recurrent_ppo": "RecurrentPPO"}
+#: the algorithms that sb3-contrib provides (the others are Stable-Baselines3's)
+CONTRIB_ALGOS = ("recurrent_ppo",)
+#: algorithms whose policy keeps a memory (an LSTM state per env)
+RECURRENT_ALGOS = ("recurrent_ppo",)
 MONITOR_KEYS = ("is_success", "time", "wall_friction_energy", "wall_contact_energy",
                 "motor_energy")
 
@@ -191,11 +197,20 @@ def load_train_config(path: str | Path | None = None, algo: str | None = None,
     if cfg.get("algo") not in ALGO_CLASSES:
         raise ConfigError("algo", f"expected one of {', '.join(ALGO_CLASSES)}, got "
                                   f"{cfg.get('algo')!r}")
+    recurrent = cfg["algo"] in RECURRENT_ALGOS
+    if recurrent != ("Lstm" in str(cfg.get("policy"))):
+        raise ConfigError("policy", f"{cfg.get('policy')!r} with algo {cfg['algo']}: a "
+                                    "recurrent algorithm (recurrent_ppo) takes MlpLstmPolicy, "
+                                    "the others a policy without memory (MlpPolicy)")
     env_kwargs(cfg["env"])  # validates
     return cfg
 
 
 def algo_class(algo: str):
+    if algo in CONTRIB_ALGOS:
+        import sb3_contrib
+
+        return getattr(sb3_contrib, ALGO_CLASSES[algo])
     import stable_baselines3
 
     return getattr(stable_baselines3, ALGO_CLASSES[algo])
@@ -279,7 +294,7 @@ def set_initial_action(model, action: float) -> None:
     a = float(np.clip(action, -0.999, 0.999))
     algo = type(model).__name__
     with torch.no_grad():
-        if algo in ("PPO", "A2C"):
+        if algo in ("PPO", "A2C", "RecurrentPPO"):
             model.policy.action_net.bias.fill_(a)
         elif algo == "SAC":
             model.policy.actor.mu.bias.fill_(float(np.arctanh(a)))
