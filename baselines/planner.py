@@ -58,7 +58,7 @@ from crane_env.envs.distribution import DEFAULT_DISTRIBUTION, ScenarioDistributi
 from crane_env.envs.lift_v1 import CraneLiftV1Env, LiftTaskV1
 from crane_env.kernel import layout as L
 from crane_env.kernel.geometry import rot_matrix
-from crane_env.scenario import Scenario
+from crane_env.scenario import Scenario, shift_load
 
 
 @dataclass
@@ -91,6 +91,8 @@ class Planner:
     oracle: bool = True
     given: tuple[str, ...] = ()
     given_from: float = 0.0
+    ensemble: int = 1
+    ensemble_com: float = 0.002
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -124,6 +126,16 @@ class Planner:
         if self.given and self.oracle:
             raise ValueError("Planner.given is for the observing planner (oracle=False); the "
                              "oracle is given the whole scenario")
+        if not (isinstance(self.ensemble, int) and self.ensemble >= 1):
+            raise ValueError(f"Planner.ensemble must be a positive integer, got "
+                             f"{self.ensemble!r}")
+        if self.ensemble > 1 and self.oracle:
+            raise ValueError("Planner.ensemble is for the observing planner (oracle=False); "
+                             "the oracle knows the load")
+        if not (isinstance(self.ensemble_com, (int, float)) and math.isfinite(self.ensemble_com)
+                and self.ensemble_com > 0):
+            raise ValueError(f"Planner.ensemble_com must be a distance > 0 (m), got "
+                             f"{self.ensemble_com!r}")
 
 
 class ScenarioEstimator:
@@ -326,8 +338,11 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         probe = ScenarioEstimator(spec, env.task.ps[0], estimator.spreader_mass,
                                   env.task.distribution)  # reads the model as the lift is read
         model_load = None  # the model's (mass, com x, com y), matched to the readings
-    sim = LiftTaskV1(planner.candidates, parallel=False, **kw)
-    sim.reset(range(planner.candidates), [model_scenario] * planner.candidates)
+        # the ensemble's other models: the estimate with its centre of mass moved
+        others = [LiftTaskV1(1, parallel=False, **kw) for _ in range(planner.ensemble - 1)]
+    c = planner.candidates
+    sim = LiftTaskV1(c * planner.ensemble, parallel=False, **kw)
+    sim.reset(range(c * planner.ensemble), [model_scenario] * (c * planner.ensemble))
     rng = np.random.default_rng(planner.seed)
     base = None
     if planner.base is not None:
@@ -356,8 +371,15 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             # the readings' bias (e.g. the roll's, with the falls' inclination neglected) is
             # taken out by reading the nominal model the same way: its load is moved by the
             # difference between the lift's reading and the model's reading of itself
-            state = _observed_state(twin, estimator.scenario(model_load), actions, obs, spec,
-                                    probe)
+            est = estimator.scenario(model_load)
+            state = _observed_state(twin, est, actions, obs, spec, probe)
+            members = [state] + [_observed_state(
+                tw, shift_load(est, com_shift=planner.ensemble_com,
+                               direction=2.0 * math.pi * m / len(others)),
+                actions, obs, spec) for m, tw in enumerate(others)]
+            members = [m for m in members if m is not None]
+            if state is not None and len(members) < planner.ensemble:
+                state = None  # (a model whose lift has ended: keep the current plan)
             reading, seen = estimator.load(), probe.load()
             if reading is not None:
                 model_load = (reading.copy() if model_load is None or seen is None
@@ -372,20 +394,23 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                                                               planner.knots)), lo, hi)
             levels[0] = np.clip(mean, lo, hi)  # keep the current plan
             seqs = _sequences(levels, h_steps)
-            sim.set_state(range(planner.candidates), state)
-            bsim = None if base is None else _tile(base, planner.candidates)
-            ret = np.zeros(planner.candidates)
-            alive = np.ones(planner.candidates, dtype=bool)
+            for m, st in enumerate([state] if twin is None else members):
+                sim.set_state(range(m * c, (m + 1) * c), st)  # row m c + j: candidate j
+            rows = np.tile(seqs, (planner.ensemble, 1))
+            bsim = None if base is None else _tile(base, sim.n)
+            ret_rows = np.zeros(sim.n)
+            alive = np.ones(sim.n, dtype=bool)
             for k in range(h_steps):
-                a = seqs[:, k]
+                a = rows[:, k]
                 if bsim is not None:
                     a = np.clip(bsim.act(sim.obs)[:, 0] + a, -1.0, 1.0)
                 term = sim.step(np.where(alive, a, 0.0))
-                ret += np.where(alive, sim.reward, 0.0)
+                ret_rows += np.where(alive, sim.reward, 0.0)
                 alive &= ~term
-                rollout_steps += planner.candidates
+                rollout_steps += sim.n
                 if not alive.any():
                     break
+            ret = ret_rows.reshape(planner.ensemble, c).mean(axis=0)  # over the models
             order = np.argsort(-ret)
             if ret[order[0]] > best_ret:
                 best_ret, best_seq = ret[order[0]], seqs[order[0]]
@@ -419,18 +444,20 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
 
 
 def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], obs: np.ndarray,
-                    spec: S.ObservationSpec, probe: ScenarioEstimator
+                    spec: S.ObservationSpec, probe: ScenarioEstimator | None = None
                     ) -> dict[str, Any] | None:
     """The observing planner's model state: the nominal model of ``sc`` run from the reset
     through ``actions``, with the observed lateral state put in and the env's observation (the
     base profile reads it); None when the model's lift ended before the real one. ``probe``
-    (restarted here) reads the model's own observations on the way."""
+    (restarted here), if given, reads the model's own observations on the way."""
     twin.reset([0], [sc])
-    probe.start(twin.obs[0])
+    if probe is not None:
+        probe.start(twin.obs[0])
     for a in actions:
         if twin.step(np.array([a]))[0]:
             return None
-        probe.update(twin.obs[0])
+        if probe is not None:
+            probe.update(twin.obs[0])
     inject_observed_state(twin, 0, obs, spec)
     state = twin.get_state(0)
     state["obs"] = np.asarray(obs, dtype=np.float32).copy()

@@ -12,8 +12,9 @@ all of them (copy 0 unperturbed), so the spread of F+C shows how sensitive the l
 * ``"speed"``: the policy's speed reference plus a slow jitter, linear between knots
   :data:`KNOT_PERIOD` apart drawn from N(0, ``size``) (fractions of full speed).
 
-:func:`shift_load` is the perturbation of one scenario, shared with the planner ablation
-(``scripts/planner_ablation.py``, the planner told a slightly wrong load).
+:func:`crane_env.scenario.shift_load` (re-exported here) is the perturbation of one
+scenario, shared with the planner ablation (``scripts/planner_ablation.py``, the planner told a
+slightly wrong load) and the planner's ensemble.
 
     from baselines.sensitivity import perturbed_runs
     rows = perturbed_runs("tuned_v1_friction", scenario, kind="com", size=0.002, k=32)
@@ -21,7 +22,6 @@ all of them (copy 0 unperturbed), so the spread of F+C shows how sensitive the l
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -30,26 +30,11 @@ import numpy as np
 
 from baselines.base import HoistPolicy, as_policy
 from baselines.evaluate import evaluate
-from crane_env.scenario import Scenario
+from crane_env.scenario import Scenario, shift_load
 
 KINDS = ("com", "mass", "speed")
 #: time between the speed jitter's knots (s)
 KNOT_PERIOD = 1.0
-
-
-def shift_load(scenario: Scenario, *, com_shift: float = 0.0, direction: float = 0.0,
-               mass_factor: float = 1.0) -> Scenario:
-    """``scenario`` with its centre of mass moved by ``com_shift`` m in the horizontal
-    ``direction`` (rad from +X) and its cargo mass multiplied by ``mass_factor``."""
-    if not (math.isfinite(com_shift) and com_shift >= 0.0):
-        raise ValueError(f"com_shift must be a distance >= 0 (m), got {com_shift!r}")
-    if not (math.isfinite(mass_factor) and mass_factor > 0.0):
-        raise ValueError(f"mass_factor must be > 0, got {mass_factor!r}")
-    cx, cy, cz = scenario.com_offset
-    return dataclasses.replace(
-        scenario, cargo_mass=scenario.cargo_mass * mass_factor,
-        com_offset=(cx + com_shift * math.cos(direction), cy + com_shift * math.sin(direction),
-                    cz))
 
 
 class JitteredPolicy(HoistPolicy):

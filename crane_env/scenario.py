@@ -102,3 +102,18 @@ class Scenario:
     def ship_omega(self) -> tuple[float, float, float]:
         """Angular frequency per axis (rad/s)."""
         return tuple(2.0 * math.pi * f for f in self.ship_frequency)
+
+
+def shift_load(scenario: Scenario, *, com_shift: float = 0.0, direction: float = 0.0,
+               mass_factor: float = 1.0) -> Scenario:
+    """``scenario`` with its centre of mass moved by ``com_shift`` m in the horizontal
+    ``direction`` (rad from +X) and its cargo mass multiplied by ``mass_factor``."""
+    if not (math.isfinite(com_shift) and com_shift >= 0.0):
+        raise ValueError(f"com_shift must be a distance >= 0 (m), got {com_shift!r}")
+    if not (math.isfinite(mass_factor) and mass_factor > 0.0):
+        raise ValueError(f"mass_factor must be > 0, got {mass_factor!r}")
+    cx, cy, cz = scenario.com_offset
+    return dataclasses.replace(
+        scenario, cargo_mass=scenario.cargo_mass * mass_factor,
+        com_offset=(cx + com_shift * math.cos(direction), cy + com_shift * math.sin(direction),
+                    cz))

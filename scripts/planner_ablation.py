@@ -11,7 +11,9 @@ nothing. "from 1 s": the fields only from the second plan on (the first plans th
 of the lift from the estimate, before the load hangs in the ropes). "told com 2 mm off" and
 the other "told" variants: the whole scenario, but the load slightly wrong (the centre of mass
 moved by that much in a random horizontal direction, or the mass scaled; seeded by the lift's
-index), which measures how exactly the oracle's saving needs the load known.
+index), which measures how exactly the oracle's saving needs the load known. "observing
+ensemble 4 at 2 mm": the observing planner scoring its candidates by their mean return over
+its estimate and three models with the centre of mass 2 mm from it (``Planner(ensemble=4)``).
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -47,7 +49,8 @@ class Variant(NamedTuple):
     since: float = 0.0
     com_error: float = 0.0
     mass_error: float = 0.0
-
+    ensemble: int = 1  # models the observing planner scores its candidates on (Planner)
+    extra: bool = False  # run only when named in --variants
 
 ALL = tuple(f.name for f in dataclasses.fields(Scenario))
 #: the variants by name
@@ -61,13 +64,14 @@ GROUPS: dict[str, Variant] = {
     "given gaps and offset": Variant(("gap_x", "gap_y", "initial_offset")),
     "given mass and com_offset from 1 s": Variant(("cargo_mass", "com_offset"), 1.0),
     "given all": Variant(ALL),
-    "told com 0.5 mm off": Variant(ALL, com_error=0.0005),
-    "told com 2 mm off": Variant(ALL, com_error=0.002),
-    "told mass 0.3 % off": Variant(ALL, mass_error=0.003),
+    "told com 0.5 mm off": Variant(ALL, com_error=0.0005, extra=True),
+    "told com 2 mm off": Variant(ALL, com_error=0.002, extra=True),
+    "told mass 0.3 % off": Variant(ALL, mass_error=0.003, extra=True),
+    "observing ensemble 4 at 2 mm": Variant((), ensemble=4, extra=True),
 }
 
-#: what runs without --variants: all but the "told" ones
-DEFAULT = [name for name in GROUPS if not name.startswith("told ")]
+#: what runs without --variants: all but the extra ones (the "told" and ensemble variants)
+DEFAULT = [name for name, v in GROUPS.items() if not v.extra]
 
 
 def told_scenarios(scenarios: list[Scenario], v: Variant) -> list[Scenario] | None:
@@ -90,8 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--preset", default="friction", choices=("friction", "smooth"))
     ap.add_argument("--n", type=int, default=16, help="held-out lifts (the first N)")
     ap.add_argument("--variants", default=",".join(DEFAULT),
-                    help=f"comma-separated, from: {', '.join(GROUPS)} (default: all but the "
-                         f"'told' ones)")
+                    help=f"comma-separated, from: {', '.join(GROUPS)} (default: all but "
+                         f"{', '.join(n for n in GROUPS if n not in DEFAULT)})")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--force", action="store_true", help="replace an existing OUT")
     args = ap.parse_args(argv)
@@ -113,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in names:
         v = GROUPS[name]
         planner = Planner(base=ref, sigma=0.15, oracle=v.given is None, given=v.given or (),
-                          given_from=v.since)
+                          given_from=v.since, ensemble=v.ensemble)
         print(f"{name} on {len(scen)} lifts", flush=True)
         results += evaluate_planner(scen, planner, env_kwargs=kw, name=name,
                                     told=told_scenarios(scen, v))

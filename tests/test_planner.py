@@ -208,6 +208,29 @@ def test_planner_told_a_wrong_load_plans_for_it_and_lifts_the_true_one():
         evaluate_planner([sc], Planner(**kw, oracle=False, given=every), told=[sc, sc])
 
 
+def test_observing_planner_ensemble_scores_candidates_over_nearby_loads():
+    """``ensemble``: each candidate rolled out on every model (its estimate and the estimate
+    with the centre of mass moved), scored by the mean; models a nanometre apart plan as the
+    single model does, models 30 cm apart otherwise (this tiny planner's choice moves only for
+    a large spread)."""
+    kw = dict(horizon=1.0, replan=1.0, knots=2, candidates=4, elite=2, iterations=1,
+              base="two_phase", sigma=0.1, oracle=False)
+    sc = ESTIMATOR_CASES[1]
+    one = plan_lift(sc, Planner(**kw))
+    near = plan_lift(sc, Planner(**kw, ensemble=3, ensemble_com=1e-9))
+    far = plan_lift(sc, Planner(**kw, ensemble=3, ensemble_com=0.3))
+    np.testing.assert_array_equal(near["actions"], one["actions"])
+    assert near["rollout_steps"] == pytest.approx(3 * one["rollout_steps"], rel=0.05)
+    assert not np.array_equal(far["actions"], one["actions"])
+    assert far["info"]["is_success"]
+    with pytest.raises(ValueError, match="ensemble is for the observing planner"):
+        Planner(ensemble=2)
+    with pytest.raises(ValueError, match="ensemble must be a positive integer"):
+        Planner(oracle=False, ensemble=0)
+    with pytest.raises(ValueError, match="ensemble_com"):
+        Planner(oracle=False, ensemble=2, ensemble_com=0.0)
+
+
 def test_observed_lateral_state_is_put_into_a_model_exactly():
     """A model of the same lift whose container is elsewhere gets the observed lateral state:
     afterwards its measurements of it equal the lift's (to the observation's float32)."""
