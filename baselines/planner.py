@@ -37,6 +37,11 @@ planner, which sees only what the observation gives it (:class:`ScenarioEstimato
   the reset through the actions applied so far) with the container's observed lateral state
   put in: X, Y position and velocity relative to the cell, the three angles and their rates.
 
+For studies of what the observing planner lacks: ``given`` hands it named fields of the true
+scenario (from ``given_from`` s on), ``plan_lift(told=...)`` hands them from a slightly wrong
+one instead, and ``ensemble`` makes it score each candidate over several nearby loads
+(``scripts/planner_ablation.py``).
+
     from baselines.planner import Planner, evaluate_planner
     rows = evaluate_planner(get_scenario_set("heldout", 8), Planner())
 """

@@ -47,3 +47,41 @@ def test_agents_v1_results_table_is_the_reports():
             assert len(diff) == 4 and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
     assert checked >= 8
+
+
+def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
+    """The planner ablation's and the sensitivity study's figures quoted in docs/agents.md are
+    those of their tables under docs/agents_v1/friction/ (built here from the CSVs, in the
+    doc's format: relative difference % [95 % interval, kJ])."""
+    import csv
+
+    from test_docs import AGENTS, ROOT
+
+    text = " ".join(AGENTS.read_text().split())
+    rep = ROOT / "docs" / "agents_v1" / "friction"
+
+    def paired(table: str, variant: str) -> str:
+        row = next(r for r in csv.DictReader(open(rep / table / "ablation.csv"))
+                   if r["variant"] == variant)
+        return (f"{100 * float(row['fc_relative']):.1f} % [{float(row['ci95_low']):.3f}, "
+                f"{float(row['ci95_high']):+.3f}]")
+
+    quotes = [paired("ablation_told", "told com 0.5 mm off"),
+              paired("ablation_told", "told com 2 mm off"),
+              paired("ablation_told", "oracle"),
+              paired("ablation_from_1s_64", "given mass and com_offset from 1 s"),
+              paired("ablation_ensemble", "observing ensemble 4 at 2 mm")]
+    rel = {r["variant"]: 100 * float(r["fc_relative"])
+           for name in ("ablation_told_16", "ablation")
+           for r in csv.DictReader(open(rep / name / "ablation.csv"))}
+    quotes += [f"{rel['told mass 0.3 % off']:.1f} % against the oracle's {rel['oracle']:.1f} %"]
+    s = {r["perturbation"]: r for r in csv.DictReader(open(rep / "sensitivity" / "summary.csv"))}
+    com = s["com"]
+    quotes += [f"where it was ({100 * float(com['median_relative']):.1f} %)",
+               f"is {100 * float(com['median_spread']):.1f} % of the lift's F+C at the median",
+               f"over 10 % on {com['lifts_spreading']} of the {com['lifts']} lifts",
+               f"is {-100 * float(com['best_relative']):.1f} % below it on average",
+               f"by {100 * float(s['speed']['median_spread']):.1f} % at the median",
+               f"by {100 * float(s['mass']['median_spread']):.1f} %"]
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its tables: {missing}"
