@@ -98,6 +98,7 @@ class Planner:
     given_from: float = 0.0
     ensemble: int = 1
     ensemble_com: float = 0.002
+    load_window: int = 20
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -131,6 +132,9 @@ class Planner:
         if self.given and self.oracle:
             raise ValueError("Planner.given is for the observing planner (oracle=False); the "
                              "oracle is given the whole scenario")
+        if not (isinstance(self.load_window, int) and self.load_window >= 1):
+            raise ValueError(f"Planner.load_window must be a positive integer (load samples), "
+                             f"got {self.load_window!r}")
         if not (isinstance(self.ensemble, int) and self.ensemble >= 1):
             raise ValueError(f"Planner.ensemble must be a positive integer, got "
                              f"{self.ensemble!r}")
@@ -160,8 +164,10 @@ class ScenarioEstimator:
 
     def __init__(self, spec: S.ObservationSpec, params: np.ndarray, spreader_mass: float,
                  distribution: ScenarioDistribution = DEFAULT_DISTRIBUTION,
-                 given: Mapping[str, Any] | None = None, given_from: float = 0.0):
+                 given: Mapping[str, Any] | None = None, given_from: float = 0.0,
+                 window: int = 20):
         self.spec = spec
+        self.window = int(window)  # load samples averaged by load()
         self.given = dict(given or {})  # Scenario fields known, not estimated (ablations)
         self.given_from = float(given_from)  # ... from this lift time on (s)
         d = distribution
@@ -241,12 +247,13 @@ class ScenarioEstimator:
         self._samples.append((mass, cx, cy))
 
     def load(self) -> np.ndarray | None:
-        """The load reading ``(mass (kg), com x (m), com y (m))``: the means of the last 20
-        load samples (about 2 s: the pitch and roll swing, 0.7 s period at 28 t, about their
-        static values, and the tensions with them); None before any sample."""
+        """The load reading ``(mass (kg), com x (m), com y (m))``: the means of the last
+        ``window`` load samples (20 by default, about 2 s: the pitch and roll swing, 0.7 s
+        period at 28 t, about their static values, and the tensions with them); None before
+        any sample."""
         if not self._samples:
             return None
-        return np.mean(self._samples[-20:], axis=0)
+        return np.mean(self._samples[-self.window:], axis=0)
 
     def scenario(self, load: Sequence[float] | None = None) -> Scenario:
         """The estimate: the reading of :meth:`load` (the prior before any sample), or
@@ -336,12 +343,14 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                                       env.task.config.container.spreader_mass,
                                       env.task.distribution,
                                       given={g: getattr(told, g) for g in planner.given},
-                                      given_from=planner.given_from)
+                                      given_from=planner.given_from,
+                                      window=planner.load_window)
         estimator.start(obs)
         model_scenario = estimator.scenario()
         twin = LiftTaskV1(1, parallel=False, **kw)
         probe = ScenarioEstimator(spec, env.task.ps[0], estimator.spreader_mass,
-                                  env.task.distribution)  # reads the model as the lift is read
+                                  env.task.distribution, window=planner.load_window)
+        # (the probe reads the model as the lift is read)
         model_load = None  # the model's (mass, com x, com y), matched to the readings
         # the ensemble's other models: the estimate with its centre of mass moved
         others = [LiftTaskV1(1, parallel=False, **kw) for _ in range(planner.ensemble - 1)]

@@ -14,6 +14,9 @@ moved by that much in a random horizontal direction, or the mass scaled; seeded 
 index), which measures how exactly the oracle's saving needs the load known. "observing
 ensemble 4 at 2 mm": the observing planner scoring its candidates by their mean return over
 its estimate and three models with the centre of mass 2 mm from it (``Planner(ensemble=4)``).
+"replanning every 0.5 s": the planner re-optimised twice a second (its second plan, at 0.5 s,
+comes during the lift-off, before the observation shows the load); "reading 3 samples": its
+load reading the mean of the last 3 load samples instead of 20 (``Planner(load_window=3)``).
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -50,6 +53,8 @@ class Variant(NamedTuple):
     com_error: float = 0.0
     mass_error: float = 0.0
     ensemble: int = 1  # models the observing planner scores its candidates on (Planner)
+    replan: float = 1.0  # the planner's replanning period (s)
+    load_window: int = 20  # load samples the observing planner's reading averages
     extra: bool = False  # run only when named in --variants
 
 ALL = tuple(f.name for f in dataclasses.fields(Scenario))
@@ -68,6 +73,12 @@ GROUPS: dict[str, Variant] = {
     "told com 2 mm off": Variant(ALL, com_error=0.002, extra=True),
     "told mass 0.3 % off": Variant(ALL, mass_error=0.003, extra=True),
     "observing ensemble 4 at 2 mm": Variant((), ensemble=4, extra=True),
+    "oracle replanning every 0.5 s": Variant(None, replan=0.5, extra=True),
+    "observing replanning every 0.5 s": Variant((), replan=0.5, extra=True),
+    "observing replanning every 0.5 s reading 3 samples": Variant((), replan=0.5,
+                                                                  load_window=3, extra=True),
+    "given mass and com_offset from 0.5 s replanning every 0.5 s": Variant(
+        ("cargo_mass", "com_offset"), 0.5, replan=0.5, extra=True),
 }
 
 #: what runs without --variants: all but the extra ones (the "told" and ensemble variants)
@@ -117,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in names:
         v = GROUPS[name]
         planner = Planner(base=ref, sigma=0.15, oracle=v.given is None, given=v.given or (),
-                          given_from=v.since, ensemble=v.ensemble)
+                          given_from=v.since, ensemble=v.ensemble, replan=v.replan,
+                          load_window=v.load_window)
         print(f"{name} on {len(scen)} lifts", flush=True)
         results += evaluate_planner(scen, planner, env_kwargs=kw, name=name,
                                     told=told_scenarios(scen, v))

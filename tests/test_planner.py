@@ -134,6 +134,25 @@ def test_scenario_estimator_reads_the_scenario_from_the_observation(sc):
     assert est.scenario().ship_amplitude == (0.0, 0.0, 0.0)
 
 
+def test_load_reading_averages_its_window_of_samples():
+    from baselines.planner import ScenarioEstimator
+
+    env, seen = _lift_under("two_phase", ESTIMATOR_CASES[0], 50)
+    readings = {}
+    for w in (1, 3, 20):
+        est = ScenarioEstimator(env.observation_spec(), env.task.ps[0],
+                                env.task.config.container.spreader_mass, window=w)
+        est.start(seen[0])
+        for o in seen[1:]:
+            est.update(o)
+        assert len(est._samples) > 20  # the load hangs: enough samples for every window
+        np.testing.assert_array_equal(est.load(), np.mean(est._samples[-w:], axis=0))
+        readings[w] = est.load()
+    assert not np.array_equal(readings[3], readings[20])
+    with pytest.raises(ValueError, match="load_window"):
+        Planner(oracle=False, load_window=0)
+
+
 @pytest.mark.parametrize("sc", ESTIMATOR_CASES)
 def test_observing_planner_matches_its_model_to_the_load_reading(sc):
     """The raw reading of the Y offset is biased low (above: 0.3-1.2 of it); the observing
