@@ -73,6 +73,8 @@ def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
               paired("ablation_ensemble", "observing ensemble 4 at 2 mm"),
               paired("replan_0.5s/oracle", "oracle replanning every 0.5 s"),
               paired("replan_0.5s/observing", "observing replanning every 0.5 s"),
+              paired("replan_0.5s/observing_3_samples",
+                     "observing replanning every 0.5 s reading 3 samples"),
               paired("replan_0.5s/from_0.5s",
                      "given mass and com_offset from 0.5 s replanning every 0.5 s")]
     rel = {r["variant"]: 100 * float(r["fc_relative"])
