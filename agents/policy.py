@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 
 from agents.train import ALGO_CLASSES
-from baselines.base import HoistPolicy
+from baselines.base import HoistPolicy, lift_starts
 from crane_env.envs.lift import O_TIME
 from crane_env.errors import ConfigError
 
@@ -209,10 +209,8 @@ class SB3Policy(HoistPolicy):
         :meth:`reset` and wherever its time observation went back."""
         t = obs[:, self._time_index].astype(np.float64)
         if self._last_time is None or len(self._last_time) != len(obs):
-            starts = np.ones(len(obs), dtype=bool)
-            self._memory = None
-        else:
-            starts = t < self._last_time - 1e-9
+            self._memory = None  # a new batch: no memory to carry
+        starts = lift_starts(t, self._last_time)
         self._last_time = t
         actions, self._memory = self.model.predict(model_in, state=self._memory,
                                                    episode_start=starts,

@@ -58,6 +58,16 @@ PAPER_DEPTH = 10.0
 PAPER_FULL_SPEED = 78.83 * 0.5 / (2.0 * 28.0)
 
 
+def lift_starts(t: np.ndarray, last: np.ndarray | None) -> np.ndarray:
+    """The rows whose lift has started since the previous call, whose times were ``last``:
+    their time went back or is 0 (every row when ``last`` is None or of another length). How
+    policies with internal state find a new episode under the vector env's autoreset."""
+    t = np.asarray(t)
+    if last is None or len(last) != len(t):
+        return np.ones(len(t), dtype=bool)
+    return (t < last) | (t <= 1e-12)
+
+
 class HoistPolicy(ABC):
     """A hoist policy over batches of ``CraneLift-v0`` observations.
 
@@ -266,4 +276,4 @@ def as_controller(policy: Any, *, time_limit: float = DEFAULT_TIME_LIMIT,
 
 __all__ = ["DEFAULT_TIME_LIMIT", "LOADER_ENTRY_POINTS", "PAPER_DEPTH", "PAPER_FULL_SPEED",
            "CallablePolicy", "HoistPolicy", "PolicyController", "as_controller", "as_policy",
-           "observation_from_measurement", "register_policy_loader"]
+           "lift_starts", "observation_from_measurement", "register_policy_loader"]

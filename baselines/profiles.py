@@ -41,6 +41,7 @@ from baselines.base import (
     PAPER_DEPTH,
     PAPER_FULL_SPEED,
     HoistPolicy,
+    lift_starts,
 )
 from crane_env.envs.lift import O_HOIST, O_MARGIN, O_SHIPV, O_TIME
 
@@ -131,7 +132,7 @@ class Profile(HoistPolicy):
             self.reset(n)
         f = self.features(obs)
         t = f["t"]
-        new = (t < self._t) | (t <= 1e-12)  # time went back (or t = 0): a new lift
+        new = lift_starts(t, self._t)
         if new.any():
             self._t[new] = 0.0
             self._u[new] = 0.0

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.base import HoistPolicy, as_policy
+from baselines.base import HoistPolicy, as_policy, lift_starts
 from baselines.evaluate import evaluate
 from crane_env.scenario import Scenario, shift_load
 
@@ -58,11 +58,11 @@ class JitteredPolicy(HoistPolicy):
     def reset(self, num_envs: int) -> None:
         self.inner.reset(num_envs)
         self._rng = np.random.default_rng(self.seed)
-        self._n = num_envs
         self._steps = np.zeros(num_envs, dtype=np.int64)
-        self._last_time = np.full(num_envs, np.inf)
+        self._last_time: np.ndarray | None = None
         self._knots = np.zeros((num_envs, 2))
-        self._new_knots(np.arange(num_envs))
+        if self._time_index is None:  # no time to see a lift start by: draw them now
+            self._new_knots(np.arange(num_envs))
 
     def _new_knots(self, rows: np.ndarray) -> None:
         fresh = self._rng.normal(0.0, self.size, (len(rows), 2))
@@ -71,10 +71,10 @@ class JitteredPolicy(HoistPolicy):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         a = self.inner.act(obs)
-        if self._time_index is not None:  # a row whose time went back has started anew
-            t = obs[:, self._time_index]
-            new = np.flatnonzero((t < self._last_time - 1e-9) & (self._steps > 0))
-            self._last_time = t.astype(np.float64)
+        if self._time_index is not None:  # a row whose lift has started: a fresh jitter
+            t = obs[:, self._time_index].astype(np.float64)
+            new = np.flatnonzero(lift_starts(t, self._last_time))
+            self._last_time = t
             if new.size:
                 self._steps[new] = 0
                 self._new_knots(new)

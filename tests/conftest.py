@@ -31,3 +31,18 @@ TINY_PPO = {
 
 #: the DeprecationWarning Gymnasium gives ``make("CraneLift-v0")`` now that v1 is registered
 V0_OUT_OF_DATE = r".*CraneLift-v0 is out of date"
+
+
+def normalised_as_in_training(run, venv, pol, n):
+    """``venv`` wrapped in the run's saved VecNormalize statistics, frozen (no updates, raw
+    rewards) and reset, and ``pol`` (the run's SB3Policy) reset for its ``n`` envs with the
+    env's observation spec: the pair that checks the policy feeds the model as training did."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    vn = VecNormalize.load(str(run / "vecnormalize.pkl"), venv)
+    vn.training = False
+    vn.norm_reward = False
+    vn.reset()
+    pol.reset(n)
+    pol.set_observation_spec(venv.unwrapped.task.observation_spec(0))
+    return vn

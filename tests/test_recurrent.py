@@ -30,7 +30,7 @@ def recurrent_run(tmp_path_factory):
 def test_recurrent_agent_acts_with_the_memory_it_was_trained_with(recurrent_run):
     """SB3Policy feeds the LSTM as SB3 does over a VecNormalize'd residual env (state carried
     from step to step, restarted at a new lift), and its memory matters."""
-    from stable_baselines3.common.vec_env import VecNormalize
+    from conftest import normalised_as_in_training
 
     from agents.envs import make_fixed_vec_env, wrap_residual
     from agents.policy import SB3Policy
@@ -42,12 +42,7 @@ def test_recurrent_agent_acts_with_the_memory_it_was_trained_with(recurrent_run)
     venv = wrap_residual(make_fixed_vec_env(scen, id="CraneLift-v1", reward_preset="friction",
                                             max_episode_steps=200),
                          pol.record["config"]["residual"])
-    vn = VecNormalize.load(str(recurrent_run / "vecnormalize.pkl"), venv)
-    vn.training = False
-    vn.norm_reward = False
-    vn.reset()
-    pol.reset(2)
-    pol.set_observation_spec(venv.unwrapped.task.observation_spec(0))
+    vn = normalised_as_in_training(recurrent_run, venv, pol, 2)
     state, starts = None, np.ones(2, dtype=bool)
     for _ in range(30):
         raw = vn.get_original_obs()

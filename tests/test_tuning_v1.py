@@ -104,8 +104,7 @@ def test_frame_stacking_agent_acts_as_in_training(tmp_path):
     """An agent trained on stacked observations (frame_stack: 3): SB3Policy rebuilds the stack
     frame by frame exactly as VecFrameStack + VecNormalize fed the model in training, and the
     harness evaluates it on the env's own observation shape."""
-    from conftest import TINY_PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+    from conftest import TINY_PPO, normalised_as_in_training
 
     from agents.envs import make_fixed_vec_env, wrap_memory, wrap_residual
     from agents.policy import SB3Policy
@@ -125,12 +124,7 @@ def test_frame_stacking_agent_acts_as_in_training(tmp_path):
     env_kw = {"reward_preset": "friction", "max_episode_steps": 200}
     venv = wrap_memory(wrap_residual(make_fixed_vec_env(scen, id="CraneLift-v1", **env_kw),
                                      pol.record["config"]["residual"]), 3)
-    vn = VecNormalize.load(str(run / "vecnormalize.pkl"), venv)
-    vn.training = False
-    vn.norm_reward = False
-    vn.reset()
-    pol.reset(2)
-    pol.set_observation_spec(venv.unwrapped.task.observation_spec(0))
+    vn = normalised_as_in_training(run, venv, pol, 2)
     for k in range(40):
         stacked = vn.get_original_obs()
         if k == 0:  # zeros before the reset's frame
