@@ -20,9 +20,13 @@ ALGOS = ("ppo", "sac", "td3")
 
 
 def _load_saved_agent(path, **options):
-    """baselines' policy loader for saved SB3 agents (imports SB3 only when it is one)."""
+    """baselines' policy loader for saved SB3 agents (imports SB3 only when it is one) and
+    distilled planners (:mod:`agents.distill`)."""
+    from agents.distill import DistilledPolicy
     from agents.policy import load_saved_agent, looks_like_agent
 
+    if DistilledPolicy.looks_like(path):
+        return DistilledPolicy.load(path)
     if not looks_like_agent(path):
         return None
     return load_saved_agent(path, **options)

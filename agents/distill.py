@@ -1,11 +1,17 @@
-"""Behaviour cloning of the planner: a network that predicts the oracle planner's correction to
-a base profile from the observation alone.
+"""Behaviour cloning and DAgger of the planner: a network that predicts the planner's
+correction to a base profile from what the policy sees.
 
 :func:`collect` plans lifts with :class:`baselines.planner.Planner` around a base profile and
 keeps ``(observation, correction)`` pairs; :func:`fit` trains a small MLP on them (mean squared
 error, Adam, full batch, seeded); :class:`DistilledPolicy` applies
-``clip(base(obs) + net(obs), -1, 1)`` and is saved to / loaded from a directory
-(``distilled.pt``: the weights, the observation statistics, the base's family and parameters).
+``clip(base(obs) + net(x), -1, 1)`` and is saved to / loaded from a directory
+(``distilled.pt``: the weights, the input statistics, the base's family and parameters).
+
+``x`` is the observation, or, with a :class:`LoadMemory`, the observation and the load reading
+of the observing planner's estimator run over the lift so far (whether there is one, the mass
+relative to the prior mean, the centre-of-mass offset in units of 0.1 m): the memory the
+observing planner has and a single observation lacks. :func:`lift_record` flies one lift with
+the planner as teacher (and, for DAgger, a student flying it) and keeps what a fit needs.
 """
 
 from __future__ import annotations
@@ -34,6 +40,100 @@ def collect(scenarios: Sequence[Scenario], base: str, planner_kwargs: dict | Non
         xs.append(out["observations"])
         ys.append(out["actions"] - out["base_actions"])
     return np.concatenate(xs), np.concatenate(ys)
+
+
+class LoadMemory:
+    """The observing planner's load reading as policy input, one estimator per env row.
+
+    ``params`` (the packed parameters of the crane the policy is for: the fall geometry) and
+    ``spreader_mass`` (kg) come from the env at training time and travel with the policy. A row
+    restarts its estimator when its lift starts (:func:`baselines.base.lift_starts`)."""
+
+    DIM = 4
+
+    def __init__(self, params: np.ndarray, spreader_mass: float):
+        self.params = np.asarray(params, dtype=np.float64).copy()
+        self.spreader_mass = float(spreader_mass)
+        self.spec = None
+        self._est: list = []
+        self._last: np.ndarray | None = None
+
+    @classmethod
+    def of_env(cls, env) -> LoadMemory:
+        """The memory of a :class:`~crane_env.envs.lift_v1.CraneLiftV1Env`'s crane."""
+        return cls(env.task.ps[0], env.task.config.container.spreader_mass)
+
+    def set_observation_spec(self, spec) -> None:
+        self.spec = spec
+        self._last = None
+
+    def reset(self, num_envs: int) -> None:
+        self._est = []
+        self._last = None
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """``(n, 4)``: has a reading (0/1), mass / prior - 1, com x / 0.1 m, com y / 0.1 m."""
+        from baselines.base import lift_starts
+        from baselines.planner import ScenarioEstimator
+
+        if self.spec is None:
+            raise RuntimeError("LoadMemory needs the env's observation spec first "
+                               "(set_observation_spec), to read the observation's divisors")
+        obs = np.asarray(obs, dtype=np.float64)
+        t = self.spec.physical(obs, "time_fraction")
+        new = lift_starts(t, self._last)
+        if len(self._est) != len(obs):
+            self._est = [None] * len(obs)
+            new[:] = True
+        self._last = t.copy()
+        out = np.zeros((len(obs), self.DIM))
+        for i, o in enumerate(obs):
+            if new[i]:
+                self._est[i] = ScenarioEstimator(self.spec, self.params, self.spreader_mass)
+                self._est[i].start(o)
+            else:
+                self._est[i].update(o)
+            load = self._est[i].load()
+            if load is not None:
+                out[i] = (1.0, load[0] / self._est[i].prior_mass - 1.0, load[1] / 0.1,
+                          load[2] / 0.1)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"params": self.params, "spreader_mass": self.spreader_mass}
+
+
+def inputs(observations: np.ndarray, memory: LoadMemory | None) -> np.ndarray:
+    """The network's input over one lift's observations, in order (what the policy sees)."""
+    obs = np.asarray(observations, dtype=np.float64)
+    if memory is None:
+        return obs
+    memory.reset(1)
+    return np.concatenate([obs, np.concatenate([memory.features(o[None]) for o in obs])],
+                          axis=1)
+
+
+def lift_record(scenario: Scenario, planner, env_kwargs: dict | None = None,
+                student: HoistPolicy | None = None, beta: float = 1.0,
+                mix_seed: int = 0) -> dict[str, np.ndarray]:
+    """One lift with ``planner`` as teacher (flown by ``student`` but for a fraction ``beta``
+    of the replanning periods, when given): the observations, the planner's corrections to its
+    base on them, the applied actions and the lift's F+C (kJ) and time (s)."""
+    from baselines.planner import plan_lift
+
+    if planner.base is None:
+        raise ValueError("lift_record needs a planner with a base profile (its corrections "
+                         "are what the network learns)")
+    out = plan_lift(scenario, planner, env_kwargs, act_with=student, beta=beta,
+                    mix_seed=mix_seed)
+    info = out["info"]
+    return {"observations": out["observations"].astype(np.float32),
+            "corrections": out["teacher_actions"] - out["base_actions"],
+            "actions": out["actions"], "base_actions": out["base_actions"],
+            "fc_energy": np.float64(info["ep_fc_energy"] / 1e3),
+            "lift_time": np.float64(info["ep_lift_time"]),
+            "success": np.bool_(info["is_success"]),
+            "wall_time": np.float64(out["wall_time"])}
 
 
 def _net(n_in: int, hidden: int, limit: float):
@@ -76,7 +176,9 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
 
 
 class DistilledPolicy(HoistPolicy):
-    """``clip(base(obs) + net(obs), -1, 1)`` on ``CraneLift-v1`` observations."""
+    """``clip(base(obs) + net(x), -1, 1)`` on ``CraneLift-v1`` observations; ``x`` is the
+    observation, and the load reading of a :class:`LoadMemory` when the model has one
+    (``model["memory"]``)."""
 
     def __init__(self, model: dict[str, Any], base_family: str, base_params: dict[str, float],
                  name: str = "bc_planner"):
@@ -88,6 +190,8 @@ class DistilledPolicy(HoistPolicy):
         self.model = model
         self.base_family, self.base_params = base_family, dict(base_params)
         self.base = make_profile(base_family, base_params)
+        mem = model.get("memory")
+        self.memory = None if mem is None else LoadMemory(mem["params"], mem["spreader_mass"])
         self.net = _net(model["n_in"], model["hidden"], model["limit"])
         self.net.load_state_dict(model["state"])
         self.net.eval()
@@ -95,14 +199,24 @@ class DistilledPolicy(HoistPolicy):
 
     def set_observation_spec(self, spec) -> None:
         self.base.set_observation_spec(spec)
+        if self.memory is not None:
+            self.memory.set_observation_spec(spec)
 
     def reset(self, num_envs: int) -> None:
         self.base.reset(num_envs)
+        if self.memory is not None:
+            self.memory.reset(num_envs)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
         b = np.asarray(self.base.act(obs), dtype=np.float64)[:, 0]
-        x = (obs - self.model["mean"]) / self.model["std"]
+        x = obs if self.memory is None else np.concatenate([obs, self.memory.features(obs)],
+                                                           axis=1)
+        if x.shape[1] != self.model["n_in"]:
+            raise ValueError(f"{self.name}: the network takes {self.model['n_in']} inputs, "
+                             f"got {x.shape[1]} (a CraneLift-v1 observation of "
+                             f"{obs.shape[1]} elements; is this the env it was trained on?)")
+        x = (x - self.model["mean"]) / self.model["std"]
         with self._torch.no_grad():
             d = self.net(self._torch.as_tensor(x, dtype=self._torch.float32)).numpy()
         return np.clip(b + d, -1.0, 1.0).astype(np.float32)[:, None]
@@ -127,5 +241,11 @@ class DistilledPolicy(HoistPolicy):
         base = json.loads((directory / "base.json").read_text())
         return cls(model, base["family"], base["params"], name=name or directory.name)
 
+    @staticmethod
+    def looks_like(path: str | Path) -> bool:
+        """Whether ``path`` is a directory saved by :meth:`save`."""
+        p = Path(path)
+        return (p / "distilled.pt").is_file() and (p / "base.json").is_file()
 
-__all__ = ["DistilledPolicy", "collect", "fit"]
+
+__all__ = ["DistilledPolicy", "LoadMemory", "collect", "fit", "inputs", "lift_record"]

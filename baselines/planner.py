@@ -314,10 +314,16 @@ def _tile(policy, k: int):
 
 def plan_lift(scenario: Scenario, planner: Planner | None = None,
               env_kwargs: Mapping[str, Any] | None = None,
-              max_steps: int = 400, told: Scenario | None = None) -> dict[str, Any]:
+              max_steps: int = 400, told: Scenario | None = None,
+              act_with: Any = None, beta: float = 0.0, mix_seed: int = 0) -> dict[str, Any]:
     """Lift ``scenario`` under the planner in a :class:`CraneLiftV1Env`; returns the final
     ``info``, the applied actions with the observations they were taken on (and, with a base,
     the base profile's actions), and the cost figures (wall time, rollout steps).
+
+    ``act_with`` (a hoist policy, for DAgger): the lift is flown by this policy instead, except
+    in the replanning periods that the planner flies itself, each with probability ``beta``
+    (drawn from ``mix_seed``); the planner plans every period from the state the lift is in,
+    and ``teacher_actions`` are its actions on every observation (``actions``: those applied).
 
     ``told``: the scenario the observing planner's ``given`` fields are read from (default
     ``scenario``, the truth); a slightly wrong one (say, the centre of mass 2 mm off) measures
@@ -371,7 +377,19 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     else:
         lo, hi = planner.v_min, planner.v_max
         mean = np.full(planner.knots, planner.v_max)
+    student = None
+    if act_with is not None:
+        from baselines.base import as_policy
+
+        if not 0.0 <= beta <= 1.0:
+            raise ValueError(f"plan_lift: beta must lie in [0, 1], got {beta}")
+        student = as_policy(act_with)
+        student.reset(1)
+        if hasattr(student, "set_observation_spec"):
+            student.set_observation_spec(env.observation_spec())
+        mix = np.random.default_rng(mix_seed)  # (apart from the planner's own stream)
     actions: list[float] = []
+    teacher: list[float] = []  # the planner's action on each observation
     observations: list[np.ndarray] = []  # the observation each action was taken on
     base_actions: list[float] = []  # the base profile's action there (with a base)
     rollout_steps = 0
@@ -430,6 +448,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                 best_ret, best_seq = ret[order[0]], seqs[order[0]]
             elite = levels[order[:planner.elite]]
             mean, sd = elite.mean(axis=0), elite.std(axis=0) + 0.02
+        own = student is None or mix.random() < beta  # the planner flies this period
         for k in range(r_steps):
             a = float(best_seq[k])
             observations.append(obs.copy())
@@ -437,6 +456,11 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                 b = float(base.act(obs[None])[0, 0])
                 base_actions.append(b)
                 a = float(np.clip(b + a, -1.0, 1.0))
+            teacher.append(a)
+            if student is not None:
+                s_a = float(student.act(obs[None])[0, 0])  # (every step: its memory runs on)
+                if not own:
+                    a = s_a
             obs, _, term, _, info = env.step(np.array([a], dtype=np.float32))
             actions.append(a)
             if estimator is not None:
@@ -451,6 +475,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                              np.arange(rest.size), rest)
     wall = time.perf_counter() - t0
     return {"info": info, "actions": np.array(actions), "observations": np.array(observations),
+            "teacher_actions": np.array(teacher),
             "base_actions": np.array(base_actions), "wall_time": wall,
             "rollout_steps": rollout_steps, "steps": len(actions),
             "estimate": None if estimator is None else estimator.scenario(model_load),

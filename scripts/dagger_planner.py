@@ -1,0 +1,193 @@
+"""DAgger of the observing planner: a policy that sees only the observation (and the
+planner's own load reading over the lift so far) learns the planner's corrections to the best
+fixed profile.
+
+    # round 0 (behaviour cloning): the planner flies train lifts 0-95 (one core per call)
+    python scripts/dagger_planner.py collect --cache runs/dagger --round 0 --first 0 --count 96
+    # fit on the rounds collected so far; the policy goes to --save
+    python scripts/dagger_planner.py fit --cache runs/dagger --rounds 0 --save runs/dagger/bc
+    # round 1: the student flies new train lifts, the planner flies each 0.5 s period with
+    # probability --beta and labels every observation
+    python scripts/dagger_planner.py collect --cache runs/dagger --round 1 --first 96 \\
+        --count 96 --student runs/dagger/bc --beta 0.5
+
+Each lift is one file ``<cache>/round<r>/lift_<i>.npz`` (train lift ``i``, seed 20 000 + i),
+written atomically; ``collect`` skips the lifts already there, so a stopped call resumes and
+calls on disjoint lifts run in parallel. The planner: ``Planner(base="tuned_v1_<preset>",
+sigma=0.15, oracle=False, replan=0.5)``, the ablation's "observing replanning every 0.5 s".
+Evaluate the saved policy with ``crane-env evaluate --policy tuned_v1_<preset>,<save dir>
+--env CraneLift-v1 --reward-preset <preset> ...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from crane_env.io import atomic_path, atomic_write_text
+
+
+def _planner(preset: str, replan: float, settings: str | None):
+    from baselines.planner import Planner
+
+    kw = {"base": f"tuned_v1_{preset}", "sigma": 0.15, "oracle": False, "replan": replan}
+    if settings:
+        try:
+            extra = json.loads(settings)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"--planner is not JSON ({e}): {settings!r}") from None
+        if not isinstance(extra, dict):
+            raise ValueError(f"--planner must be a JSON object of Planner settings, got "
+                             f"{settings!r}")
+        kw.update(extra)
+    try:
+        return Planner(**kw)
+    except TypeError as e:
+        raise ValueError(f"--planner: {e}") from None
+
+
+def collect(args) -> int:
+    import agents  # noqa: F401  (registers the loader of saved policies)
+    from agents.distill import lift_record
+    from baselines.base import as_policy
+    from baselines.scenario_sets import get_scenario_set
+
+    if args.count < 1 or args.first < 0:
+        print("dagger_planner: --first must be >= 0 and --count >= 1", file=sys.stderr)
+        return 2
+    if not 0.0 <= args.beta <= 1.0:
+        print(f"dagger_planner: --beta must lie in [0, 1], got {args.beta}", file=sys.stderr)
+        return 2
+    if args.round > 0 and args.student is None:
+        print("dagger_planner: rounds after 0 need --student (the policy of the last fit)",
+              file=sys.stderr)
+        return 2
+    try:
+        planner = _planner(args.preset, args.replan, args.planner)
+    except ValueError as e:
+        print(f"dagger_planner: {e}", file=sys.stderr)
+        return 2
+    student = None if args.student is None else as_policy(str(args.student))
+    directory = args.cache / f"round{args.round}"
+    scen = get_scenario_set("train", args.first + args.count)[args.first:]
+    kw = {"reward_preset": args.preset}
+    done = 0
+    for j, sc in enumerate(scen):
+        i = args.first + j
+        path = directory / f"lift_{i:05d}.npz"
+        if path.exists():
+            continue
+        t0 = time.perf_counter()
+        rec = lift_record(sc, planner, kw, student=student,
+                          beta=args.beta, mix_seed=i)
+        rec["train_index"] = np.int64(i)
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+            np.savez(f, **rec)
+        done += 1
+        print(f"round {args.round} lift {i}: F+C {float(rec['fc_energy']):.3f} kJ, "
+              f"{float(rec['lift_time']):.1f} s, {time.perf_counter() - t0:.0f} s",
+              flush=True)
+    meta = directory / "collect.json"
+    if not meta.exists():
+        atomic_write_text(meta, json.dumps({
+            "preset": args.preset, "replan": args.replan, "beta": args.beta,
+            "planner": args.planner,
+            "student": None if args.student is None else str(args.student)}, indent=2) + "\n")
+    print(f"round {args.round}: {done} lifts collected, {len(scen) - done} were there")
+    return 0
+
+
+def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
+    """The lift records of ``rounds``, in lift order."""
+    recs = []
+    for r in rounds:
+        files = sorted((cache / f"round{r}").glob("lift_*.npz"))
+        if not files:
+            raise FileNotFoundError(f"{cache / f'round{r}'} holds no lift records")
+        for f in files:
+            with np.load(f) as z:
+                recs.append({k: z[k] for k in z.files} | {"round": r})
+    return recs
+
+
+def fit_cmd(args) -> int:
+    from agents.distill import DistilledPolicy, LoadMemory, fit, inputs
+    from baselines.tuning_v1 import load_tuned_v1
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    if args.save.exists() and any(args.save.iterdir()) and not args.force:
+        print(f"dagger_planner: {args.save} is not empty; --force replaces the policy there",
+              file=sys.stderr)
+        return 2
+    try:
+        rounds = [int(r) for r in args.rounds.split(",")]
+    except ValueError:
+        print(f"dagger_planner: --rounds must be comma-separated round numbers, got "
+              f"{args.rounds!r}", file=sys.stderr)
+        return 2
+    try:
+        recs = load_rounds(args.cache, rounds)
+    except FileNotFoundError as e:
+        print(f"dagger_planner: {e}", file=sys.stderr)
+        return 2
+    env = CraneLiftV1Env(reward_preset=args.preset)
+    env.reset(seed=0)  # (the observation spec is known after a reset)
+    memory = None if args.no_memory else LoadMemory.of_env(env)
+    if memory is not None:
+        memory.set_observation_spec(env.observation_spec())
+    x = np.concatenate([inputs(r["observations"], memory) for r in recs])
+    y = np.concatenate([r["corrections"] for r in recs])
+    model = fit(x, y, hidden=args.hidden, epochs=args.epochs, seed=args.seed)
+    if memory is not None:
+        model["memory"] = memory.to_dict()
+    model["training"] = {"rounds": rounds, "lifts": len(recs), "cache": str(args.cache),
+                         "preset": args.preset}
+    base = load_tuned_v1(args.preset)
+    pol = DistilledPolicy(model, base.NAME, dict(base.params),
+                          name=args.name or args.save.name)
+    pol.save(args.save)
+    fc = np.array([float(r["fc_energy"]) for r in recs])
+    print(f"fit on {len(recs)} lifts of rounds {rounds} ({model['samples']} samples): MSE "
+          f"{model['loss']:.3e} against a target variance {model['target_var']:.3e}; the "
+          f"lifts' mean F+C {fc.mean():.3f} kJ; saved to {args.save}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("collect", help="fly train lifts with the planner as teacher")
+    c.add_argument("--cache", type=Path, required=True)
+    c.add_argument("--round", type=int, required=True)
+    c.add_argument("--first", type=int, default=0)
+    c.add_argument("--count", type=int, default=96)
+    c.add_argument("--student", type=Path, default=None)
+    c.add_argument("--beta", type=float, default=1.0,
+                   help="probability that the planner flies a replanning period itself")
+    c.add_argument("--preset", default="friction", choices=("friction", "smooth"))
+    c.add_argument("--replan", type=float, default=0.5)
+    c.add_argument("--planner", default=None,
+                   help="JSON object of baselines.planner.Planner settings over the defaults")
+    f = sub.add_parser("fit", help="fit the student on collected rounds")
+    f.add_argument("--cache", type=Path, required=True)
+    f.add_argument("--rounds", default="0")
+    f.add_argument("--save", type=Path, required=True)
+    f.add_argument("--name", default=None)
+    f.add_argument("--preset", default="friction", choices=("friction", "smooth"))
+    f.add_argument("--hidden", type=int, default=64)
+    f.add_argument("--epochs", type=int, default=1500)
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--no-memory", action="store_true",
+                   help="the observation alone, without the load reading")
+    f.add_argument("--force", action="store_true")
+    args = ap.parse_args(argv)
+    return collect(args) if args.cmd == "collect" else fit_cmd(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

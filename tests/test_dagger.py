@@ -1,0 +1,124 @@
+"""DAgger of the observing planner: the student flies, the planner labels; the load-reading
+memory of the distilled policy; the collect / fit script."""
+
+import json
+
+import numpy as np
+import pytest
+
+from baselines.planner import Planner, ScenarioEstimator, plan_lift
+from crane_env.scenario import Scenario
+
+MEDIUM = Scenario(cargo_mass=12000.0, gap_x=0.03, gap_y=0.03, com_offset=(0.05, -0.02, 0.0))
+TINY = Planner(horizon=1.0, replan=0.5, knots=2, candidates=3, elite=1, iterations=1,
+               base="two_phase", oracle=False, sigma=0.15)
+TINY_JSON = json.dumps({"horizon": 1.0, "knots": 2, "candidates": 3, "elite": 1,
+                        "iterations": 1})
+
+
+def test_student_flies_and_the_planner_labels():
+    """beta 0: the applied actions are the student's (the profile's own lift, exactly), while
+    the planner's actions on the same observations are recorded; beta 1: the planner flies,
+    as without a student."""
+    from baselines.evaluate import evaluate
+
+    alone = plan_lift(MEDIUM, TINY)
+    flown = plan_lift(MEDIUM, TINY, act_with="two_phase", beta=0.0)
+    ref = evaluate("two_phase", [MEDIUM], env_id="CraneLift-v1", progress=False)[0]
+    assert flown["info"]["ep_lift_time"] == pytest.approx(ref["lift_time"])
+    np.testing.assert_allclose(flown["actions"], flown["base_actions"])
+    assert flown["teacher_actions"].shape == flown["actions"].shape
+    assert np.abs(flown["teacher_actions"] - flown["actions"]).max() > 1e-3
+    own = plan_lift(MEDIUM, TINY, act_with="two_phase", beta=1.0)
+    np.testing.assert_array_equal(own["actions"], alone["actions"])
+    np.testing.assert_array_equal(own["teacher_actions"], alone["actions"])
+    half = plan_lift(MEDIUM, TINY, act_with="two_phase", beta=0.5, mix_seed=3)
+    # (the student is the planner's base: where it flew, the actions are the base's)
+    periods = len(half["actions"]) // 5  # 0.5 s of 0.1 s steps
+    seg = lambda a: np.abs(a[:periods * 5]).reshape(periods, 5).max(axis=1)  # noqa: E731
+    student_flew = seg(half["actions"] - half["teacher_actions"]) > 1e-9
+    planner_flew = seg(half["actions"] - half["base_actions"]) > 1e-9
+    assert student_flew.any() and planner_flew.any()
+    assert not (student_flew & planner_flew).any()
+    with pytest.raises(ValueError, match="beta"):
+        plan_lift(MEDIUM, TINY, act_with="two_phase", beta=1.5)
+
+
+def test_load_memory_reads_the_load_as_the_planner_does_and_restarts_per_lift():
+    """The memory's reading over a lift equals the planner's estimator fed the same
+    observations; it reads the mass to a few per cent once the load hangs; in a batch, each
+    row restarts at its own lift's start."""
+    from agents.distill import LoadMemory, inputs
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    out = plan_lift(MEDIUM, TINY)
+    obs = out["observations"]
+    env = CraneLiftV1Env()
+    env.reset(seed=0)
+    mem = LoadMemory.of_env(env)
+    mem.set_observation_spec(env.observation_spec())
+    x = inputs(obs, mem)
+    assert x.shape == (len(obs), obs.shape[1] + LoadMemory.DIM)
+    est = ScenarioEstimator(env.observation_spec(), env.task.ps[0],
+                            env.task.config.container.spreader_mass)
+    est.start(obs[0])
+    for o in obs[1:]:
+        est.update(o)
+    load = est.load()
+    assert x[-1, -4] == 1.0 and x[0, -4] == 0.0
+    assert x[-1, -3] == pytest.approx(load[0] / est.prior_mass - 1.0)
+    assert x[-1, -3] == pytest.approx(MEDIUM.cargo_mass / est.prior_mass - 1.0, rel=0.05)
+    # two rows, the second starting its lift (time 0) half way through the first
+    mem.reset(2)
+    k = len(obs) // 2
+    both = [mem.features(np.stack([obs[i], obs[max(0, i - k)]])) for i in range(len(obs))]
+    np.testing.assert_allclose([b[0] for b in both], x[:, -4:])
+    np.testing.assert_allclose([b[1] for b in both[k:]], x[:len(obs) - k, -4:])
+    with pytest.raises(RuntimeError, match="observation spec"):
+        LoadMemory.of_env(env).features(obs[:1])
+
+
+def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, capsys):
+    """Round 0 (the planner flies), a fit with the memory, round 1 (the saved student flies),
+    resuming, the refusals, and the saved student read back by as_policy from its path."""
+    import agents  # noqa: F401
+    from baselines.base import as_policy
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+    from scripts.dagger_planner import main
+
+    cache, save = tmp_path / "cache", tmp_path / "student"
+    base = ["--cache", str(cache), "--planner", TINY_JSON]
+    assert main(["collect", *base, "--round", "0", "--first", "0", "--count", "1"]) == 0
+    rec = np.load(cache / "round0" / "lift_00000.npz")
+    np.testing.assert_allclose(rec["actions"], np.clip(rec["base_actions"]
+                                                       + rec["corrections"], -1, 1))
+    assert main(["collect", *base, "--round", "0", "--first", "0", "--count", "1"]) == 0
+    assert "0 lifts collected, 1 were there" in capsys.readouterr().out
+    assert main(["collect", *base, "--round", "1", "--first", "1", "--count", "1"]) == 2
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(save),
+                 "--epochs", "20"]) == 0
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(save),
+                 "--epochs", "20"]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert main(["fit", "--cache", str(cache), "--rounds", "5", "--save",
+                 str(tmp_path / "s2")]) == 2
+    assert "round5 holds no lift records" in capsys.readouterr().err
+    pol = as_policy(str(save))
+    assert pol.memory is not None and pol.model["training"]["lifts"] == 1
+    sc = get_scenario_set("train", 2)[1]
+    r = evaluate(pol, [sc], env_id="CraneLift-v1", env_kwargs={"reward_preset": "friction"},
+                 progress=False)[0]
+    assert r["success"] and np.isfinite(r["fc_energy"])
+    assert main(["collect", *base, "--round", "1", "--first", "1", "--count", "1",
+                 "--student", str(save), "--beta", "0"]) == 0
+    rec1 = np.load(cache / "round1" / "lift_00001.npz")
+    # the student flew the whole lift: its lift is the evaluation's
+    assert float(rec1["lift_time"]) == pytest.approx(r["lift_time"])
+    assert float(rec1["fc_energy"]) == pytest.approx(r["fc_energy"], rel=1e-9)
+    assert main(["collect", *base, "--round", "0", "--count", "1", "--beta", "2"]) == 2
+    assert main(["collect", "--cache", str(cache), "--round", "0", "--planner", "{x"]) == 2
+    assert "not JSON" in capsys.readouterr().err
+    assert main(["collect", "--cache", str(cache), "--round", "0", "--planner",
+                 '{"horizn": 1}']) == 2
+    assert "horizn" in capsys.readouterr().err
