@@ -153,8 +153,10 @@ def _net(n_in: int, hidden: int, limit: float):
 
 
 def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
-        epochs: int = 1500, lr: float = 3e-3, seed: int = 0) -> dict[str, Any]:
-    """Train the correction network; returns its state (weights, statistics, settings)."""
+        epochs: int = 1500, lr: float = 3e-3, seed: int = 0,
+        weight_decay: float = 0.0) -> dict[str, Any]:
+    """Train the correction network; returns its state (weights, statistics, settings).
+    ``weight_decay`` > 0 trains with AdamW and that decoupled decay."""
     import torch
 
     torch.manual_seed(seed)
@@ -163,7 +165,8 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
     xt = torch.as_tensor((x - mean) / std, dtype=torch.float32)
     yt = torch.as_tensor(np.clip(y, -limit, limit), dtype=torch.float32)
     net = _net(x.shape[1], hidden, limit)
-    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    opt = (torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay)
+           if weight_decay > 0 else torch.optim.Adam(net.parameters(), lr=lr))
     for _ in range(epochs):
         opt.zero_grad()
         loss = torch.mean((net(xt) - yt) ** 2)
@@ -173,6 +176,18 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
             "mean": mean, "std": std, "limit": limit, "hidden": hidden,
             "n_in": int(x.shape[1]), "loss": float(loss.detach()), "samples": int(len(x)),
             "target_var": float(np.var(np.clip(y, -limit, limit)))}
+
+
+def predict(model: dict[str, Any], x: np.ndarray) -> np.ndarray:
+    """The fitted network's corrections on inputs ``x`` (n, n_in)."""
+    import torch
+
+    net = _net(model["n_in"], model["hidden"], model["limit"])
+    net.load_state_dict(model["state"])
+    net.eval()
+    with torch.no_grad():
+        return net(torch.as_tensor((x - model["mean"]) / model["std"],
+                                   dtype=torch.float32)).numpy().astype(np.float64)
 
 
 class DistilledPolicy(HoistPolicy):
@@ -248,4 +263,5 @@ class DistilledPolicy(HoistPolicy):
         return (p / "distilled.pt").is_file() and (p / "base.json").is_file()
 
 
-__all__ = ["DistilledPolicy", "LoadMemory", "collect", "fit", "inputs", "lift_record"]
+__all__ = ["DistilledPolicy", "LoadMemory", "collect", "fit", "inputs", "lift_record",
+           "predict"]

@@ -116,7 +116,7 @@ def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
 
 
 def fit_cmd(args) -> int:
-    from agents.distill import DistilledPolicy, LoadMemory, fit, inputs
+    from agents.distill import DistilledPolicy, LoadMemory, fit, inputs, predict
     from baselines.tuning_v1 import load_tuned_v1
     from crane_env.envs.lift_v1 import CraneLiftV1Env
 
@@ -140,9 +140,25 @@ def fit_cmd(args) -> int:
     memory = None if args.no_memory else LoadMemory.of_env(env)
     if memory is not None:
         memory.set_observation_spec(env.observation_spec())
-    x = np.concatenate([inputs(r["observations"], memory) for r in recs])
-    y = np.concatenate([r["corrections"] for r in recs])
-    model = fit(x, y, hidden=args.hidden, epochs=args.epochs, seed=args.seed)
+    xs = [inputs(r["observations"], memory) for r in recs]
+    ys = [r["corrections"] for r in recs]
+    val = ""
+    settings = {"hidden": args.hidden, "epochs": args.epochs, "seed": args.seed,
+                "weight_decay": args.weight_decay}
+    if args.val_every > 1 and len(recs) >= args.val_every:
+        # every val_every-th lift held back: how well the corrections of unseen lifts are
+        # predicted (the final fit then uses every lift)
+        held = np.arange(len(recs)) % args.val_every == args.val_every - 1
+        part = fit(np.concatenate([xs[k] for k in np.flatnonzero(~held)]),
+                   np.concatenate([ys[k] for k in np.flatnonzero(~held)]), **settings)
+        xv = np.concatenate([xs[k] for k in np.flatnonzero(held)])
+        yv = np.clip(np.concatenate([ys[k] for k in np.flatnonzero(held)]), -part["limit"],
+                     part["limit"])
+        mse = float(np.mean((predict(part, xv) - yv) ** 2))
+        val = (f"; held-back lifts ({int(held.sum())}): MSE {mse:.3e}, explained "
+               f"{1.0 - mse / float(np.var(yv)):.1%} (train "
+               f"{1.0 - part['loss'] / part['target_var']:.1%})")
+    model = fit(np.concatenate(xs), np.concatenate(ys), **settings)
     if memory is not None:
         model["memory"] = memory.to_dict()
     model["training"] = {"rounds": rounds, "lifts": len(recs), "cache": str(args.cache),
@@ -153,8 +169,72 @@ def fit_cmd(args) -> int:
     pol.save(args.save)
     fc = np.array([float(r["fc_energy"]) for r in recs])
     print(f"fit on {len(recs)} lifts of rounds {rounds} ({model['samples']} samples): MSE "
-          f"{model['loss']:.3e} against a target variance {model['target_var']:.3e}; the "
-          f"lifts' mean F+C {fc.mean():.3f} kJ; saved to {args.save}")
+          f"{model['loss']:.3e} against a target variance {model['target_var']:.3e}{val}; "
+          f"the lifts' mean F+C {fc.mean():.3f} kJ; saved to {args.save}")
+    return 0
+
+
+def select(args) -> int:
+    """The students, paired against the best fixed profile on the evaluation set (never the
+    held-out lifts): F+C, lift time against the full-speed profile's, lost lifts; the best
+    student (lowest F+C difference among those that lose no lift and keep to 1.05 x the
+    full-speed lift time)."""
+    import agents  # noqa: F401  (registers the loader of saved policies)
+    from agents.distill import DistilledPolicy
+    from baselines.evaluate import evaluate, paired, write_table
+    from baselines.scenario_sets import get_scenario_set
+    from crane_env.io import atomic_dir
+
+    students = [Path(p) for p in args.students.split(",") if p]
+    bad = [str(p) for p in students if not DistilledPolicy.looks_like(p)]
+    if not students or bad:
+        print(f"dagger_planner: --students must name saved students (directories with "
+              f"distilled.pt and base.json); not one: {', '.join(bad) or '(none given)'}",
+              file=sys.stderr)
+        return 2
+    if args.n < 2:
+        print("dagger_planner: --n must be >= 2 (a paired interval)", file=sys.stderr)
+        return 2
+    if (args.out / "selection.md").exists() and not args.force:
+        print(f"dagger_planner: {args.out} holds a selection; --force replaces it",
+              file=sys.stderr)
+        return 2
+    ref = f"tuned_v1_{args.preset}"
+    kw = {"reward_preset": args.preset}
+    scen = get_scenario_set("heldout", args.n, seed=args.seed)
+    res = [r for pol in ("full_speed", ref)
+           for r in evaluate(pol, scen, env_id="CraneLift-v1", env_kwargs=kw, progress=False)]
+    for p in students:
+        res += evaluate(DistilledPolicy.load(p, name=str(p)), scen, env_id="CraneLift-v1",
+                        env_kwargs=kw, progress=False)
+    full = np.mean([r["lift_time"] for r in res if r["policy"] == "full_speed"])
+    pair = {(r["policy"], r["metric"]): r for r in paired(res, ref, ("fc_energy",))}
+    rows = []
+    for p in students:
+        mine = [r for r in res if r["policy"] == str(p)]
+        f = pair[(str(p), "fc_energy")]
+        model = DistilledPolicy.load(p).model
+        rows.append({"policy": str(p), "lifts": len(mine),
+                     "lost": sum(not r["success"] for r in mine),
+                     "rounds": ",".join(str(r) for r in model.get("training", {}).get(
+                         "rounds", [])),
+                     "hidden": model["hidden"], "memory": "memory" in model,
+                     "reference_mean": f["reference_mean"], "policy_mean": f["policy_mean"],
+                     "difference": f["difference"], "ci95_low": f["ci95_low"],
+                     "ci95_high": f["ci95_high"], "relative": f["relative"],
+                     "lift_time_ratio": float(np.nanmean([r["lift_time"] for r in mine])
+                                              / full)})
+    ok = [r for r in rows if r["lost"] == 0 and r["lift_time_ratio"] <= 1.05]
+    best = min(ok, key=lambda r: r["difference"])["policy"] if ok else None
+    pre = (f"DAgger students of the observing planner, `{args.preset}` preset, on the "
+           f"evaluation set ({args.n} lifts, seed {args.seed} + i), paired against `{ref}` "
+           f"(F+C in kJ); lift_time_ratio: mean lift time over the full-speed profile's. "
+           f"Best: {best or 'none within the limits'}. Command: `python "
+           f"scripts/dagger_planner.py select --students {args.students} --n {args.n} "
+           f"--seed {args.seed} --out DIR`.")
+    with atomic_dir(args.out) as tmp:
+        write_table(rows, tmp / "selection", preamble=pre)
+    print((args.out / "selection.md").read_text())
     return 0
 
 
@@ -182,11 +262,23 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--hidden", type=int, default=64)
     f.add_argument("--epochs", type=int, default=1500)
     f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--weight-decay", type=float, default=0.0,
+                   help="AdamW's decoupled weight decay (0: Adam)")
+    f.add_argument("--val-every", type=int, default=0,
+                   help="hold back every n-th lift for a validation error first (0: none)")
     f.add_argument("--no-memory", action="store_true",
                    help="the observation alone, without the load reading")
     f.add_argument("--force", action="store_true")
+    e = sub.add_parser("select", help="compare students on the evaluation set")
+    e.add_argument("--students", required=True, help="comma-separated student directories")
+    e.add_argument("--n", type=int, default=128)
+    e.add_argument("--seed", type=int, default=900000,
+                   help="base seed of the evaluation set (never the held-out 10 000)")
+    e.add_argument("--preset", default="friction", choices=("friction", "smooth"))
+    e.add_argument("--out", type=Path, required=True)
+    e.add_argument("--force", action="store_true")
     args = ap.parse_args(argv)
-    return collect(args) if args.cmd == "collect" else fit_cmd(args)
+    return {"collect": collect, "fit": fit_cmd, "select": select}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -97,7 +97,7 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert "0 lifts collected, 1 were there" in capsys.readouterr().out
     assert main(["collect", *base, "--round", "1", "--first", "1", "--count", "1"]) == 2
     assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(save),
-                 "--epochs", "20"]) == 0
+                 "--epochs", "20", "--weight-decay", "1e-3"]) == 0
     assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(save),
                  "--epochs", "20"]) == 2
     assert "not empty" in capsys.readouterr().err
@@ -106,6 +106,20 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert "round5 holds no lift records" in capsys.readouterr().err
     pol = as_policy(str(save))
     assert pol.memory is not None and pol.model["training"]["lifts"] == 1
+    # the policy's action is its base's plus the network's prediction on its inputs
+    from agents.distill import inputs, predict
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    env = CraneLiftV1Env(reward_preset="friction")
+    env.reset(seed=0)
+    pol.set_observation_spec(env.observation_spec())
+    pol.reset(1)
+    obs = rec["observations"].astype(np.float64)
+    acts = np.concatenate([pol.act(o[None])[:, 0] for o in obs])
+    pol.reset(1)
+    x = inputs(obs, pol.memory)
+    np.testing.assert_allclose(acts, np.clip(rec["base_actions"] + predict(pol.model, x), -1, 1),
+                               atol=1e-6)
     sc = get_scenario_set("train", 2)[1]
     r = evaluate(pol, [sc], env_id="CraneLift-v1", env_kwargs={"reward_preset": "friction"},
                  progress=False)[0]
@@ -116,6 +130,18 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     # the student flew the whole lift: its lift is the evaluation's
     assert float(rec1["lift_time"]) == pytest.approx(r["lift_time"])
     assert float(rec1["fc_energy"]) == pytest.approx(r["fc_energy"], rel=1e-9)
+    # the selection on the evaluation set
+    sel = tmp_path / "sel"
+    assert main(["select", "--students", str(save), "--n", "2", "--out", str(sel)]) == 0
+    with open(sel / "selection.csv") as fh:
+        row = next(__import__("csv").DictReader(fh))
+    assert row["policy"] == str(save) and row["lifts"] == "2" and row["lost"] == "0"
+    assert float(row["lift_time_ratio"]) > 0.9 and row["memory"] == "True"
+    assert main(["select", "--students", str(save), "--n", "2", "--out", str(sel)]) == 2
+    assert "holds a selection" in capsys.readouterr().err
+    assert main(["select", "--students", str(cache), "--n", "2", "--out",
+                 str(tmp_path / "sel2")]) == 2
+    assert "saved students" in capsys.readouterr().err
     assert main(["collect", *base, "--round", "0", "--count", "1", "--beta", "2"]) == 2
     assert main(["collect", "--cache", str(cache), "--round", "0", "--planner", "{x"]) == 2
     assert "not JSON" in capsys.readouterr().err
