@@ -238,6 +238,59 @@ def select(args) -> int:
     return 0
 
 
+def rounds_cmd(args) -> int:
+    """What flew each round, paired against the best fixed profile on the same train lifts
+    (round 0: the planner itself; a round at beta 0: its student alone)."""
+    from baselines.evaluate import evaluate, paired, write_table
+    from baselines.scenario_sets import get_scenario_set
+    from crane_env.io import atomic_dir
+
+    if (args.out / "rounds.md").exists() and not args.force:
+        print(f"dagger_planner: {args.out} holds a rounds table; --force replaces it",
+              file=sys.stderr)
+        return 2
+    try:
+        wanted = [int(r) for r in args.rounds.split(",")]
+        recs = load_rounds(args.cache, wanted)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"dagger_planner: {e}", file=sys.stderr)
+        return 2
+    ref = f"tuned_v1_{args.preset}"
+    kw = {"reward_preset": args.preset}
+    top = max(int(r["train_index"]) for r in recs) + 1
+    train = get_scenario_set("train", top)
+    rows = []
+    for rnd in wanted:
+        mine = [r for r in recs if r["round"] == rnd]
+        meta = json.loads((args.cache / f"round{rnd}" / "collect.json").read_text())
+        idx = [int(r["train_index"]) for r in mine]
+        res = evaluate(ref, [train[i] for i in idx], env_id="CraneLift-v1", env_kwargs=kw,
+                       progress=False)
+        res += [{"policy": "flown", "episode": k, "fc_energy": float(r["fc_energy"]),
+                 "lift_time": float(r["lift_time"]) if bool(r["success"]) else float("nan")}
+                for k, r in enumerate(mine)]
+        p = {r["metric"]: r for r in paired(res, ref, ("fc_energy", "lift_time"))}
+        f = p["fc_energy"]
+        rows.append({"round": rnd, "lifts": len(mine),
+                     "train_lifts": f"{min(idx)}-{max(idx)}",
+                     "flown_by": ("planner" if meta["student"] is None or meta["beta"] >= 1
+                                  else f"{Path(meta['student']).name}, the planner at beta "
+                                       f"{meta['beta']}"),
+                     "lost": sum(not bool(r["success"]) for r in mine),
+                     "reference_mean": f["reference_mean"], "policy_mean": f["policy_mean"],
+                     "difference": f["difference"], "ci95_low": f["ci95_low"],
+                     "ci95_high": f["ci95_high"], "relative": f["relative"],
+                     "lift_time_relative": p["lift_time"]["relative"]})
+    pre = (f"DAgger rounds of the observing planner, `{args.preset}` preset: the lifts each "
+           f"round flew (train lifts, seed 20 000 + i), F+C in kJ paired against `{ref}` on "
+           f"the same lifts. Command: `python scripts/dagger_planner.py rounds --cache CACHE "
+           f"--rounds {args.rounds} --out DIR`.")
+    with atomic_dir(args.out) as tmp:
+        write_table(rows, tmp / "rounds", preamble=pre)
+    print((args.out / "rounds.md").read_text())
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -277,8 +330,15 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("--preset", default="friction", choices=("friction", "smooth"))
     e.add_argument("--out", type=Path, required=True)
     e.add_argument("--force", action="store_true")
+    r = sub.add_parser("rounds", help="what flew each round, against the fixed profile")
+    r.add_argument("--cache", type=Path, required=True)
+    r.add_argument("--rounds", default="0")
+    r.add_argument("--preset", default="friction", choices=("friction", "smooth"))
+    r.add_argument("--out", type=Path, required=True)
+    r.add_argument("--force", action="store_true")
     args = ap.parse_args(argv)
-    return {"collect": collect, "fit": fit_cmd, "select": select}[args.cmd](args)
+    return {"collect": collect, "fit": fit_cmd, "select": select,
+            "rounds": rounds_cmd}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -121,15 +121,22 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     np.testing.assert_allclose(acts, np.clip(rec["base_actions"] + predict(pol.model, x), -1, 1),
                                atol=1e-6)
     sc = get_scenario_set("train", 2)[1]
-    r = evaluate(pol, [sc], env_id="CraneLift-v1", env_kwargs={"reward_preset": "friction"},
-                 progress=False)[0]
-    assert r["success"] and np.isfinite(r["fc_energy"])
+    alone = evaluate(pol, [sc], env_id="CraneLift-v1",
+                     env_kwargs={"reward_preset": "friction"}, progress=False)[0]
+    assert alone["success"] and np.isfinite(alone["fc_energy"])
     assert main(["collect", *base, "--round", "1", "--first", "1", "--count", "1",
                  "--student", str(save), "--beta", "0"]) == 0
     rec1 = np.load(cache / "round1" / "lift_00001.npz")
     # the student flew the whole lift: its lift is the evaluation's
-    assert float(rec1["lift_time"]) == pytest.approx(r["lift_time"])
-    assert float(rec1["fc_energy"]) == pytest.approx(r["fc_energy"], rel=1e-9)
+    assert float(rec1["lift_time"]) == pytest.approx(alone["lift_time"])
+    assert float(rec1["fc_energy"]) == pytest.approx(alone["fc_energy"], rel=1e-9)
+    # what flew each round, against the fixed profile on the same lifts
+    assert main(["rounds", "--cache", str(cache), "--rounds", "0,1", "--out",
+                 str(tmp_path / "rounds")]) == 0
+    with open(tmp_path / "rounds" / "rounds.csv") as fh:
+        rows = list(__import__("csv").DictReader(fh))
+    assert [r["flown_by"] for r in rows] == ["planner", "student, the planner at beta 0.0"]
+    assert float(rows[1]["policy_mean"]) == pytest.approx(alone["fc_energy"])
     # the selection on the evaluation set
     sel = tmp_path / "sel"
     assert main(["select", "--students", str(save), "--n", "2", "--out", str(sel)]) == 0
