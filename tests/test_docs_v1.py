@@ -91,3 +91,50 @@ def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
                f"by {100 * float(s['mass']['median_spread']):.1f} %"]
     missing = [q for q in quotes if q not in text]
     assert not missing, f"docs/agents.md does not quote its tables: {missing}"
+
+
+def test_agents_v1_dagger_figures_are_the_reports():
+    """The DAgger figures quoted in docs/agents.md are those of its tables under
+    docs/agents_v1/friction/dagger/ (rounds, selection on the evaluation set, held-out)."""
+    import csv
+
+    import numpy as np
+    from scipy.stats import t
+    from test_docs import AGENTS, ROOT
+
+    text = " ".join(AGENTS.read_text().split())
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger"
+
+    def fmt(rel: float, lo: float, hi: float) -> str:
+        return f"{100 * rel:+.1f} % [{lo:+.3f}, {hi:+.3f}]".replace("+-", "-")
+
+    rounds = list(csv.DictReader(open(rep / "rounds" / "rounds.csv")))
+    quotes = [fmt(float(r["relative"]), float(r["ci95_low"]), float(r["ci95_high"]))
+              for r in rounds]
+    sel = list(csv.DictReader(open(rep / "selection" / "selection.csv")))
+    best = min(sel, key=lambda r: float(r["difference"]))
+    assert best["policy"] == "runs/dagger/sweep2/e400h32"  # the copy in dagger_student/
+    quotes += [fmt(float(best["relative"]), float(best["ci95_low"]), float(best["ci95_high"]))]
+    rel = [100 * float(r["relative"]) for r in sel]
+    quotes += [f"all between {max(rel):.1f} % and {min(rel):.1f} %"]
+    pair = {(r["policy"], r["metric"]): r for r in csv.DictReader(
+        open(rep / "heldout" / "paired.csv"))}
+    h = pair[("dagger_student", "fc_energy")]
+    quotes += [fmt(float(h["relative"]), float(h["ci95_low"]), float(h["ci95_high"]))
+               + " kJ on the 256 held-out lifts"]
+    eps = {}
+    for r in csv.DictReader(open(rep / "heldout" / "episodes.csv")):
+        eps.setdefault(r["policy"], {})[int(r["episode"])] = float(r["fc_energy"])
+
+    def diff(a: str, b: str, n: int) -> tuple[float, float, float, float]:
+        d = np.array([eps[a][k] - eps[b][k] for k in range(n)])
+        half = t.ppf(0.975, n - 1) * d.std(ddof=1) / np.sqrt(n)
+        return d.mean(), d.mean() - half, d.mean() + half, d.mean() / np.mean(
+            [eps[b][k] for k in range(n)])
+
+    m, lo, hi, _ = diff("dagger_student", "ppo_v1_friction", 256)
+    quotes += [f"{m:+.3f} kJ [{lo:+.3f}, {hi:+.3f}] above the committed agent"]
+    m, lo, hi, r = diff("dagger_student", "tuned_v1_friction", 64)
+    quotes += [fmt(r, lo, hi)]
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its DAgger tables: {missing}"
