@@ -31,15 +31,12 @@ from crane_env.scenario import Scenario
 def collect(scenarios: Sequence[Scenario], base: str, planner_kwargs: dict | None = None,
             env_kwargs: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(obs (N, OBS_DIM), correction (N,))`` of the planner around ``base`` on the lifts."""
-    from baselines.planner import Planner, plan_lift
+    from baselines.planner import Planner
 
     planner = Planner(base=base, **(planner_kwargs or {}))
-    xs, ys = [], []
-    for sc in scenarios:
-        out = plan_lift(sc, planner, env_kwargs)
-        xs.append(out["observations"])
-        ys.append(out["actions"] - out["base_actions"])
-    return np.concatenate(xs), np.concatenate(ys)
+    recs = [lift_record(sc, planner, env_kwargs) for sc in scenarios]
+    return (np.concatenate([r["observations"] for r in recs]),
+            np.concatenate([r["corrections"] for r in recs]))
 
 
 class LoadMemory:
@@ -178,16 +175,26 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
             "target_var": float(np.var(np.clip(y, -limit, limit)))}
 
 
-def predict(model: dict[str, Any], x: np.ndarray) -> np.ndarray:
-    """The fitted network's corrections on inputs ``x`` (n, n_in)."""
-    import torch
-
+def _load_net(model: dict[str, Any]):
+    """The fitted network of ``model`` (a :func:`fit` result), in evaluation mode."""
     net = _net(model["n_in"], model["hidden"], model["limit"])
     net.load_state_dict(model["state"])
     net.eval()
+    return net
+
+
+def _apply(net, model: dict[str, Any], x: np.ndarray) -> np.ndarray:
+    """``net``'s corrections on raw inputs ``x`` (n, n_in), standardised as in the fit."""
+    import torch
+
     with torch.no_grad():
         return net(torch.as_tensor((x - model["mean"]) / model["std"],
                                    dtype=torch.float32)).numpy().astype(np.float64)
+
+
+def predict(model: dict[str, Any], x: np.ndarray) -> np.ndarray:
+    """The fitted network's corrections on inputs ``x`` (n, n_in)."""
+    return _apply(_load_net(model), model, x)
 
 
 class DistilledPolicy(HoistPolicy):
@@ -197,8 +204,6 @@ class DistilledPolicy(HoistPolicy):
 
     def __init__(self, model: dict[str, Any], base_family: str, base_params: dict[str, float],
                  name: str = "bc_planner"):
-        import torch
-
         from baselines.tuning_v1 import make_profile
 
         self.name = name
@@ -207,10 +212,7 @@ class DistilledPolicy(HoistPolicy):
         self.base = make_profile(base_family, base_params)
         mem = model.get("memory")
         self.memory = None if mem is None else LoadMemory(mem["params"], mem["spreader_mass"])
-        self.net = _net(model["n_in"], model["hidden"], model["limit"])
-        self.net.load_state_dict(model["state"])
-        self.net.eval()
-        self._torch = torch
+        self.net = _load_net(model)
 
     def set_observation_spec(self, spec) -> None:
         self.base.set_observation_spec(spec)
@@ -231,10 +233,8 @@ class DistilledPolicy(HoistPolicy):
             raise ValueError(f"{self.name}: the network takes {self.model['n_in']} inputs, "
                              f"got {x.shape[1]} (a CraneLift-v1 observation of "
                              f"{obs.shape[1]} elements; is this the env it was trained on?)")
-        x = (x - self.model["mean"]) / self.model["std"]
-        with self._torch.no_grad():
-            d = self.net(self._torch.as_tensor(x, dtype=self._torch.float32)).numpy()
-        return np.clip(b + d, -1.0, 1.0).astype(np.float32)[:, None]
+        return np.clip(b + _apply(self.net, self.model, x), -1.0, 1.0).astype(
+            np.float32)[:, None]
 
     def save(self, directory: str | Path) -> Path:
         import torch

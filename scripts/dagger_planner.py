@@ -102,6 +102,26 @@ def collect(args) -> int:
     return 0
 
 
+def _rounds(cache: Path, spec: str) -> tuple[list[int], list[dict]]:
+    """``--rounds`` ("0,1,2") parsed and their lift records loaded; ValueError with the
+    message for the user when the list is malformed or a round holds no records."""
+    try:
+        rounds = [int(r) for r in spec.split(",")]
+    except ValueError:
+        raise ValueError(f"--rounds must be comma-separated round numbers, got "
+                         f"{spec!r}") from None
+    try:
+        return rounds, load_rounds(cache, rounds)
+    except FileNotFoundError as e:
+        raise ValueError(str(e)) from None
+
+
+def _fc_columns(f: dict) -> dict:
+    """The F+C columns of a table row from a :func:`baselines.evaluate.paired` row."""
+    return {k: f[k] for k in ("reference_mean", "policy_mean", "difference", "ci95_low",
+                              "ci95_high", "relative")}
+
+
 def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
     """The lift records of ``rounds``, in lift order."""
     recs = []
@@ -125,14 +145,8 @@ def fit_cmd(args) -> int:
               file=sys.stderr)
         return 2
     try:
-        rounds = [int(r) for r in args.rounds.split(",")]
-    except ValueError:
-        print(f"dagger_planner: --rounds must be comma-separated round numbers, got "
-              f"{args.rounds!r}", file=sys.stderr)
-        return 2
-    try:
-        recs = load_rounds(args.cache, rounds)
-    except FileNotFoundError as e:
+        rounds, recs = _rounds(args.cache, args.rounds)
+    except ValueError as e:
         print(f"dagger_planner: {e}", file=sys.stderr)
         return 2
     env = CraneLiftV1Env(reward_preset=args.preset)
@@ -204,26 +218,23 @@ def select(args) -> int:
     scen = get_scenario_set("heldout", args.n, seed=args.seed)
     res = [r for pol in ("full_speed", ref)
            for r in evaluate(pol, scen, env_id="CraneLift-v1", env_kwargs=kw, progress=False)]
-    for p in students:
-        res += evaluate(DistilledPolicy.load(p, name=str(p)), scen, env_id="CraneLift-v1",
-                        env_kwargs=kw, progress=False)
+    loaded = {str(p): DistilledPolicy.load(p, name=str(p)) for p in students}
+    for pol in loaded.values():
+        res += evaluate(pol, scen, env_id="CraneLift-v1", env_kwargs=kw, progress=False)
     full = np.mean([r["lift_time"] for r in res if r["policy"] == "full_speed"])
     pair = {(r["policy"], r["metric"]): r for r in paired(res, ref, ("fc_energy",))}
     rows = []
-    for p in students:
-        mine = [r for r in res if r["policy"] == str(p)]
-        f = pair[(str(p), "fc_energy")]
-        model = DistilledPolicy.load(p).model
-        rows.append({"policy": str(p), "lifts": len(mine),
+    for name, pol in loaded.items():
+        mine = [r for r in res if r["policy"] == name]
+        f = pair[(name, "fc_energy")]
+        model = pol.model
+        ratio = float(np.nanmean([r["lift_time"] for r in mine]) / full)
+        rows.append({"policy": name, "lifts": len(mine),
                      "lost": sum(not r["success"] for r in mine),
                      "rounds": ",".join(str(r) for r in model.get("training", {}).get(
                          "rounds", [])),
                      "hidden": model["hidden"], "memory": "memory" in model,
-                     "reference_mean": f["reference_mean"], "policy_mean": f["policy_mean"],
-                     "difference": f["difference"], "ci95_low": f["ci95_low"],
-                     "ci95_high": f["ci95_high"], "relative": f["relative"],
-                     "lift_time_ratio": float(np.nanmean([r["lift_time"] for r in mine])
-                                              / full)})
+                     **_fc_columns(f), "lift_time_ratio": ratio})
     ok = [r for r in rows if r["lost"] == 0 and r["lift_time_ratio"] <= 1.05]
     best = min(ok, key=lambda r: r["difference"])["policy"] if ok else None
     pre = (f"DAgger students of the observing planner, `{args.preset}` preset, on the "
@@ -250,9 +261,8 @@ def rounds_cmd(args) -> int:
               file=sys.stderr)
         return 2
     try:
-        wanted = [int(r) for r in args.rounds.split(",")]
-        recs = load_rounds(args.cache, wanted)
-    except (ValueError, FileNotFoundError) as e:
+        wanted, recs = _rounds(args.cache, args.rounds)
+    except ValueError as e:
         print(f"dagger_planner: {e}", file=sys.stderr)
         return 2
     ref = f"tuned_v1_{args.preset}"
@@ -276,10 +286,7 @@ def rounds_cmd(args) -> int:
                      "flown_by": ("planner" if meta["student"] is None or meta["beta"] >= 1
                                   else f"{Path(meta['student']).name}, the planner at beta "
                                        f"{meta['beta']}"),
-                     "lost": sum(not bool(r["success"]) for r in mine),
-                     "reference_mean": f["reference_mean"], "policy_mean": f["policy_mean"],
-                     "difference": f["difference"], "ci95_low": f["ci95_low"],
-                     "ci95_high": f["ci95_high"], "relative": f["relative"],
+                     "lost": sum(not bool(r["success"]) for r in mine), **_fc_columns(f),
                      "lift_time_relative": p["lift_time"]["relative"]})
     pre = (f"DAgger rounds of the observing planner, `{args.preset}` preset: the lifts each "
            f"round flew (train lifts, seed 20 000 + i), F+C in kJ paired against `{ref}` on "
