@@ -228,6 +228,83 @@ def wrap_memory(venv, frame_stack: int | None):
     return VecFrameStack(venv, int(frame_stack))
 
 
+def load_estimator(spec: str | None, sha256: str | None = None):
+    """The lift-off load estimator a config's ``load_estimate`` names (``"default"``: the
+    shipped fit; else a path), or None. ``sha256``: the file's digest recorded when the agent
+    was trained; another file is refused (the agent would read other inputs)."""
+    if not spec:
+        return None
+    from baselines.load_estimator import DEFAULT_PATH, load
+
+    est = load(DEFAULT_PATH if spec == "default" else spec)
+    if sha256 is not None and est.sha256 != sha256:
+        raise ConfigError("load_estimate", f"the agent was trained with the load estimator "
+                                           f"of digest {sha256[:12]}..., but {est.path} is "
+                                           f"{est.sha256[:12]}...: restore the file it was "
+                                           "trained with")
+    return est
+
+
+def wrap_load_estimate(venv, spec: str | None):
+    """``venv`` with the lift-off load estimator's reading appended to every observation
+    (:class:`baselines.load_estimator.LoadFeatures`, 4 elements) when ``spec`` names one;
+    else ``venv``. It wraps the residual wrapper (the base profile reads the env's own
+    observation) and is wrapped by the frame stack."""
+    est = load_estimator(spec)
+    if est is None:
+        return venv
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    from baselines.load_estimator import LoadFeatures
+
+    inner = venv.observation_space
+    k = LoadFeatures.SIZE
+    space = gym.spaces.Box(np.concatenate([inner.low, np.full(k, -10.0, np.float32)]),
+                           np.concatenate([inner.high, np.full(k, 10.0, np.float32)]),
+                           dtype=np.float32)
+
+    class LoadEstimateVecEnv(VecEnvWrapper):
+        """Observations with the load estimator's reading of the lift so far appended."""
+
+        def __init__(self, venv):
+            super().__init__(venv, observation_space=space)
+            task = getattr(venv.unwrapped, "task", None)
+            if task is not None:
+                est.check(task)
+            self.features = LoadFeatures(est, self.num_envs)
+
+        def _with(self, obs):
+            return np.concatenate([obs, self.features.features()], axis=1).astype(np.float32)
+
+        def reset(self):
+            obs = self.venv.reset()
+            self.features.start(np.arange(self.num_envs), obs)
+            return self._with(obs)
+
+        def step_wait(self):
+            obs, rew, done, infos = self.venv.step_wait()
+            done = np.asarray(done, dtype=bool)
+            if not done.any():
+                self.features.push(obs)
+                return self._with(obs), rew, done, infos
+            # autoreset: a finished lift's last observation is in its info; the observation
+            # is the next lift's first
+            last = np.array(obs, copy=True)
+            ended = [i for i in np.flatnonzero(done) if "terminal_observation" in infos[i]]
+            for i in ended:
+                last[i] = infos[i]["terminal_observation"]
+            self.features.push(last)
+            f = self.features.features()
+            for i in ended:
+                infos[i]["terminal_observation"] = np.concatenate(
+                    [last[i], f[i]]).astype(np.float32)
+            self.features.start(done, obs[done])
+            return self._with(obs), rew, done, infos
+
+    return LoadEstimateVecEnv(venv)
+
+
 def wrap_residual(venv, spec: Mapping[str, Any] | None):
     """``venv`` with the residual action wrapper when ``spec`` is set (else ``venv``)."""
     if not spec:

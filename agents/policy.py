@@ -140,6 +140,14 @@ class SB3Policy(HoistPolicy):
         # observations per env, as SB3's VecFrameStack did in training
         self.frame_stack = int((self.record.get("config") or {}).get("frame_stack") or 1)
         self._stack: np.ndarray | None = None
+        # an agent trained with the lift-off load estimator's reading appended to its
+        # observation (config load_estimate) computes it the same way, per env
+        from agents.envs import load_estimator
+
+        self.load_estimator = load_estimator((self.record.get("config") or {})
+                                             .get("load_estimate"),
+                                             self.record.get("load_estimate_sha256"))
+        self._load = None  # its LoadFeatures, and the rows' last times
         # a recurrent agent keeps its LSTM state per env, restarted where a row's time goes
         # back (a new lift), as SB3 restarted it at each episode start in training
         from agents.train import RECURRENT_ALGOS
@@ -156,12 +164,20 @@ class SB3Policy(HoistPolicy):
         """The observation space of one env step that the model was trained on (the harness
         checks the shape); one frame of it for a frame-stacking agent."""
         space = self.model.observation_space
-        if self.frame_stack <= 1:
+        extra = 0 if self.load_estimator is None else self._load_size()
+        if self.frame_stack <= 1 and not extra:
             return space
         import gymnasium as gym
 
         dim = space.shape[-1] // self.frame_stack
-        return gym.spaces.Box(space.low[..., -dim:], space.high[..., -dim:], dtype=space.dtype)
+        return gym.spaces.Box(space.low[..., -dim:space.shape[-1] - extra],
+                              space.high[..., -dim:space.shape[-1] - extra], dtype=space.dtype)
+
+    @staticmethod
+    def _load_size() -> int:
+        from baselines.load_estimator import LoadFeatures
+
+        return LoadFeatures.SIZE
 
     def set_observation_spec(self, spec) -> None:
         """Pass a ``CraneLift-v1`` observation spec to the residual base profile (and take
@@ -175,6 +191,7 @@ class SB3Policy(HoistPolicy):
         self.num_envs = int(num_envs)
         self._stack = None
         self._memory = self._last_time = None
+        self._load = None
         if self.base is not None:
             self.base.reset(self.num_envs)
 
@@ -192,7 +209,7 @@ class SB3Policy(HoistPolicy):
         single = obs.ndim == 1
         if single:
             obs = obs[None, :]
-        model_in = self.normalize(self._stacked(obs))
+        model_in = self.normalize(self._stacked(self._with_load(obs)))
         if self.recurrent:
             actions = self._recurrent_predict(obs, model_in)
         else:
@@ -216,6 +233,24 @@ class SB3Policy(HoistPolicy):
                                                    episode_start=starts,
                                                    deterministic=self.deterministic)
         return actions
+
+    def _with_load(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` with the load estimator's reading of each row's lift so far appended (an
+        agent trained with ``load_estimate``); a row starts anew where its time went back."""
+        if self.load_estimator is None:
+            return obs
+        from baselines.load_estimator import LoadFeatures
+
+        t = obs[:, self._time_index].astype(np.float64)
+        if self._load is None or len(self._load[0].count) != len(obs):
+            self._load = (LoadFeatures(self.load_estimator, len(obs)), None)
+        features, last = self._load
+        starts = lift_starts(t, last)
+        features.push(obs, ~starts)
+        if starts.any():
+            features.start(starts, obs[starts])
+        self._load = (features, t)
+        return np.concatenate([obs, features.features()], axis=1).astype(np.float32)
 
     def _stacked(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` (n, dim) with the earlier frames of this episode before it (frame stacking);

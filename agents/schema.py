@@ -258,6 +258,7 @@ SCHEMA: dict[str, Callable] = {
                                   "family": optional(string()),
                                   "params": optional(mapping(values=number()))})),
     "frame_stack": optional(integer(1)),
+    "load_estimate": optional(string()),
     "tensorboard": boolean,
     "progress_bar": boolean,
 }

@@ -43,10 +43,12 @@ from agents.envs import (
     TRAIN_SEED,
     env_kwargs,
     episode_metrics,
+    load_estimator,
     make_base_policy,
     make_fixed_vec_env,
     make_vec_env,
     scenario_set,
+    wrap_load_estimate,
     wrap_memory,
     wrap_residual,
 )
@@ -78,6 +80,7 @@ DEFAULTS: dict[str, Any] = {
     "prefill": None,
     "residual": None,
     "frame_stack": None,
+    "load_estimate": None,
     "tensorboard": True,
     "progress_bar": True,
 }
@@ -684,8 +687,9 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
         base, params = make_base_policy(cfg["residual"])
         cfg["residual"] = {**dict(cfg["residual"]), "family": base.NAME, "params": params}
     start_steps = 0
-    venv = wrap_memory(wrap_residual(make_vec_env(num_envs, **kwargs), cfg.get("residual")),
-                       cfg.get("frame_stack"))
+    venv = wrap_memory(wrap_load_estimate(wrap_residual(make_vec_env(num_envs, **kwargs),
+                                                        cfg.get("residual")),
+                                          cfg.get("load_estimate")), cfg.get("frame_stack"))
     if resume_files is not None:
         model_path, vn_path, rb_path = resume_files
         try:
@@ -742,9 +746,9 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
     ev = dict(cfg["eval"])
     eval_scen = scenario_set(int(ev.get("num_scenarios", 32)), int(ev.get("seed", EVAL_SEED)),
                              kwargs.get("distribution"))
-    eval_venv = VecMonitor(wrap_memory(wrap_residual(make_fixed_vec_env(eval_scen, **kwargs),
-                                                     cfg.get("residual")),
-                                       cfg.get("frame_stack")))
+    eval_venv = VecMonitor(wrap_memory(wrap_load_estimate(
+        wrap_residual(make_fixed_vec_env(eval_scen, **kwargs), cfg.get("residual")),
+        cfg.get("load_estimate")), cfg.get("frame_stack")))
     eval_env = VecNormalize(eval_venv, training=False, norm_obs=train_env.norm_obs,
                             norm_reward=False, clip_obs=train_env.clip_obs, gamma=gamma)
     SaveBest, EnergyEval, CheckpointEvery, StopOnSignal = _callbacks_module()
@@ -776,6 +780,8 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
         "resumed_from": None if resume is None else str(resume_files[0]),
         "resumed_at_timesteps": start_steps if resume is not None else None,
     }
+    if cfg.get("load_estimate"):  # the estimator file the agent's inputs came from
+        record["load_estimate_sha256"] = load_estimator(cfg["load_estimate"]).sha256
     if resume is not None and (out / "config.yaml").exists():
         prev = yaml.safe_load((out / "config.yaml").read_text()) or {}
         record["started"] = prev.get("started", record["started"])

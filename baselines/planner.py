@@ -37,6 +37,12 @@ planner, which sees only what the observation gives it (:class:`ScenarioEstimato
   the reset through the actions applied so far) with the container's observed lateral state
   put in: X, Y position and velocity relative to the cell, the three angles and their rates.
 
+``Planner(load_estimator="default")`` replaces the observing planner's load reading by the
+lift-off load estimator of :mod:`baselines.load_estimator` (a fitted map from the first
+0.3-1.5 s of observations to the mass and the centre-of-mass offset) whenever it has one, and
+``fine_replan`` re-plans more often during the lift-off (until ``fine_until`` s), when that
+reading is new.
+
 For studies of what the observing planner lacks: ``given`` hands it named fields of the true
 scenario (from ``given_from`` s on), ``plan_lift(told=...)`` hands them from a slightly wrong
 one instead, and ``ensemble`` makes it score each candidate over several nearby loads
@@ -99,6 +105,9 @@ class Planner:
     ensemble: int = 1
     ensemble_com: float = 0.002
     load_window: int = 20
+    load_estimator: str | None = None
+    fine_replan: float = 0.0
+    fine_until: float = 1.5
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -135,6 +144,20 @@ class Planner:
         if not (isinstance(self.load_window, int) and self.load_window >= 1):
             raise ValueError(f"Planner.load_window must be a positive integer (load samples), "
                              f"got {self.load_window!r}")
+        if self.load_estimator is not None:
+            if self.oracle:
+                raise ValueError("Planner.load_estimator is for the observing planner "
+                                 "(oracle=False); the oracle knows the load")
+            if not isinstance(self.load_estimator, str) or not self.load_estimator:
+                raise ValueError(f"Planner.load_estimator must be 'default' or the path of a "
+                                 f"fitted estimator (.npz), got {self.load_estimator!r}")
+        for name in ("fine_replan", "fine_until"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"Planner.{name} must be a time >= 0 (s), got {v!r}")
+        if self.fine_replan > self.replan:
+            raise ValueError(f"Planner.fine_replan ({self.fine_replan}) must not exceed "
+                             f"replan ({self.replan})")
         if not (isinstance(self.ensemble, int) and self.ensemble >= 1):
             raise ValueError(f"Planner.ensemble must be a positive integer, got "
                              f"{self.ensemble!r}")
@@ -318,7 +341,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
               act_with: Any = None, beta: float = 0.0, mix_seed: int = 0) -> dict[str, Any]:
     """Lift ``scenario`` under the planner in a :class:`CraneLiftV1Env`; returns the final
     ``info``, the applied actions with the observations they were taken on (and, with a base,
-    the base profile's actions), and the cost figures (wall time, rollout steps).
+    the base profile's actions), and the cost figures (wall time, rollout steps, plans).
 
     ``act_with`` (a hoist policy, for DAgger): the lift is flown by this policy instead, except
     in the replanning periods that the planner flies itself, each with probability ``beta``
@@ -360,6 +383,16 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         model_load = None  # the model's (mass, com x, com y), matched to the readings
         # the ensemble's other models: the estimate with its centre of mass moved
         others = [LiftTaskV1(1, parallel=False, **kw) for _ in range(planner.ensemble - 1)]
+    learned = None  # the lift-off load estimator and the observations it reads
+    if planner.load_estimator is not None:
+        from baselines.load_estimator import DEFAULT_PATH, load
+
+        learned = load(DEFAULT_PATH if planner.load_estimator == "default"
+                       else planner.load_estimator)
+        learned.check(env.task)
+    history = [obs.copy()]
+    learned_load = None
+    f_steps = max(1, round(planner.fine_replan / period)) if planner.fine_replan else r_steps
     c = planner.candidates
     sim = LiftTaskV1(c * planner.ensemble, parallel=False, **kw)
     sim.reset(range(c * planner.ensemble), [model_scenario] * (c * planner.ensemble))
@@ -396,6 +429,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     t0 = time.perf_counter()
     done = False
     twin_stopped = 0  # plans whose nominal model had ended before the lift (base kept)
+    plans = 0
     while not done and len(actions) < max_steps:
         if twin is None:
             state = env.get_state()
@@ -403,7 +437,9 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             # the readings' bias (e.g. the roll's, with the falls' inclination neglected) is
             # taken out by reading the nominal model the same way: its load is moved by the
             # difference between the lift's reading and the model's reading of itself
-            est = estimator.scenario(model_load)
+            if learned is not None:
+                learned_load = learned.estimate(history)
+            est = estimator.scenario(model_load if learned_load is None else learned_load)
             state = _observed_state(twin, est, actions, obs, spec, probe)
             members = [state] + [_observed_state(
                 tw, shift_load(est, com_shift=planner.ensemble_com,
@@ -416,6 +452,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             if reading is not None:
                 model_load = (reading.copy() if model_load is None or seen is None
                               else model_load + (reading - seen))
+        plans += 1
         sd = np.full(planner.knots, planner.sigma)
         best_seq, best_ret = None, -math.inf
         if state is None:  # keep the current plan
@@ -449,7 +486,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             elite = levels[order[:planner.elite]]
             mean, sd = elite.mean(axis=0), elite.std(axis=0) + 0.02
         own = student is None or mix.random() < beta  # the planner flies this period
-        for k in range(r_steps):
+        r = f_steps if len(actions) * period < planner.fine_until - 1e-9 else r_steps
+        for k in range(r):
             a = float(best_seq[k])
             observations.append(obs.copy())
             if base is not None:
@@ -463,13 +501,14 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                     a = s_a
             obs, _, term, _, info = env.step(np.array([a], dtype=np.float32))
             actions.append(a)
+            history.append(obs.copy())
             if estimator is not None:
                 estimator.update(obs)
             if term or len(actions) >= max_steps:
                 done = True
                 break
         # the next plan starts from the rest of this one
-        rest = best_seq[r_steps:]
+        rest = best_seq[r:]
         if rest.size:
             mean = np.interp(np.linspace(0, rest.size - 1, planner.knots),
                              np.arange(rest.size), rest)
@@ -478,8 +517,9 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             "teacher_actions": np.array(teacher),
             "base_actions": np.array(base_actions), "wall_time": wall,
             "rollout_steps": rollout_steps, "steps": len(actions),
-            "estimate": None if estimator is None else estimator.scenario(model_load),
-            "twin_stopped": twin_stopped}
+            "estimate": None if estimator is None else estimator.scenario(
+                model_load if learned_load is None else learned_load),
+            "twin_stopped": twin_stopped, "plans": plans}
 
 
 def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], obs: np.ndarray,
@@ -505,15 +545,26 @@ def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], ob
 
 def evaluate_planner(scenarios: Sequence[Scenario], planner: Planner | None = None, *,
                      env_kwargs: Mapping[str, Any] | None = None, name: str = "planner_oracle",
-                     told: Sequence[Scenario] | None = None) -> list[dict]:
+                     told: Sequence[Scenario] | None = None, jobs: int = 1) -> list[dict]:
     """One row per lift in the harness's format (:func:`baselines.evaluate.evaluate` with
     ``env_id="CraneLift-v1"``), so :func:`baselines.evaluate.paired` compares it with the
     profiles; plus ``wall_time`` (s) and ``rollouts_per_s`` (rollout env steps per second).
     ``told``: per lift, what the planner's ``given`` fields are read from (see
-    :func:`plan_lift`)."""
+    :func:`plan_lift`). ``jobs``: worker processes, one lift each at a time (the rows are
+    the same as with one)."""
     if told is not None and len(told) != len(scenarios):
         raise ValueError(f"evaluate_planner: told has {len(told)} scenarios for "
                          f"{len(scenarios)} lifts")
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ValueError(f"evaluate_planner: jobs must be a positive integer, got {jobs!r}")
+    if jobs > 1 and len(scenarios) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(min(jobs, len(scenarios))) as pool:
+            parts = list(pool.map(_planner_row, [
+                (sc, planner, env_kwargs, name, None if told is None else told[i])
+                for i, sc in enumerate(scenarios)]))
+        return [{**row, "episode": i} for i, (row,) in enumerate(parts)]
     rows = []
     for i, sc in enumerate(scenarios):
         out = plan_lift(sc, planner, env_kwargs, told=None if told is None else told[i])
@@ -532,6 +583,13 @@ def evaluate_planner(scenarios: Sequence[Scenario], planner: Planner | None = No
             "cost": info["ep_cost"], "wall_time": out["wall_time"],
             "rollouts_per_s": out["rollout_steps"] / out["wall_time"]})
     return rows
+
+
+def _planner_row(job: tuple) -> list[dict]:
+    """One lift of :func:`evaluate_planner` in a worker process."""
+    sc, planner, env_kwargs, name, told = job
+    return evaluate_planner([sc], planner, env_kwargs=env_kwargs, name=name,
+                            told=None if told is None else [told])
 
 
 __all__ = ["Planner", "ScenarioEstimator", "evaluate_planner", "inject_observed_state",

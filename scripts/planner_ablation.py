@@ -55,6 +55,8 @@ class Variant(NamedTuple):
     ensemble: int = 1  # models the observing planner scores its candidates on (Planner)
     replan: float = 1.0  # the planner's replanning period (s)
     load_window: int = 20  # load samples the observing planner's reading averages
+    estimator: bool = False  # the observing planner's load from the lift-off load estimator
+    fine: float = 0.0  # re-planning period (s) until 1.5 s into the lift (0: `replan` always)
     extra: bool = False  # run only when named in --variants
 
 ALL = tuple(f.name for f in dataclasses.fields(Scenario))
@@ -79,6 +81,14 @@ GROUPS: dict[str, Variant] = {
                                                                   load_window=3, extra=True),
     "given mass and com_offset from 0.5 s replanning every 0.5 s": Variant(
         ("cargo_mass", "com_offset"), 0.5, replan=0.5, extra=True),
+    "observing with the lift-off estimator replanning every 0.5 s": Variant(
+        (), replan=0.5, estimator=True, extra=True),
+    "observing with the lift-off estimator replanning every 0.5 s and 0.1 s until 1.5 s": Variant(
+        (), replan=0.5, estimator=True, fine=0.1, extra=True),
+    "observing replanning every 0.5 s and 0.1 s until 1.5 s": Variant(
+        (), replan=0.5, fine=0.1, extra=True),
+    "oracle replanning every 0.5 s and 0.1 s until 1.5 s": Variant(
+        None, replan=0.5, fine=0.1, extra=True),
 }
 
 #: what runs without --variants: all but the extra ones (the "told" and ensemble variants)
@@ -109,6 +119,10 @@ def main(argv: list[str] | None = None) -> int:
                          f"{', '.join(n for n in GROUPS if n not in DEFAULT)})")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--force", action="store_true", help="replace an existing OUT")
+    ap.add_argument("--estimator", default="default",
+                    help="the lift-off load estimator of the variants that use one (default: "
+                         "the shipped baselines/load_estimator.npz)")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes (one lift each)")
     args = ap.parse_args(argv)
     names = [v.strip() for v in args.variants.split(",") if v.strip()]
     bad = [v for v in names if v not in GROUPS]
@@ -129,10 +143,12 @@ def main(argv: list[str] | None = None) -> int:
         v = GROUPS[name]
         planner = Planner(base=ref, sigma=0.15, oracle=v.given is None, given=v.given or (),
                           given_from=v.since, ensemble=v.ensemble, replan=v.replan,
-                          load_window=v.load_window)
+                          load_window=v.load_window,
+                          load_estimator=args.estimator if v.estimator else None,
+                          fine_replan=v.fine)
         print(f"{name} on {len(scen)} lifts", flush=True)
         results += evaluate_planner(scen, planner, env_kwargs=kw, name=name,
-                                    told=told_scenarios(scen, v))
+                                    told=told_scenarios(scen, v), jobs=args.jobs)
     pair = {(r["policy"], r["metric"]): r for r in paired(results, ref,
                                                           ("fc_energy", "lift_time"))}
     table = []
@@ -151,6 +167,8 @@ def main(argv: list[str] | None = None) -> int:
            f"10 000 + i); F+C in kJ, paired against `{ref}`. Command: `python "
            f"scripts/planner_ablation.py --preset {args.preset} --n {args.n}"
            + ("" if names == DEFAULT else f" --variants \"{','.join(names)}\"")
+           + ("" if args.estimator == "default" or not any(GROUPS[n].estimator for n in names)
+              else f" --estimator {args.estimator}")
            + " --out DIR`.")
     with atomic_dir(args.out) as tmp:
         write_table(table, tmp / "ablation", preamble=pre)

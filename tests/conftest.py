@@ -29,6 +29,22 @@ TINY_PPO = {
     "progress_bar": False,
 }
 
+
+def tiny_v1_ppo(**changes):
+    """:data:`TINY_PPO` on ``CraneLift-v1`` (friction preset, 4 envs of 200 steps), a
+    residual of scale 0.3 on ``two_phase`` starting at no correction; ``changes`` replace
+    top-level keys."""
+    import copy
+
+    cfg = copy.deepcopy(TINY_PPO)
+    cfg["env"] = {"id": "CraneLift-v1", "num_envs": 4, "max_episode_steps": 200,
+                  "reward_preset": "friction"}
+    cfg["residual"] = {"baseline": "two_phase", "scale": 0.3}
+    cfg["initial_action"] = 0.0
+    cfg.update(changes)
+    return cfg
+
+
 #: the DeprecationWarning Gymnasium gives ``make("CraneLift-v0")`` now that v1 is registered
 V0_OUT_OF_DATE = r".*CraneLift-v0 is out of date"
 

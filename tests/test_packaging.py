@@ -32,7 +32,7 @@ def test_wheel_contains_configs_tuned_json_and_trained_agents(wheel):
     expected = {"crane_env/configs/paper.yaml", "crane_env/configs/sts.yaml",
                 "crane_env/configs/agents/ppo.yaml", "crane_env/configs/agents/sac.yaml",
                 "crane_env/configs/agents/td3.yaml", "baselines/tuned.json",
-                "baselines/tuned_v1.json"}
+                "baselines/tuned_v1.json", "baselines/load_estimator.npz"}
     for algo in ("ppo", "sac"):
         expected |= {f"agents/trained/{algo}/{f}" for f in
                      ("model.zip", "vecnormalize.pkl", "config.yaml", "expected.json")}

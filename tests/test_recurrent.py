@@ -1,7 +1,6 @@
 """sb3-contrib's RecurrentPPO as a training algorithm: its memory in training and in the
 harness is the same (one LSTM state per env, restarted at each lift)."""
 
-import copy
 
 import numpy as np
 import pytest
@@ -12,17 +11,12 @@ from crane_env.errors import ConfigError
 
 @pytest.fixture(scope="module")
 def recurrent_run(tmp_path_factory):
-    from conftest import TINY_PPO
+    from conftest import tiny_v1_ppo
 
     from agents.train import load_train_config, train
 
-    cfg = copy.deepcopy(TINY_PPO)
-    cfg["env"] = {"id": "CraneLift-v1", "num_envs": 4, "max_episode_steps": 200,
-                  "reward_preset": "friction"}
-    cfg["policy"] = "MlpLstmPolicy"
+    cfg = tiny_v1_ppo(policy="MlpLstmPolicy")
     cfg["hyperparams"]["policy_kwargs"]["lstm_hidden_size"] = 8
-    cfg["residual"] = {"baseline": "two_phase", "scale": 0.3}
-    cfg["initial_action"] = 0.0
     return train(load_train_config(None, "recurrent_ppo", cfg), seed=1,
                  out=tmp_path_factory.mktemp("rppo") / "run", verbose=0)
 

@@ -79,16 +79,12 @@ def test_mass_scheduled_reads_the_load_from_the_tensions():
 
 
 def test_agent_trains_and_evaluates_on_v1(tmp_path):
-    from conftest import TINY_PPO
+    from conftest import tiny_v1_ppo
 
     from agents.train import load_train_config, train
     from baselines.evaluate import paired
 
-    cfg = copy.deepcopy(TINY_PPO)
-    cfg["env"] = {"id": "CraneLift-v1", "num_envs": 4, "max_episode_steps": 200,
-                  "reward_preset": "friction"}
-    cfg["residual"] = {"baseline": "two_phase", "scale": 0.3}
-    cfg["initial_action"] = 0.0
+    cfg = tiny_v1_ppo()
     run = train(load_train_config(None, "ppo", cfg), seed=1, out=tmp_path / "run", verbose=0)
     scen = get_scenario_set("heldout", 3)
     res = (evaluate("two_phase", scen, env_id="CraneLift-v1", progress=False)
