@@ -100,7 +100,59 @@ class LoadMemory:
         return {"params": self.params, "spreader_mass": self.spreader_mass}
 
 
-def inputs(observations: np.ndarray, memory: LoadMemory | None) -> np.ndarray:
+class LiftoffMemory:
+    """The lift-off load estimator's reading as policy input, per env row
+    (:class:`baselines.load_estimator.LoadFeatures`: whether there is one, (mass - 22 t) /
+    10 t, com x / 5 cm, com y / 5 cm), with :class:`LoadMemory`'s interface. The estimator is
+    the shipped one; its digest travels with the policy and another file is refused."""
+
+    DIM = 4
+
+    def __init__(self, sha256: str | None = None):
+        from agents.envs import load_estimator
+
+        self.est = load_estimator("default", sha256)
+        self._f = None
+        self._last: np.ndarray | None = None
+
+    def set_observation_spec(self, spec) -> None:
+        self._last = None
+
+    def reset(self, num_envs: int) -> None:
+        self._f = self._last = None
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """``(n, 4)``: the reading of each row's lift so far (zeros before the first)."""
+        from baselines.base import lift_starts
+        from baselines.load_estimator import LoadFeatures
+        from crane_env.envs.spec import OBS_INDEX
+
+        obs = np.asarray(obs, dtype=np.float64)
+        t = obs[:, OBS_INDEX["time_fraction"]]
+        new = lift_starts(t, self._last)
+        if self._f is None or len(self._f.count) != len(obs):
+            self._f = LoadFeatures(self.est, len(obs))
+            new[:] = True
+        self._f.push(obs, ~new)
+        if new.any():
+            self._f.start(new, obs[new])
+        self._last = t.copy()
+        return self._f.features()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "liftoff", "sha256": self.est.sha256}
+
+
+def memory_from_dict(mem: dict[str, Any] | None) -> LoadMemory | LiftoffMemory | None:
+    """The memory a saved model names (``model["memory"]``), or None."""
+    if mem is None:
+        return None
+    if mem.get("kind") == "liftoff":
+        return LiftoffMemory(mem["sha256"])
+    return LoadMemory(mem["params"], mem["spreader_mass"])
+
+
+def inputs(observations: np.ndarray, memory: LoadMemory | LiftoffMemory | None) -> np.ndarray:
     """The network's input over one lift's observations, in order (what the policy sees)."""
     obs = np.asarray(observations, dtype=np.float64)
     if memory is None:
@@ -210,8 +262,7 @@ class DistilledPolicy(HoistPolicy):
         self.model = model
         self.base_family, self.base_params = base_family, dict(base_params)
         self.base = make_profile(base_family, base_params)
-        mem = model.get("memory")
-        self.memory = None if mem is None else LoadMemory(mem["params"], mem["spreader_mass"])
+        self.memory = memory_from_dict(model.get("memory"))
         self.net = _load_net(model)
 
     def set_observation_spec(self, spec) -> None:
@@ -263,5 +314,5 @@ class DistilledPolicy(HoistPolicy):
         return (p / "distilled.pt").is_file() and (p / "base.json").is_file()
 
 
-__all__ = ["DistilledPolicy", "LoadMemory", "collect", "fit", "inputs", "lift_record",
+__all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "fit", "inputs", "lift_record",
            "predict"]

@@ -136,7 +136,7 @@ def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
 
 
 def fit_cmd(args) -> int:
-    from agents.distill import DistilledPolicy, LoadMemory, fit, inputs, predict
+    from agents.distill import DistilledPolicy, LiftoffMemory, LoadMemory, fit, inputs, predict
     from baselines.tuning_v1 import load_tuned_v1
     from crane_env.envs.lift_v1 import CraneLiftV1Env
 
@@ -151,7 +151,8 @@ def fit_cmd(args) -> int:
         return 2
     env = CraneLiftV1Env(reward_preset=args.preset)
     env.reset(seed=0)  # (the observation spec is known after a reset)
-    memory = None if args.no_memory else LoadMemory.of_env(env)
+    memory = (None if args.no_memory else LiftoffMemory() if args.memory == "liftoff"
+              else LoadMemory.of_env(env))
     if memory is not None:
         memory.set_observation_spec(env.observation_spec())
     xs = [inputs(r["observations"], memory) for r in recs]
@@ -233,7 +234,9 @@ def select(args) -> int:
                      "lost": sum(not r["success"] for r in mine),
                      "rounds": ",".join(str(r) for r in model.get("training", {}).get(
                          "rounds", [])),
-                     "hidden": model["hidden"], "memory": "memory" in model,
+                     "hidden": model["hidden"],
+                     "memory": (model["memory"].get("kind", "reading") if "memory" in model
+                                else "none"),
                      **_fc_columns(f), "lift_time_ratio": ratio})
     ok = [r for r in rows if r["lost"] == 0 and r["lift_time_ratio"] <= 1.05]
     best = min(ok, key=lambda r: r["difference"])["policy"] if ok else None
@@ -328,6 +331,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="hold back every n-th lift for a validation error first (0: none)")
     f.add_argument("--no-memory", action="store_true",
                    help="the observation alone, without the load reading")
+    f.add_argument("--memory", default="reading", choices=("reading", "liftoff"),
+                   help="the load reading given to the student: the observing planner's "
+                        "(agents.distill.LoadMemory) or the lift-off load estimator's "
+                        "(LiftoffMemory)")
     f.add_argument("--force", action="store_true")
     e = sub.add_parser("select", help="compare students on the evaluation set")
     e.add_argument("--students", required=True, help="comma-separated student directories")

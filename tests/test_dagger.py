@@ -143,7 +143,7 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     with open(sel / "selection.csv") as fh:
         row = next(__import__("csv").DictReader(fh))
     assert row["policy"] == str(save) and row["lifts"] == "2" and row["lost"] == "0"
-    assert float(row["lift_time_ratio"]) > 0.9 and row["memory"] == "True"
+    assert float(row["lift_time_ratio"]) > 0.9 and row["memory"] == "reading"
     assert main(["select", "--students", str(save), "--n", "2", "--out", str(sel)]) == 2
     assert "holds a selection" in capsys.readouterr().err
     assert main(["select", "--students", str(cache), "--n", "2", "--out",

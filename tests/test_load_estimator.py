@@ -201,3 +201,42 @@ def test_agent_refuses_another_estimator_than_it_was_trained_with(load_run):
     assert record["load_estimate_sha256"] == LiftoffLoadEstimator().sha256
     with pytest.raises(ConfigError, match="restore the file it was trained with"):
         load_estimator("default", "0" * 64)
+
+
+def test_distilled_student_with_the_lift_off_reading(tmp_path):
+    """LiftoffMemory gives a distilled policy the estimator's reading of each row's lift so
+    far (restarting where a row's time goes back); saved and loaded, the policy reads it the
+    same way and adds the network's correction to its base."""
+    from agents.distill import DistilledPolicy, LiftoffMemory, fit, inputs, predict
+    from baselines.load_estimator import LoadFeatures
+    from baselines.tuning_v1 import load_tuned_v1
+
+    obs, _ = lift_traces(2, 3_600_000, 12)
+    mem = LiftoffMemory()
+    x = inputs(obs[0], mem)
+    ref = LoadFeatures(mem.est, 1)
+    ref.start([0], obs[0, :1])
+    expect = [ref.features()[0]]
+    for o in obs[0, 1:]:
+        ref.push(o[None])
+        expect.append(ref.features()[0])
+    np.testing.assert_allclose(x[:, 40:], np.array(expect), rtol=1e-12)
+    assert np.all(x[:3, 40:] == 0.0) and np.all(x[3:, 40] == 1.0)
+    model = fit(x, np.linspace(-0.1, 0.1, len(x)), hidden=4, epochs=5)
+    model["memory"] = mem.to_dict()
+    base = load_tuned_v1("friction")
+    DistilledPolicy(model, base.NAME, dict(base.params)).save(tmp_path / "s")
+    pol = DistilledPolicy.load(tmp_path / "s")
+    assert isinstance(pol.memory, LiftoffMemory)
+    env_obs = obs[1]
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    env = CraneLiftV1Env(reward_preset="friction")
+    env.reset(seed=0)
+    pol.set_observation_spec(env.observation_spec())
+    pol.reset(1)
+    acts = np.concatenate([pol.act(o[None])[:, 0] for o in env_obs])
+    pol.base.reset(1)
+    b = np.concatenate([pol.base.act(o[None])[:, 0] for o in env_obs])
+    np.testing.assert_allclose(acts, np.clip(b + predict(model, inputs(env_obs, LiftoffMemory())),
+                                             -1, 1), atol=1e-6)
