@@ -27,11 +27,27 @@ def test_agents_v1_results_table_is_the_reports():
     for row in t.body:
         preset = row[0].split()[0]
         label = row[1]
-        policy = next(v for k, v in names.items() if label.startswith(k)).format(preset)
         rep = ROOT / "docs" / "agents_v1" / preset
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation.csv"))}
-        pair = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / "paired.csv"))}
         said = {h: row[i] for i, h in enumerate(t.header)}
+        if label.startswith("observing planner with the lift-off load estimator"):
+            # its own table: the ablation's (paired on the planners' 64 lifts)
+            fine = rep / "liftoff_estimator" / "fine"
+            r = list(csv.DictReader(open(fine / "ablation.csv")))[1]
+            assert numbers(label)[-1] == r["lifts"], label
+            assert agrees(numbers(said["cost"])[0], r["fc_energy"]), label
+            times = [float(e["lift_time"]) for e in csv.DictReader(open(fine / "episodes.csv"))
+                     if e["policy"] != f"tuned_v1_{preset}"]
+            ratio = sum(times) / len(times) / float(ev["full_speed"]["lift_time"])
+            assert agrees(numbers(said["lift time / full speed"])[0], repr(ratio)), label
+            diff = numbers(said["difference against the best fixed profile"])
+            source = [r["fc_difference"], r["ci95_low"], r["ci95_high"],
+                      repr(100 * float(r["fc_relative"]))]
+            assert len(diff) == 4 and all(map(agrees, diff, source)), (label, diff, source)
+            checked += 1
+            continue
+        policy = next(v for k, v in names.items() if label.startswith(k)).format(preset)
+        pair = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / "paired.csv"))}
         assert agrees(numbers(said["cost"])[0], ev[policy]["cost"]), (label, said["cost"])
         ratio = float(ev[policy]["lift_time"]) / float(ev["full_speed"]["lift_time"])
         assert agrees(numbers(said["lift time / full speed"])[0], repr(ratio)), label
@@ -138,3 +154,65 @@ def test_agents_v1_dagger_figures_are_the_reports():
     quotes += [fmt(r, lo, hi)]
     missing = [q for q in quotes if q not in text]
     assert not missing, f"docs/agents.md does not quote its DAgger tables: {missing}"
+
+
+def _paired(a: dict, b: dict) -> tuple[float, float, float]:
+    """Mean of a - b over their common lifts, with its Student-t 95 % interval."""
+    import numpy as np
+    from scipy.stats import t
+
+    d = np.array([a[k] - b[k] for k in sorted(a)])
+    half = t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d))
+    return d.mean(), d.mean() - half, d.mean() + half
+
+
+def test_agents_v1_liftoff_estimator_figures_are_the_reports():
+    """The lift-off estimator's figures in docs/agents.md and its README are those of the
+    shipped file's stored validation errors and of the planner tables under
+    docs/agents_v1/friction/."""
+    import csv
+
+    import numpy as np
+    from test_docs import AGENTS, ROOT
+
+    from baselines.load_estimator import LiftoffLoadEstimator
+
+    text = " ".join(AGENTS.read_text().split())
+    rep = ROOT / "docs" / "agents_v1" / "friction"
+    # the README's table is the file's validation
+    est = LiftoffLoadEstimator()
+    readme = (rep / "liftoff_estimator" / "README.md").read_text()
+    table = readme.split("<!-- estimator -->")[1].split("<!-- /estimator -->")[0]
+    rows = [line.split("|")[1:-1] for line in table.strip().splitlines()[2:]]
+    m = est.meta
+    expect = [[f"{k * 0.1:.1f}", f"{1e3 * x:.2f}", f"{1e3 * y:.2f}", f"{100 * w:.0f} %",
+               f"{100 * e:.2f} %"] for k, x, y, w, e in zip(
+                   est.steps, m["val_rmse_com_x"], m["val_rmse_com_y"], m["val_within_2mm"],
+                   m["val_rmse_mass_rel"], strict=True)]
+    assert [[c.strip() for c in r] for r in rows] == expect
+    at = dict(zip(est.steps, zip(m["val_rmse_com_x"], m["val_rmse_com_y"], strict=True),
+                  strict=True))
+    quotes = [f"{1e3 * at[k][0]:.2f} / {1e3 * at[k][1]:.2f} mm at {k / 10:.1f} s"
+              for k in (5, 7, 10)]
+
+    def fmt(rel: float, lo: float, hi: float) -> str:
+        return f"{100 * rel:+.1f} % [{lo:+.3f}, {hi:+.3f}]".replace("+-", "-")
+
+    def eps(name: str) -> dict:
+        with open(rep / name / "episodes.csv") as fh:
+            return {int(r["episode"]): float(r["fc_energy"]) for r in csv.DictReader(fh)
+                    if r["policy"] != "tuned_v1_friction"}
+
+    for name in ("fine", "fine_without"):
+        with open(rep / "liftoff_estimator" / name / "ablation.csv") as fh:
+            r = list(csv.DictReader(fh))[1]
+        quotes.append(fmt(float(r["fc_relative"]), float(r["ci95_low"]),
+                          float(r["ci95_high"])))
+    fine = eps("liftoff_estimator/fine")
+    for other in ("replan_0.5s/observing", "replan_0.5s/oracle", "replan_0.5s/from_0.5s",
+                  "liftoff_estimator/fine_without"):
+        d, lo, hi = _paired(fine, eps(other))
+        quotes.append(f"{d:+.3f} kJ [{lo:+.3f}, {hi:+.3f}]".replace("+-", "-"))
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its lift-off estimator tables: {missing}"
+    assert np.isfinite(list(fine.values())).all()
