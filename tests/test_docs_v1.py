@@ -30,39 +30,40 @@ def test_agents_v1_results_table_is_the_reports():
         rep = ROOT / "docs" / "agents_v1" / preset
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation.csv"))}
         said = {h: row[i] for i, h in enumerate(t.header)}
+        full = float(ev["full_speed"]["lift_time"])
         if label.startswith("observing planner with the lift-off load estimator"):
             # its own table: the ablation's (paired on the planners' 64 lifts)
             fine = rep / "liftoff_estimator" / "fine"
             r = list(csv.DictReader(open(fine / "ablation.csv")))[1]
             assert numbers(label)[-1] == r["lifts"], label
-            assert agrees(numbers(said["cost"])[0], r["fc_energy"]), label
             times = [float(e["lift_time"]) for e in csv.DictReader(open(fine / "episodes.csv"))
                      if e["policy"] != f"tuned_v1_{preset}"]
-            ratio = sum(times) / len(times) / float(ev["full_speed"]["lift_time"])
-            assert agrees(numbers(said["lift time / full speed"])[0], repr(ratio)), label
-            diff = numbers(said["difference against the best fixed profile"])
+            cost, ratio = r["fc_energy"], sum(times) / len(times) / full
             source = [r["fc_difference"], r["ci95_low"], r["ci95_high"],
                       repr(100 * float(r["fc_relative"]))]
-            assert len(diff) == 4 and all(map(agrees, diff, source)), (label, diff, source)
-            checked += 1
-            continue
-        policy = next(v for k, v in names.items() if label.startswith(k)).format(preset)
-        pair = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / "paired.csv"))}
-        assert agrees(numbers(said["cost"])[0], ev[policy]["cost"]), (label, said["cost"])
-        ratio = float(ev[policy]["lift_time"]) / float(ev["full_speed"]["lift_time"])
-        assert agrees(numbers(said["lift time / full speed"])[0], repr(ratio)), label
-        if "(" in label and "lifts)" in label:  # the planners: on their subset
-            assert numbers(label)[0] == ev[policy]["episodes"], label
-        diff = numbers(said["difference against the best fixed profile"])
-        if policy.startswith("tuned_v1"):
-            assert diff == []
         else:
-            p = pair[(policy, "cost")]
-            source = [p["difference"], p["ci95_low"], p["ci95_high"],
-                      repr(100 * float(p["relative"]))]
-            assert len(diff) == 4 and all(map(agrees, diff, source)), (label, diff, source)
+            if label.startswith("DAgger student"):  # its own table, on the same 256 lifts
+                rep = rep / "dagger_liftoff" / "heldout"
+                policy = "student"
+                assert next(csv.DictReader(open(rep / "evaluation.csv")))["cost"] == ev[
+                    "tuned_v1_friction"]["cost"]  # the same lifts: the reference's cost
+                ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation.csv"))}
+            else:
+                policy = next(v for k, v in names.items() if label.startswith(k)).format(preset)
+            pair = {(r["policy"], r["metric"]): r
+                    for r in csv.DictReader(open(rep / "paired.csv"))}
+            cost, ratio = ev[policy]["cost"], float(ev[policy]["lift_time"]) / full
+            if "(" in label and "lifts)" in label:  # the planners: on their subset
+                assert numbers(label)[0] == ev[policy]["episodes"], label
+            p = pair.get((policy, "cost"))
+            source = [] if policy.startswith("tuned_v1") else [
+                p["difference"], p["ci95_low"], p["ci95_high"], repr(100 * float(p["relative"]))]
+        assert agrees(numbers(said["cost"])[0], cost), (label, said["cost"])
+        assert agrees(numbers(said["lift time / full speed"])[0], repr(ratio)), label
+        diff = numbers(said["difference against the best fixed profile"])
+        assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 8
+    assert checked >= 10
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
@@ -109,51 +110,95 @@ def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
     assert not missing, f"docs/agents.md does not quote its tables: {missing}"
 
 
-def test_agents_v1_dagger_figures_are_the_reports():
-    """The DAgger figures quoted in docs/agents.md are those of its tables under
-    docs/agents_v1/friction/dagger/ (rounds, selection on the evaluation set, held-out)."""
+def _fmt(rel: float, lo: float, hi: float) -> str:
+    """The doc's format of a paired difference: relative % [95 % interval, kJ]."""
+    return f"{100 * rel:+.1f} % [{lo:+.3f}, {hi:+.3f}]".replace("+-", "-")
+
+
+def _dagger_quotes(name: str, best: str, student: str,
+                   versus: str) -> tuple[list[str], dict]:
+    """What docs/agents.md must quote of the DAgger tables under
+    docs/agents_v1/friction/<name>/: each round, the chosen student (``best`` of the selection,
+    its copy evaluated as ``student``) on the evaluation set and on the held-out lifts, and
+    against the committed agent (``versus`` it, in the doc's words); with the held-out lifts' F+C per policy and lift."""
     import csv
 
-    import numpy as np
-    from scipy.stats import t
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT
 
-    text = " ".join(AGENTS.read_text().split())
-    rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger"
-
-    def fmt(rel: float, lo: float, hi: float) -> str:
-        return f"{100 * rel:+.1f} % [{lo:+.3f}, {hi:+.3f}]".replace("+-", "-")
-
+    rep = ROOT / "docs" / "agents_v1" / "friction" / name
     rounds = list(csv.DictReader(open(rep / "rounds" / "rounds.csv")))
-    quotes = [fmt(float(r["relative"]), float(r["ci95_low"]), float(r["ci95_high"]))
+    quotes = [_fmt(float(r["relative"]), float(r["ci95_low"]), float(r["ci95_high"]))
               for r in rounds]
     sel = list(csv.DictReader(open(rep / "selection" / "selection.csv")))
-    best = min(sel, key=lambda r: float(r["difference"]))
-    assert best["policy"] == "runs/dagger/sweep2/e400h32"  # the copy in dagger_student/
-    quotes += [fmt(float(best["relative"]), float(best["ci95_low"]), float(best["ci95_high"]))]
+    eligible = [r for r in sel if int(r["lost"]) == 0 and float(r["lift_time_ratio"]) <= 1.05]
+    chosen = min(eligible, key=lambda r: float(r["difference"]))
+    assert chosen["policy"] == best  # the copy evaluated on the held-out lifts
+    quotes += [_fmt(float(chosen["relative"]), float(chosen["ci95_low"]),
+                    float(chosen["ci95_high"]))]
     rel = [100 * float(r["relative"]) for r in sel]
     quotes += [f"all between {max(rel):.1f} % and {min(rel):.1f} %"]
     pair = {(r["policy"], r["metric"]): r for r in csv.DictReader(
         open(rep / "heldout" / "paired.csv"))}
-    h = pair[("dagger_student", "fc_energy")]
-    quotes += [fmt(float(h["relative"]), float(h["ci95_low"]), float(h["ci95_high"]))
+    h = pair[(student, "fc_energy")]
+    quotes += [_fmt(float(h["relative"]), float(h["ci95_low"]), float(h["ci95_high"]))
                + " kJ on the 256 held-out lifts"]
-    eps = {}
+    eps: dict = {}
     for r in csv.DictReader(open(rep / "heldout" / "episodes.csv")):
         eps.setdefault(r["policy"], {})[int(r["episode"])] = float(r["fc_energy"])
+    d, lo, hi = _paired(eps[student], eps["ppo_v1_friction"])
+    quotes += [f"{d:+.3f} kJ [{lo:+.3f}, {hi:+.3f}] {versus} the committed agent".replace(
+        "+-", "-")]
+    return quotes, eps
 
-    def diff(a: str, b: str, n: int) -> tuple[float, float, float, float]:
-        d = np.array([eps[a][k] - eps[b][k] for k in range(n)])
-        half = t.ppf(0.975, n - 1) * d.std(ddof=1) / np.sqrt(n)
-        return d.mean(), d.mean() - half, d.mean() + half, d.mean() / np.mean(
-            [eps[b][k] for k in range(n)])
 
-    m, lo, hi, _ = diff("dagger_student", "ppo_v1_friction", 256)
-    quotes += [f"{m:+.3f} kJ [{lo:+.3f}, {hi:+.3f}] above the committed agent"]
-    m, lo, hi, r = diff("dagger_student", "tuned_v1_friction", 64)
-    quotes += [fmt(r, lo, hi)]
+def _first(eps: dict, n: int) -> dict:
+    return {k: v for k, v in eps.items() if k < n}
+
+
+def test_agents_v1_dagger_figures_are_the_reports():
+    """The DAgger figures quoted in docs/agents.md are those of its tables under
+    docs/agents_v1/friction/dagger/ (rounds, selection on the evaluation set, held-out)."""
+    import numpy as np
+    from test_docs import AGENTS
+
+    text = " ".join(AGENTS.read_text().split())
+    quotes, eps = _dagger_quotes("dagger", "runs/dagger/sweep2/e400h32", "dagger_student",
+                                 "above")
+    d, lo, hi = _paired(_first(eps["dagger_student"], 64), _first(eps["tuned_v1_friction"], 64))
+    quotes += [_fmt(d / np.mean(list(_first(eps["tuned_v1_friction"], 64).values())), lo, hi)]
     missing = [q for q in quotes if q not in text]
     assert not missing, f"docs/agents.md does not quote its DAgger tables: {missing}"
+
+
+def test_agents_v1_dagger_liftoff_figures_are_the_reports():
+    """The figures of the DAgger of the planner with the lift-off estimator quoted in
+    docs/agents.md are those of docs/agents_v1/friction/dagger_liftoff/, and its share of the
+    teacher's saving is computed on the planners' 64 lifts (the teacher's table,
+    liftoff_estimator/fine/, paired on the same lifts)."""
+    import csv
+
+    import numpy as np
+    from test_docs import AGENTS, ROOT
+
+    text = " ".join(AGENTS.read_text().split())
+    quotes, eps = _dagger_quotes("dagger_liftoff", "runs/dagger_liftoff/s3/li_h64_e1500",
+                                 "student", "against")
+    fine = ROOT / "docs" / "agents_v1" / "friction" / "liftoff_estimator" / "fine"
+    teacher, ref = {}, {}
+    for r in csv.DictReader(open(fine / "episodes.csv")):
+        (ref if r["policy"] == "tuned_v1_friction" else teacher)[int(r["episode"])] = float(
+            r["fc_energy"])
+    assert ref == _first(eps["tuned_v1_friction"], 64)  # the same lifts, the same profile
+    student = _first(eps["student"], 64)
+    d, lo, hi = _paired(student, ref)
+    quotes += [_fmt(d / np.mean(list(ref.values())), lo, hi)]
+    t, _, _ = _paired(teacher, ref)
+    quotes += [f"{100 * d / t:.0f} % of its teacher's {t:.3f} kJ",
+               f"recovers {100 * d / t:.0f} % of its teacher's saving"]
+    d, lo, hi = _paired(student, teacher)
+    quotes += [f"{d:+.3f} kJ [{lo:+.3f}, {hi:+.3f}] above the teacher"]
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its lift-off DAgger tables: {missing}"
 
 
 def _paired(a: dict, b: dict) -> tuple[float, float, float]:
