@@ -290,8 +290,8 @@ def save(path: str | Path, nets: Mapping[int, list[np.ndarray]], meta: Mapping[s
                                                 else np.float32)
     arrays.update({f"meta_{k}": np.asarray(v) for k, v in meta.items()})
     path = Path(path)
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        np.savez_compressed(f, **arrays)
+    with atomic_path(path) as tmp, open(tmp, "wb") as tmp_file:
+        np.savez_compressed(tmp_file, **arrays)
     return path
 
 
