@@ -110,34 +110,20 @@ class LiftoffMemory:
 
     def __init__(self, sha256: str | None = None):
         from agents.envs import load_estimator
+        from baselines.load_estimator import LoadReader
 
         self.est = load_estimator("default", sha256)
-        self._f = None
-        self._last: np.ndarray | None = None
+        self._reader = LoadReader(self.est)
 
     def set_observation_spec(self, spec) -> None:
-        self._last = None
+        self._reader.reset()
 
     def reset(self, num_envs: int) -> None:
-        self._f = self._last = None
+        self._reader.reset()
 
     def features(self, obs: np.ndarray) -> np.ndarray:
         """``(n, 4)``: the reading of each row's lift so far (zeros before the first)."""
-        from baselines.base import lift_starts
-        from baselines.load_estimator import LoadFeatures
-        from crane_env.envs.spec import OBS_INDEX
-
-        obs = np.asarray(obs, dtype=np.float64)
-        t = obs[:, OBS_INDEX["time_fraction"]]
-        new = lift_starts(t, self._last)
-        if self._f is None or len(self._f.count) != len(obs):
-            self._f = LoadFeatures(self.est, len(obs))
-            new[:] = True
-        self._f.push(obs, ~new)
-        if new.any():
-            self._f.start(new, obs[new])
-        self._last = t.copy()
-        return self._f.features()
+        return self._reader.read(obs)
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": "liftoff", "sha256": self.est.sha256}

@@ -234,9 +234,9 @@ def load_estimator(spec: str | None, sha256: str | None = None):
     was trained; another file is refused (the agent would read other inputs)."""
     if not spec:
         return None
-    from baselines.load_estimator import DEFAULT_PATH, load
+    from baselines.load_estimator import load
 
-    est = load(DEFAULT_PATH if spec == "default" else spec)
+    est = load(spec)
     if sha256 is not None and est.sha256 != sha256:
         raise ConfigError("load_estimate", f"the agent was trained with the load estimator "
                                            f"of digest {sha256[:12]}..., but {est.path} is "

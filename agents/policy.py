@@ -18,6 +18,7 @@ import yaml
 
 from agents.train import ALGO_CLASSES
 from baselines.base import HoistPolicy, lift_starts
+from baselines.load_estimator import LoadFeatures, LoadReader
 from crane_env.envs.lift import O_TIME
 from crane_env.errors import ConfigError
 
@@ -147,7 +148,7 @@ class SB3Policy(HoistPolicy):
         self.load_estimator = load_estimator((self.record.get("config") or {})
                                              .get("load_estimate"),
                                              self.record.get("load_estimate_sha256"))
-        self._load = None  # its LoadFeatures, and the rows' last times
+        self._load = None if self.load_estimator is None else LoadReader(self.load_estimator)
         # a recurrent agent keeps its LSTM state per env, restarted where a row's time goes
         # back (a new lift), as SB3 restarted it at each episode start in training
         from agents.train import RECURRENT_ALGOS
@@ -164,7 +165,7 @@ class SB3Policy(HoistPolicy):
         """The observation space of one env step that the model was trained on (the harness
         checks the shape); one frame of it for a frame-stacking agent."""
         space = self.model.observation_space
-        extra = 0 if self.load_estimator is None else self._load_size()
+        extra = 0 if self.load_estimator is None else LoadFeatures.SIZE
         if self.frame_stack <= 1 and not extra:
             return space
         import gymnasium as gym
@@ -172,12 +173,6 @@ class SB3Policy(HoistPolicy):
         dim = space.shape[-1] // self.frame_stack
         return gym.spaces.Box(space.low[..., -dim:space.shape[-1] - extra],
                               space.high[..., -dim:space.shape[-1] - extra], dtype=space.dtype)
-
-    @staticmethod
-    def _load_size() -> int:
-        from baselines.load_estimator import LoadFeatures
-
-        return LoadFeatures.SIZE
 
     def set_observation_spec(self, spec) -> None:
         """Pass a ``CraneLift-v1`` observation spec to the residual base profile (and take
@@ -191,7 +186,8 @@ class SB3Policy(HoistPolicy):
         self.num_envs = int(num_envs)
         self._stack = None
         self._memory = self._last_time = None
-        self._load = None
+        if self._load is not None:
+            self._load.reset()
         if self.base is not None:
             self.base.reset(self.num_envs)
 
@@ -237,20 +233,9 @@ class SB3Policy(HoistPolicy):
     def _with_load(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` with the load estimator's reading of each row's lift so far appended (an
         agent trained with ``load_estimate``); a row starts anew where its time went back."""
-        if self.load_estimator is None:
+        if self._load is None:
             return obs
-        from baselines.load_estimator import LoadFeatures
-
-        t = obs[:, self._time_index].astype(np.float64)
-        if self._load is None or len(self._load[0].count) != len(obs):
-            self._load = (LoadFeatures(self.load_estimator, len(obs)), None)
-        features, last = self._load
-        starts = lift_starts(t, last)
-        features.push(obs, ~starts)
-        if starts.any():
-            features.start(starts, obs[starts])
-        self._load = (features, t)
-        return np.concatenate([obs, features.features()], axis=1).astype(np.float32)
+        return np.concatenate([obs, self._load.read(obs)], axis=1).astype(np.float32)
 
     def _stacked(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` (n, dim) with the earlier frames of this episode before it (frame stacking);

@@ -109,16 +109,14 @@ class LiftoffLoadEstimator:
         runs the setting this estimator was fitted in: the control period, the fidelity and
         the config (its parameters packed with the default scenario)."""
         want_cp, want_fid = float(self.meta["control_period"]), str(self.meta["fidelity"])
-        same = (abs(task.control_period - want_cp) < 1e-9 and str(task.fidelity) == want_fid
-                and np.allclose(setting(task), self.meta["params"], rtol=1e-12, atol=0.0))
-        if not same:
+        same_config = np.allclose(setting(task), self.meta["params"], rtol=1e-12, atol=0.0)
+        if not (abs(task.control_period - want_cp) < 1e-9 and str(task.fidelity) == want_fid
+                and same_config):
             raise ValueError(f"the load estimator {self.path} was fitted with a control period "
                              f"of {want_cp} s, fidelity {want_fid!r} and its own config's "
                              f"parameters; this env has {task.control_period} s, fidelity "
-                             f"{task.fidelity!r}" + ("" if np.allclose(
-                                 setting(task), self.meta["params"], rtol=1e-12, atol=0.0)
-                                 else " and another config") + " (fit one for it with "
-                             "scripts/fit_load_estimator.py)")
+                             f"{task.fidelity!r}" + ("" if same_config else " and another config")
+                             + " (fit one for it with scripts/fit_load_estimator.py)")
 
     def estimate_batch(self, obs: np.ndarray) -> np.ndarray | None:
         """Loads ``(n, 3)`` (mass kg, com x m, com y m) from ``obs`` ``(n, k + 1, 40)``, the
@@ -190,12 +188,42 @@ class LoadFeatures:
         return self._out.copy()
 
 
+class LoadReader:
+    """:class:`LoadFeatures` for a policy that sees only batches of observations: a row's lift
+    starts where its time fraction goes back or is 0 (:func:`baselines.base.lift_starts`), on
+    the first batch after :meth:`reset` and when the batch size changes."""
+
+    def __init__(self, estimator: LiftoffLoadEstimator):
+        self.est = estimator
+        self.reset()
+
+    def reset(self) -> None:
+        self._f: LoadFeatures | None = None
+        self._last: np.ndarray | None = None
+
+    def read(self, obs: np.ndarray) -> np.ndarray:
+        """``(n, 4)``: each row's reading of its lift so far, ``obs`` ``(n, 40)`` included."""
+        from baselines.base import lift_starts
+
+        obs = np.asarray(obs, dtype=np.float64)
+        t = obs[:, S.OBS_INDEX["time_fraction"]]
+        if self._f is None or len(self._f.count) != len(obs):
+            self._f, self._last = LoadFeatures(self.est, len(obs)), None
+        new = lift_starts(t, self._last)
+        self._f.push(obs, ~new)
+        if new.any():
+            self._f.start(new, obs[new])
+        self._last = t.copy()
+        return self._f.features()
+
+
 _CACHE: dict[tuple[str, int, int], LiftoffLoadEstimator] = {}
 
 
 def load(path: str | Path = DEFAULT_PATH) -> LiftoffLoadEstimator:
-    """The estimator in ``path``, read once per process (again when the file changed)."""
-    path = Path(path)
+    """The estimator in ``path`` (``"default"``: the shipped fit), read once per process
+    (again when the file changed)."""
+    path = DEFAULT_PATH if str(path) == "default" else Path(path)
     st = path.stat() if path.is_file() else None
     key = (str(path.resolve()), st.st_mtime_ns if st else 0, st.st_size if st else 0)
     if key not in _CACHE:
@@ -295,5 +323,5 @@ def save(path: str | Path, nets: Mapping[int, list[np.ndarray]], meta: Mapping[s
     return path
 
 
-__all__ = ["DEFAULT_PATH", "LiftoffLoadEstimator", "LoadFeatures", "fit_step", "from_targets",
-           "lift_traces", "load", "save", "setting", "step_features", "targets"]
+__all__ = ["DEFAULT_PATH", "LiftoffLoadEstimator", "LoadFeatures", "LoadReader", "fit_step",
+           "from_targets", "lift_traces", "load", "save", "setting", "step_features", "targets"]

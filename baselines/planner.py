@@ -385,10 +385,9 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         others = [LiftTaskV1(1, parallel=False, **kw) for _ in range(planner.ensemble - 1)]
     learned = None  # the lift-off load estimator and the observations it reads
     if planner.load_estimator is not None:
-        from baselines.load_estimator import DEFAULT_PATH, load
+        from baselines.load_estimator import load
 
-        learned = load(DEFAULT_PATH if planner.load_estimator == "default"
-                       else planner.load_estimator)
+        learned = load(planner.load_estimator)
         learned.check(env.task)
     history = [obs.copy()]
     learned_load = None
