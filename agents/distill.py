@@ -231,14 +231,44 @@ def _apply(net, model: dict[str, Any], x: np.ndarray) -> np.ndarray:
 
 
 def predict(model: dict[str, Any], x: np.ndarray) -> np.ndarray:
-    """The fitted network's corrections on inputs ``x`` (n, n_in)."""
-    return _apply(_load_net(model), model, x)
+    """The fitted network's corrections on inputs ``x`` (n, n_in); an :func:`ensemble`'s
+    mean correction."""
+    members = model["members"] if "members" in model else [model]
+    return np.mean([_apply(_load_net(m), m, x) for m in members], axis=0)
+
+
+def ensemble(models: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One model whose correction is the mean of ``models``' (each a :func:`fit` result, or a
+    saved student's ``model``, ensembles flattened into their members). The members must take
+    the same inputs (count and load reading); the first member's ``training`` is kept, the
+    others' under ``members_training``."""
+    flat: list[dict[str, Any]] = []
+    for m in models:
+        flat += list(m["members"]) if "members" in m else [m]
+    if not flat:
+        raise ValueError("ensemble: no member models given")
+    mem = [m.get("memory") for m in models]
+    n_in = {int(m["n_in"]) for m in flat}
+    if len(n_in) != 1 or any(x != mem[0] for x in mem):
+        raise ValueError(f"ensemble: the members must take the same inputs; got input counts "
+                         f"{sorted(n_in)} and load readings {mem}")
+    out: dict[str, Any] = {"members": [{k: v for k, v in m.items() if k not in (
+        "memory", "training", "members_training")} for m in flat],
+        "n_in": n_in.pop(), "hidden": flat[0]["hidden"],
+        "limit": max(float(m["limit"]) for m in flat)}
+    if mem[0] is not None:
+        out["memory"] = mem[0]
+    if "training" in models[0]:
+        out["training"] = models[0]["training"]
+    out["members_training"] = [m.get("training") for m in models]
+    return out
 
 
 class DistilledPolicy(HoistPolicy):
     """``clip(base(obs) + net(x), -1, 1)`` on ``CraneLift-v1`` observations; ``x`` is the
     observation, and the load reading of a :class:`LoadMemory` when the model has one
-    (``model["memory"]``)."""
+    (``model["memory"]``). For an :func:`ensemble` model ``net(x)`` is the mean of its
+    members' corrections."""
 
     def __init__(self, model: dict[str, Any], base_family: str, base_params: dict[str, float],
                  name: str = "bc_planner"):
@@ -249,7 +279,8 @@ class DistilledPolicy(HoistPolicy):
         self.base_family, self.base_params = base_family, dict(base_params)
         self.base = make_profile(base_family, base_params)
         self.memory = memory_from_dict(model.get("memory"))
-        self.net = _load_net(model)
+        self.members = list(model["members"]) if "members" in model else [model]
+        self.nets = [_load_net(m) for m in self.members]
 
     def set_observation_spec(self, spec) -> None:
         self.base.set_observation_spec(spec)
@@ -270,8 +301,8 @@ class DistilledPolicy(HoistPolicy):
             raise ValueError(f"{self.name}: the network takes {self.model['n_in']} inputs, "
                              f"got {x.shape[1]} (a CraneLift-v1 observation of "
                              f"{obs.shape[1]} elements; is this the env it was trained on?)")
-        return np.clip(b + _apply(self.net, self.model, x), -1.0, 1.0).astype(
-            np.float32)[:, None]
+        corr = np.mean([_apply(net, m, x) for net, m in zip(self.nets, self.members)], axis=0)
+        return np.clip(b + corr, -1.0, 1.0).astype(np.float32)[:, None]
 
     def save(self, directory: str | Path) -> Path:
         import torch
@@ -300,5 +331,5 @@ class DistilledPolicy(HoistPolicy):
         return (p / "distilled.pt").is_file() and (p / "base.json").is_file()
 
 
-__all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "fit", "inputs", "lift_record",
-           "predict"]
+__all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "ensemble", "fit", "inputs",
+           "lift_record", "predict"]

@@ -136,13 +136,17 @@ def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
 
 
 def fit_cmd(args) -> int:
-    from agents.distill import DistilledPolicy, LiftoffMemory, LoadMemory, fit, inputs, predict
+    from agents.distill import (DistilledPolicy, LiftoffMemory, LoadMemory, ensemble, fit, inputs,
+                                predict)
     from baselines.tuning_v1 import load_tuned_v1
     from crane_env.envs.lift_v1 import CraneLiftV1Env
 
     if args.save.exists() and any(args.save.iterdir()) and not args.force:
         print(f"dagger_planner: {args.save} is not empty; --force replaces the policy there",
               file=sys.stderr)
+        return 2
+    if args.members < 1:
+        print(f"dagger_planner: --members must be >= 1, got {args.members}", file=sys.stderr)
         return 2
     try:
         rounds, recs = _rounds(args.cache, args.rounds)
@@ -158,14 +162,26 @@ def fit_cmd(args) -> int:
     xs = [inputs(r["observations"], memory) for r in recs]
     ys = [r["corrections"] for r in recs]
     val = ""
-    settings = {"hidden": args.hidden, "epochs": args.epochs, "seed": args.seed,
+    settings = {"hidden": args.hidden, "epochs": args.epochs,
                 "weight_decay": args.weight_decay}
+
+    def fit_all(x, y):
+        # --members networks from seeds seed, seed + 1, ...: one, or their mean (ensemble)
+        fits = [fit(x, y, seed=args.seed + k, **settings) for k in range(args.members)]
+        if len(fits) == 1:
+            return fits[0]
+        out = ensemble(fits)
+        out["loss"] = float(np.mean((predict(out, x) - np.clip(y, -out["limit"],
+                                                                out["limit"])) ** 2))
+        out["target_var"], out["samples"] = fits[0]["target_var"], fits[0]["samples"]
+        return out
+
     if args.val_every > 1 and len(recs) >= args.val_every:
         # every val_every-th lift held back: how well the corrections of unseen lifts are
         # predicted (the final fit then uses every lift)
         held = np.arange(len(recs)) % args.val_every == args.val_every - 1
-        part = fit(np.concatenate([xs[k] for k in np.flatnonzero(~held)]),
-                   np.concatenate([ys[k] for k in np.flatnonzero(~held)]), **settings)
+        part = fit_all(np.concatenate([xs[k] for k in np.flatnonzero(~held)]),
+                       np.concatenate([ys[k] for k in np.flatnonzero(~held)]))
         xv = np.concatenate([xs[k] for k in np.flatnonzero(held)])
         yv = np.clip(np.concatenate([ys[k] for k in np.flatnonzero(held)]), -part["limit"],
                      part["limit"])
@@ -173,7 +189,7 @@ def fit_cmd(args) -> int:
         val = (f"; held-back lifts ({int(held.sum())}): MSE {mse:.3e}, explained "
                f"{1.0 - mse / float(np.var(yv)):.1%} (train "
                f"{1.0 - part['loss'] / part['target_var']:.1%})")
-    model = fit(np.concatenate(xs), np.concatenate(ys), **settings)
+    model = fit_all(np.concatenate(xs), np.concatenate(ys))
     if memory is not None:
         model["memory"] = memory.to_dict()
     model["training"] = {"rounds": rounds, "lifts": len(recs), "cache": str(args.cache),
@@ -183,9 +199,44 @@ def fit_cmd(args) -> int:
                           name=args.name or args.save.name)
     pol.save(args.save)
     fc = np.array([float(r["fc_energy"]) for r in recs])
-    print(f"fit on {len(recs)} lifts of rounds {rounds} ({model['samples']} samples): MSE "
+    print(f"fit of {args.members} network(s) on {len(recs)} lifts of rounds {rounds} "
+          f"({model['samples']} samples): MSE "
           f"{model['loss']:.3e} against a target variance {model['target_var']:.3e}{val}; "
           f"the lifts' mean F+C {fc.mean():.3f} kJ; saved to {args.save}")
+    return 0
+
+
+def combine(args) -> int:
+    """An ensemble of saved students (the mean of their corrections), saved as one student."""
+    from agents.distill import DistilledPolicy, ensemble
+
+    students = [Path(p) for p in args.students.split(",") if p]
+    bad = [str(p) for p in students if not DistilledPolicy.looks_like(p)]
+    if len(students) < 2 or bad:
+        what = ", ".join(bad) or "(fewer than two given)"
+        print(f"dagger_planner: --students must name two or more saved students (directories "
+              f"with distilled.pt and base.json); not one: {what}", file=sys.stderr)
+        return 2
+    if args.save.exists() and any(args.save.iterdir()) and not args.force:
+        print(f"dagger_planner: {args.save} is not empty; --force replaces the policy there",
+              file=sys.stderr)
+        return 2
+    pols = [DistilledPolicy.load(p) for p in students]
+    bases = {(p.base_family, json.dumps(p.base_params, sort_keys=True)) for p in pols}
+    if len(bases) != 1:
+        print(f"dagger_planner: the students correct different base profiles "
+              f"({sorted(b[0] for b in bases)}); an ensemble needs one", file=sys.stderr)
+        return 2
+    try:
+        model = ensemble([p.model for p in pols])
+    except ValueError as e:
+        print(f"dagger_planner: {e}", file=sys.stderr)
+        return 2
+    model["combined_from"] = [str(p) for p in students]
+    DistilledPolicy(model, pols[0].base_family, pols[0].base_params,
+                    name=args.save.name).save(args.save)
+    print(f"ensemble of {len(model['members'])} networks from {len(students)} students saved "
+          f"to {args.save}")
     return 0
 
 
@@ -234,7 +285,7 @@ def select(args) -> int:
                      "lost": sum(not r["success"] for r in mine),
                      "rounds": ",".join(str(r) for r in model.get("training", {}).get(
                          "rounds", [])),
-                     "hidden": model["hidden"],
+                     "hidden": model["hidden"], "networks": len(model.get("members", [0])),
                      "memory": (model["memory"].get("kind", "reading") if "memory" in model
                                 else "none"),
                      **_fc_columns(f), "lift_time_ratio": ratio})
@@ -329,6 +380,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="AdamW's decoupled weight decay (0: Adam)")
     f.add_argument("--val-every", type=int, default=0,
                    help="hold back every n-th lift for a validation error first (0: none)")
+    f.add_argument("--members", type=int, default=1,
+                   help="networks fitted from seeds seed, seed + 1, ...; more than one "
+                        "makes an ensemble that applies their mean correction")
     f.add_argument("--no-memory", action="store_true",
                    help="the observation alone, without the load reading")
     f.add_argument("--memory", default="reading", choices=("reading", "liftoff"),
@@ -336,6 +390,10 @@ def main(argv: list[str] | None = None) -> int:
                         "(agents.distill.LoadMemory) or the lift-off load estimator's "
                         "(LiftoffMemory)")
     f.add_argument("--force", action="store_true")
+    m = sub.add_parser("combine", help="one student applying the mean correction of several")
+    m.add_argument("--students", required=True, help="comma-separated student directories")
+    m.add_argument("--save", type=Path, required=True)
+    m.add_argument("--force", action="store_true")
     e = sub.add_parser("select", help="compare students on the evaluation set")
     e.add_argument("--students", required=True, help="comma-separated student directories")
     e.add_argument("--n", type=int, default=128)
@@ -351,7 +409,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--out", type=Path, required=True)
     r.add_argument("--force", action="store_true")
     args = ap.parse_args(argv)
-    return {"collect": collect, "fit": fit_cmd, "select": select,
+    return {"collect": collect, "fit": fit_cmd, "combine": combine, "select": select,
             "rounds": rounds_cmd}[args.cmd](args)
 
 

@@ -104,6 +104,14 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert main(["fit", "--cache", str(cache), "--rounds", "5", "--save",
                  str(tmp_path / "s2")]) == 2
     assert "round5 holds no lift records" in capsys.readouterr().err
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save",
+                 str(tmp_path / "s3"), "--members", "0"]) == 2
+    assert "--members must be >= 1" in capsys.readouterr().err
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "s4"),
+                 "--epochs", "5", "--members", "2", "--val-every", "1"]) == 0
+    assert "2 network(s)" in capsys.readouterr().out
+    two = as_policy(str(tmp_path / "s4"))
+    assert len(two.nets) == 2 and two.memory is not None
     pol = as_policy(str(save))
     assert pol.memory is not None and pol.model["training"]["lifts"] == 1
     # the policy's action is its base's plus the network's prediction on its inputs
@@ -155,3 +163,77 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert main(["collect", "--cache", str(cache), "--round", "0", "--planner",
                  '{"horizn": 1}']) == 2
     assert "horizn" in capsys.readouterr().err
+
+
+def test_ensemble_applies_the_mean_correction_and_the_script_combines_students(tmp_path, capsys):
+    """An ensemble's correction is the mean of its members' (predict and the policy alike);
+    members taking other inputs or correcting another base are refused by name; `fit
+    --members` and `combine` save ensembles that load back through as_policy."""
+    import agents  # noqa: F401
+    from agents.distill import DistilledPolicy, ensemble, fit, predict
+    from baselines.base import as_policy
+    from baselines.tuning_v1 import load_tuned_v1
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+    from scripts.dagger_planner import main
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(200, 40))
+    y = 0.1 * np.tanh(x[:, 0] - 0.5 * x[:, 3])
+    a, b = fit(x, y, hidden=8, epochs=30, seed=0), fit(x, y, hidden=4, epochs=30, seed=1)
+    both = ensemble([a, b])
+    pa, pb = predict(a, x), predict(b, x)
+    assert np.abs(pa - pb).max() > 1e-4  # two different members
+    np.testing.assert_allclose(predict(both, x), 0.5 * (pa + pb), rtol=1e-12)
+    # nested ensembles flatten into their members
+    np.testing.assert_allclose(predict(ensemble([both, a]), x), (2 * pa + pb) / 3, rtol=1e-12)
+    with pytest.raises(ValueError, match="same inputs"):
+        ensemble([a, fit(x[:, :39], y, hidden=4, epochs=2)])
+    with pytest.raises(ValueError, match="same inputs"):
+        ensemble([a, {**b, "memory": {"kind": "liftoff"}}])
+    base = load_tuned_v1("friction")
+    env = CraneLiftV1Env(reward_preset="friction")
+    obs, _ = env.reset(seed=0)
+    pols = []
+    for k, m in enumerate((a, b)):
+        pols.append(DistilledPolicy(m, base.NAME, dict(base.params)))
+        pols[-1].save(tmp_path / f"m{k}")
+    # the policy: base + mean correction, clipped
+    ens = DistilledPolicy(both, base.NAME, dict(base.params))
+    seen = [obs]
+    for p in (ens, *pols):
+        p.set_observation_spec(env.observation_spec())
+        p.reset(1)
+    for _ in range(30):
+        obs, *_ = env.step(ens.act(obs[None])[0])
+        seen.append(obs)
+    o = np.array(seen, dtype=np.float64)
+    ens.reset(1)
+    for p in pols:
+        p.reset(1)
+    got = np.concatenate([ens.act(r[None])[:, 0] for r in o])
+    ma = np.concatenate([pols[0].act(r[None])[:, 0] for r in o])
+    mb = np.concatenate([pols[1].act(r[None])[:, 0] for r in o])
+    # each member's act is clip(base + its own correction): where neither is clipped (the
+    # acceleration from rest) the ensemble's is their mean
+    free = (np.abs(ma) < 0.999) & (np.abs(mb) < 0.999)
+    assert free.sum() >= 10
+    np.testing.assert_allclose(got[free], 0.5 * (ma + mb)[free], atol=2e-6)
+    # combine: from saved students, read back by path
+    assert main(["combine", "--students", f"{tmp_path / 'm0'},{tmp_path / 'm1'}", "--save",
+                 str(tmp_path / "ens")]) == 0
+    back = as_policy(str(tmp_path / "ens"))
+    assert len(back.nets) == 2
+    np.testing.assert_allclose(predict(back.model, x), predict(both, x), rtol=1e-12)
+    assert main(["combine", "--students", f"{tmp_path / 'm0'},{tmp_path / 'm1'}", "--save",
+                 str(tmp_path / "ens")]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert main(["combine", "--students", str(tmp_path / "m0"), "--save",
+                 str(tmp_path / "e1")]) == 2
+    assert "two or more" in capsys.readouterr().err
+    from baselines.profiles import TwoPhase
+
+    other = DistilledPolicy(b, "two_phase", dict(TwoPhase().params))
+    other.save(tmp_path / "m2")
+    assert main(["combine", "--students", f"{tmp_path / 'm0'},{tmp_path / 'm2'}", "--save",
+                 str(tmp_path / "e2")]) == 2
+    assert "different base profiles" in capsys.readouterr().err
