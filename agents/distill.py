@@ -301,7 +301,8 @@ class DistilledPolicy(HoistPolicy):
             raise ValueError(f"{self.name}: the network takes {self.model['n_in']} inputs, "
                              f"got {x.shape[1]} (a CraneLift-v1 observation of "
                              f"{obs.shape[1]} elements; is this the env it was trained on?)")
-        corr = np.mean([_apply(net, m, x) for net, m in zip(self.nets, self.members)], axis=0)
+        corr = np.mean([_apply(net, m, x) for net, m in
+                        zip(self.nets, self.members, strict=True)], axis=0)
         return np.clip(b + corr, -1.0, 1.0).astype(np.float32)[:, None]
 
     def save(self, directory: str | Path) -> Path:

@@ -136,8 +136,15 @@ def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
 
 
 def fit_cmd(args) -> int:
-    from agents.distill import (DistilledPolicy, LiftoffMemory, LoadMemory, ensemble, fit, inputs,
-                                predict)
+    from agents.distill import (
+        DistilledPolicy,
+        LiftoffMemory,
+        LoadMemory,
+        ensemble,
+        fit,
+        inputs,
+        predict,
+    )
     from baselines.tuning_v1 import load_tuned_v1
     from crane_env.envs.lift_v1 import CraneLiftV1Env
 
