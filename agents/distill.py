@@ -189,28 +189,43 @@ def _net(n_in: int, hidden: int, limit: float):
 
 def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
         epochs: int = 1500, lr: float = 3e-3, seed: int = 0,
-        weight_decay: float = 0.0) -> dict[str, Any]:
+        weight_decay: float = 0.0, sample_weight: np.ndarray | None = None) -> dict[str, Any]:
     """Train the correction network; returns its state (weights, statistics, settings).
-    ``weight_decay`` > 0 trains with AdamW and that decoupled decay."""
+    ``weight_decay`` > 0 trains with AdamW and that decoupled decay; ``sample_weight`` (n,),
+    non-negative, weighs each sample's squared error (the loss is their weighted mean)."""
     import torch
 
+    if sample_weight is not None:
+        sample_weight = np.asarray(sample_weight, dtype=np.float64)
+        if (sample_weight.shape != (len(x),) or not np.all(np.isfinite(sample_weight))
+                or np.any(sample_weight < 0) or sample_weight.sum() <= 0):
+            raise ValueError(f"fit: sample_weight must be {len(x)} finite non-negative weights "
+                             f"with a positive sum, got shape {sample_weight.shape}")
     torch.manual_seed(seed)
     mean = x.mean(axis=0)
     std = x.std(axis=0) + 1e-6
     xt = torch.as_tensor((x - mean) / std, dtype=torch.float32)
     yt = torch.as_tensor(np.clip(y, -limit, limit), dtype=torch.float32)
+    wt = torch.as_tensor(np.ones(len(x)) if sample_weight is None
+                         else sample_weight / sample_weight.mean(), dtype=torch.float32)
     net = _net(x.shape[1], hidden, limit)
     opt = (torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay)
            if weight_decay > 0 else torch.optim.Adam(net.parameters(), lr=lr))
     for _ in range(epochs):
         opt.zero_grad()
-        loss = torch.mean((net(xt) - yt) ** 2)
+        loss = torch.mean(wt * (net(xt) - yt) ** 2)
         loss.backward()
         opt.step()
     return {"state": {k: v.detach().clone() for k, v in net.state_dict().items()},
             "mean": mean, "std": std, "limit": limit, "hidden": hidden,
             "n_in": int(x.shape[1]), "loss": float(loss.detach()), "samples": int(len(x)),
-            "target_var": float(np.var(np.clip(y, -limit, limit)))}
+            "target_var": _wvar(np.clip(y, -limit, limit), wt.numpy().astype(np.float64))}
+
+
+def _wvar(y: np.ndarray, w: np.ndarray) -> float:
+    """The ``w``-weighted variance of ``y`` (``np.var`` for equal weights)."""
+    m = np.average(y, weights=w)
+    return float(np.average((y - m) ** 2, weights=w))
 
 
 def _load_net(model: dict[str, Any]):

@@ -122,6 +122,18 @@ def _fc_columns(f: dict) -> dict:
                               "ci95_high", "relative")}
 
 
+def reference_results(recs: list[dict], preset: str) -> list[dict]:
+    """The best fixed profile's evaluation rows on the train lifts of ``recs``, in their
+    order (episode k: ``recs[k]``'s lift)."""
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+
+    idx = [int(r["train_index"]) for r in recs]
+    train = get_scenario_set("train", max(idx) + 1)
+    return evaluate(f"tuned_v1_{preset}", [train[i] for i in idx], env_id="CraneLift-v1",
+                    env_kwargs={"reward_preset": preset}, progress=False)
+
+
 def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
     """The lift records of ``rounds``, in lift order."""
     recs = []
@@ -168,18 +180,28 @@ def fit_cmd(args) -> int:
         memory.set_observation_spec(env.observation_spec())
     xs = [inputs(r["observations"], memory) for r in recs]
     ys = [r["corrections"] for r in recs]
+    if args.weight == "reference":
+        # a lift's samples weigh by what is at stake on it: half a share each, half in
+        # proportion to the fixed profile's F+C on that lift
+        ref_fc = np.array([r["fc_energy"] for r in reference_results(recs, args.preset)])
+        lift_w = 0.5 + 0.5 * ref_fc / ref_fc.mean()
+    else:
+        lift_w = np.ones(len(recs))
+    ws = [np.full(len(y), w) for y, w in zip(ys, lift_w, strict=True)]
     val = ""
     settings = {"hidden": args.hidden, "epochs": args.epochs,
                 "weight_decay": args.weight_decay}
 
-    def fit_all(x, y):
+    def fit_all(x, y, w):
         # --members networks from seeds seed, seed + 1, ...: one, or their mean (ensemble)
-        fits = [fit(x, y, seed=args.seed + k, **settings) for k in range(args.members)]
+        fits = [fit(x, y, seed=args.seed + k, sample_weight=w, **settings)
+                for k in range(args.members)]
         if len(fits) == 1:
             return fits[0]
         out = ensemble(fits)
-        out["loss"] = float(np.mean((predict(out, x) - np.clip(y, -out["limit"],
-                                                                out["limit"])) ** 2))
+        out["loss"] = float(np.average((predict(out, x) - np.clip(y, -out["limit"],
+                                                                   out["limit"])) ** 2,
+                                       weights=w))
         out["target_var"], out["samples"] = fits[0]["target_var"], fits[0]["samples"]
         return out
 
@@ -187,20 +209,24 @@ def fit_cmd(args) -> int:
         # every val_every-th lift held back: how well the corrections of unseen lifts are
         # predicted (the final fit then uses every lift)
         held = np.arange(len(recs)) % args.val_every == args.val_every - 1
-        part = fit_all(np.concatenate([xs[k] for k in np.flatnonzero(~held)]),
-                       np.concatenate([ys[k] for k in np.flatnonzero(~held)]))
+        part = fit_all(*(np.concatenate([a[k] for k in np.flatnonzero(~held)])
+                         for a in (xs, ys, ws)))
         xv = np.concatenate([xs[k] for k in np.flatnonzero(held)])
         yv = np.clip(np.concatenate([ys[k] for k in np.flatnonzero(held)]), -part["limit"],
                      part["limit"])
-        mse = float(np.mean((predict(part, xv) - yv) ** 2))
+        wv = np.concatenate([ws[k] for k in np.flatnonzero(held)])
+        # (weighted as the fit's loss: plain means for --weight uniform)
+        mse = float(np.average((predict(part, xv) - yv) ** 2, weights=wv))
+        var = float(np.average((yv - np.average(yv, weights=wv)) ** 2, weights=wv))
         val = (f"; held-back lifts ({int(held.sum())}): MSE {mse:.3e}, explained "
-               f"{1.0 - mse / float(np.var(yv)):.1%} (train "
+               f"{1.0 - mse / var:.1%} (train "
                f"{1.0 - part['loss'] / part['target_var']:.1%})")
-    model = fit_all(np.concatenate(xs), np.concatenate(ys))
+    model = fit_all(np.concatenate(xs), np.concatenate(ys), np.concatenate(ws))
     if memory is not None:
         model["memory"] = memory.to_dict()
     model["training"] = {"rounds": rounds, "lifts": len(recs), "cache": str(args.cache),
-                         "preset": args.preset}
+                         "preset": args.preset, "weight": args.weight,
+                         "members": args.members, **settings, "seed": args.seed}
     base = load_tuned_v1(args.preset)
     pol = DistilledPolicy(model, base.NAME, dict(base.params),
                           name=args.name or args.save.name)
@@ -390,6 +416,9 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--members", type=int, default=1,
                    help="networks fitted from seeds seed, seed + 1, ...; more than one "
                         "makes an ensemble that applies their mean correction")
+    f.add_argument("--weight", default="uniform", choices=("uniform", "reference"),
+                   help="each lift's weight in the loss: equal, or half equal and half in "
+                        "proportion to the fixed profile's F+C on that lift")
     f.add_argument("--no-memory", action="store_true",
                    help="the observation alone, without the load reading")
     f.add_argument("--memory", default="reading", choices=("reading", "liftoff"),

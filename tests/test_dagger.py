@@ -112,6 +112,9 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert "2 network(s)" in capsys.readouterr().out
     two = as_policy(str(tmp_path / "s4"))
     assert len(two.nets) == 2 and two.memory is not None
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "s5"),
+                 "--epochs", "5", "--weight", "reference"]) == 0
+    assert as_policy(str(tmp_path / "s5")).model["training"]["weight"] == "reference"
     pol = as_policy(str(save))
     assert pol.memory is not None and pol.model["training"]["lifts"] == 1
     # the policy's action is its base's plus the network's prediction on its inputs
@@ -237,3 +240,22 @@ def test_ensemble_applies_the_mean_correction_and_the_script_combines_students(t
     assert main(["combine", "--students", f"{tmp_path / 'm0'},{tmp_path / 'm2'}", "--save",
                  str(tmp_path / "e2")]) == 2
     assert "different base profiles" in capsys.readouterr().err
+
+
+def test_sample_weights_decide_between_contradicting_labels():
+    """Two labels for the same inputs: the uniform fit lands between them, a fit weighing
+    only the first set reproduces it; bad weights are refused by name."""
+    from agents.distill import fit, predict
+
+    rng = np.random.default_rng(5)
+    x = np.tile(rng.normal(size=(100, 6)), (2, 1))
+    y = np.concatenate([np.full(100, 0.1), np.full(100, -0.1)])
+    w = np.concatenate([np.ones(100), np.zeros(100)])
+    even = predict(fit(x, y, hidden=8, epochs=300), x[:100])
+    first = fit(x, y, hidden=8, epochs=300, sample_weight=w)
+    assert np.abs(even).max() < 0.03
+    np.testing.assert_allclose(predict(first, x[:100]), 0.1, atol=0.02)
+    assert first["target_var"] == pytest.approx(0.0, abs=1e-12)  # (the weighted labels agree)
+    for bad in (w[:10], -w, 0 * w, np.full(200, np.nan)):
+        with pytest.raises(ValueError, match="sample_weight"):
+            fit(x, y, epochs=1, sample_weight=bad)
