@@ -5,6 +5,7 @@ scenarios at every reset."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -196,6 +197,9 @@ def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
     from baselines.profiles import PROFILE_CLASSES, TUNED_PATH
 
     name = spec.get("baseline", "tuned")
+    student = student_base(name, spec.get("student_sha256"))
+    if student is not None:
+        return student, {}
     if spec.get("family") and spec.get("params") is not None:  # a run's record
         from baselines.tuning_v1 import make_profile
 
@@ -215,6 +219,43 @@ def make_base_policy(spec: Mapping[str, Any]) -> tuple[Any, dict]:
         params = json.loads(TUNED_PATH.read_text())["params"] if name == "tuned" else {}
     params = {k: float(v) for k, v in params.items()}
     return PROFILE_CLASSES[name](**params), params
+
+
+def student_base(name: str, sha256: str | None = None):
+    """The distilled student (:class:`agents.distill.DistilledPolicy`) saved in directory
+    ``name`` (as given, or relative to the repository), as a residual agent's base; None when
+    ``name`` is no such directory. ``sha256``: the digest of its ``distilled.pt`` recorded when
+    the agent was trained; another file is refused (the agent corrects that student)."""
+    from agents.distill import DistilledPolicy
+
+    path = student_path(name)
+    if path is None:
+        return None
+    digest = file_sha256(path / "distilled.pt")
+    if sha256 is not None and digest != sha256:
+        raise ConfigError("residual.baseline", f"the agent was trained on the student of digest "
+                                               f"{sha256[:12]}..., but {path / 'distilled.pt'} "
+                                               f"is {digest[:12]}...: restore the student it "
+                                               "was trained on")
+    return DistilledPolicy.load(path)
+
+
+def student_path(name: str) -> Path | None:
+    """The directory of the distilled student ``name`` names (as given, or relative to the
+    repository), or None when it names none."""
+    from agents.distill import DistilledPolicy
+
+    for path in (Path(name), Path(__file__).resolve().parent.parent / name):
+        if DistilledPolicy.looks_like(path):
+            return path
+    return None
+
+
+def file_sha256(path: Path) -> str:
+    """The SHA-256 digest of the file at ``path``."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def wrap_memory(venv, frame_stack: int | None):

@@ -43,11 +43,13 @@ from agents.envs import (
     TRAIN_SEED,
     env_kwargs,
     episode_metrics,
+    file_sha256,
     load_estimator,
     make_base_policy,
     make_fixed_vec_env,
     make_vec_env,
     scenario_set,
+    student_path,
     wrap_load_estimate,
     wrap_memory,
     wrap_residual,
@@ -685,7 +687,12 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
     if cfg.get("residual"):
         # record the base's parameters in the run (a later retuning does not change the agent)
         base, params = make_base_policy(cfg["residual"])
-        cfg["residual"] = {**dict(cfg["residual"]), "family": base.NAME, "params": params}
+        student = student_path(cfg["residual"]["baseline"])
+        if student is not None:  # a distilled student: its file's digest ties the agent to it
+            cfg["residual"] = {**dict(cfg["residual"]), "family": "distilled", "params": {},
+                               "student_sha256": file_sha256(student / "distilled.pt")}
+        else:
+            cfg["residual"] = {**dict(cfg["residual"]), "family": base.NAME, "params": params}
     start_steps = 0
     venv = wrap_memory(wrap_load_estimate(wrap_residual(make_vec_env(num_envs, **kwargs),
                                                         cfg.get("residual")),

@@ -259,3 +259,51 @@ def test_sample_weights_decide_between_contradicting_labels():
     for bad in (w[:10], -w, 0 * w, np.full(200, np.nan)):
         with pytest.raises(ValueError, match="sample_weight"):
             fit(x, y, epochs=1, sample_weight=bad)
+
+
+def test_ppo_residual_on_a_distilled_student(tmp_path):
+    """A residual agent on a saved student: the run records the student's digest, the
+    harness applies clip(student + scale * agent) as training did, and a changed student
+    file is refused by name when the agent is loaded."""
+    import yaml
+    from conftest import normalised_as_in_training, tiny_v1_ppo
+
+    from agents.distill import DistilledPolicy, fit
+    from agents.envs import file_sha256, make_fixed_vec_env, wrap_residual
+    from agents.policy import SB3Policy
+    from agents.train import load_train_config, train
+    from baselines.scenario_sets import get_scenario_set
+    from baselines.tuning_v1 import load_tuned_v1
+    from crane_env.errors import ConfigError
+
+    rng = np.random.default_rng(1)
+    base = load_tuned_v1("friction")
+    student = DistilledPolicy(fit(rng.normal(size=(64, 40)), rng.uniform(-0.1, 0.1, 64),
+                                  hidden=4, epochs=3), base.NAME, dict(base.params))
+    sdir = student.save(tmp_path / "student")
+    cfg = tiny_v1_ppo(residual={"baseline": str(sdir), "scale": 0.15})
+    run = train(load_train_config(None, "ppo", cfg), seed=0, out=tmp_path / "run", verbose=0)
+    spec = yaml.safe_load((run / "config.yaml").read_text())["config"]["residual"]
+    assert spec["family"] == "distilled"
+    assert spec["student_sha256"] == file_sha256(sdir / "distilled.pt")
+    pol = SB3Policy(run)
+    assert isinstance(pol.base, DistilledPolicy) and pol.residual_scale == 0.15
+    scen = get_scenario_set("heldout", 2)
+    venv = wrap_residual(make_fixed_vec_env(scen, id="CraneLift-v1", reward_preset="friction",
+                                            max_episode_steps=200), spec)
+    vn = normalised_as_in_training(run, venv, pol, 2)
+    ref = DistilledPolicy.load(sdir)
+    ref.set_observation_spec(venv.unwrapped.task.observation_spec(0))
+    ref.reset(2)
+    for _ in range(10):
+        raw = vn.get_original_obs()
+        agent, _ = pol.model.predict(pol.normalize(raw), deterministic=True)
+        expect = np.clip(ref.act(raw)[:, 0].astype(np.float64)
+                         + 0.15 * np.clip(agent[:, 0], -1, 1), -1, 1)
+        np.testing.assert_allclose(pol.act(raw)[:, 0], expect, atol=1e-6)
+        vn.step(agent)
+    # another student under the same name: the agent corrects the one it was trained on
+    DistilledPolicy(fit(rng.normal(size=(64, 40)), rng.uniform(-0.1, 0.1, 64), hidden=4,
+                        epochs=3), base.NAME, dict(base.params)).save(sdir)
+    with pytest.raises(ConfigError, match="restore the student it was trained on"):
+        SB3Policy(run)
