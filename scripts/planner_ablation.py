@@ -115,8 +115,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--preset", default="friction", choices=("friction", "smooth"))
     ap.add_argument("--n", type=int, default=16, help="held-out lifts (the first N)")
     ap.add_argument("--variants", default=",".join(DEFAULT),
-                    help=f"comma-separated, from: {', '.join(GROUPS)} (default: all but "
-                         f"{', '.join(n for n in GROUPS if n not in DEFAULT)})")
+                    help=(f"comma-separated, from: {', '.join(GROUPS)} (default: all but "
+                          f"{', '.join(n for n in GROUPS if n not in DEFAULT)})").replace(
+                              "%", "%%"))  # (argparse formats help with %: "0.3 %" broke it)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--force", action="store_true", help="replace an existing OUT")
     ap.add_argument("--estimator", default="default",
