@@ -31,20 +31,27 @@ def test_agents_v1_results_table_is_the_reports():
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation.csv"))}
         said = {h: row[i] for i, h in enumerate(t.header)}
         full = float(ev["full_speed"]["lift_time"])
-        if label.startswith("observing planner with the lift-off load estimator"):
-            # its own table: the ablation's (paired on the planners' 64 lifts)
-            fine = rep / "liftoff_estimator" / "fine"
+        if label.startswith(("observing planner with the lift-off load estimator",
+                             "the same planner on all 256 lifts")):
+            # its own table: the ablation's (paired on the planners' 64 lifts, or all 256)
+            fine = rep / ("liftoff_estimator/fine" if label.startswith("observing") else
+                          "dagger_liftoff_more/teacher")
             r = list(csv.DictReader(open(fine / "ablation.csv")))[1]
-            assert numbers(label)[-1] == r["lifts"], label
+            assert r["variant"] == ("observing with the lift-off estimator replanning every "
+                                    "0.5 s and 0.1 s until 1.5 s")
+            assert [n for n in numbers(label) if n in ("64", "256")][-1] == r["lifts"], label
             times = [float(e["lift_time"]) for e in csv.DictReader(open(fine / "episodes.csv"))
                      if e["policy"] != f"tuned_v1_{preset}"]
             cost, ratio = r["fc_energy"], sum(times) / len(times) / full
             source = [r["fc_difference"], r["ci95_low"], r["ci95_high"],
                       repr(100 * float(r["fc_relative"]))]
         else:
-            if label.startswith("DAgger student"):  # its own table, on the same 256 lifts
-                rep = rep / "dagger_liftoff" / "heldout"
-                policy = "student"
+            own = {"DAgger student": ("dagger_liftoff", "student"),
+                   "PPO fine-tuning that student": ("dagger_liftoff_more", "ppo_on_student_s1")}
+            mine = next((v for k, v in own.items() if label.startswith(k)), None)
+            if mine is not None:  # its own table, on the same 256 lifts
+                rep = rep / mine[0] / "heldout"
+                policy = mine[1]
                 assert next(csv.DictReader(open(rep / "evaluation.csv")))["cost"] == ev[
                     "tuned_v1_friction"]["cost"]  # the same lifts: the reference's cost
                 ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation.csv"))}
@@ -63,7 +70,7 @@ def test_agents_v1_results_table_is_the_reports():
         diff = numbers(said["difference against the best fixed profile"])
         assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 10
+    assert checked >= 12
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
@@ -261,3 +268,96 @@ def test_agents_v1_liftoff_estimator_figures_are_the_reports():
     missing = [q for q in quotes if q not in text]
     assert not missing, f"docs/agents.md does not quote its lift-off estimator tables: {missing}"
     assert np.isfinite(list(fine.values())).all()
+
+
+def test_agents_v1_after_dagger_figures_are_the_reports():
+    """The figures of what was tried after the lift-off DAgger, quoted in docs/agents.md, are
+    those of docs/agents_v1/friction/dagger_liftoff_more/: the fifth round, every candidate on
+    the evaluation set, the chosen one (the best there within 1.05 x the full-speed time, no
+    lift lost) on the held-out lifts, paired against the student, the committed agent and the
+    teacher on the same 256 lifts."""
+    import csv
+
+    import numpy as np
+    from test_docs import AGENTS, ROOT
+
+    text = " ".join(AGENTS.read_text().split())
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more"
+    rounds = {r["round"]: r for r in csv.DictReader(open(rep / "rounds" / "rounds.csv"))}
+    r4 = rounds["4"]
+    quotes = [_fmt(float(r4["relative"]), float(r4["ci95_low"]), float(r4["ci95_high"]))]
+    ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation" / "evaluation.csv"))}
+    pair = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation" / "paired.csv"))
+            if r["metric"] == "fc_energy"}
+    full = float(ev["full_speed"]["lift_time"])
+    cands = [p for p in pair if p not in ("full_speed",)]
+    assert len(cands) == 7
+    quotes += [f"`{p}` {100 * float(pair[p]['relative']):.1f} %" for p in cands]
+    ok = [p for p in cands if float(ev[p]["success_rate"]) == 1.0
+          and float(ev[p]["lift_time"]) / full <= 1.05]
+    chosen = min(ok, key=lambda p: float(pair[p]["difference"]))
+    assert chosen == "ppo_on_student_s1"  # the one evaluated on the held-out lifts
+    eps: dict = {}
+    for r in csv.DictReader(open(rep / "heldout" / "episodes.csv")):
+        eps.setdefault(r["policy"], {})[int(r["episode"])] = float(r["fc_energy"])
+    assert set(eps) == {"tuned_v1_friction", "ppo_v1_friction", "student", chosen}
+    held = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout" / "paired.csv"))
+            if r["metric"] == "fc_energy"}[chosen]
+    quotes += [_fmt(float(held["relative"]), float(held["ci95_low"]), float(held["ci95_high"]))
+               + " kJ on the 256 held-out lifts"]
+    for other, words in (("student", "against the student"),
+                         ("ppo_v1_friction", "against the committed agent")):
+        d, lo, hi = _paired(eps[chosen], eps[other])
+        quotes += [f"{d:+.3f} kJ [{lo:+.3f}, {hi:+.3f}] {words}".replace("+-", "-")]
+    hev = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout" / "evaluation.csv"))}
+    quotes += [f"peak 1 ms power {100 * (float(hev[chosen]['peak_power_1ms']) / float(hev['tuned_v1_friction']['peak_power_1ms']) - 1):+.1f} %"]
+    # the teacher on the same 256 lifts, and the shares of its saving
+    teacher, ref = {}, {}
+    for r in csv.DictReader(open(rep / "teacher" / "episodes.csv")):
+        (ref if r["policy"] == "tuned_v1_friction" else teacher)[int(r["episode"])] = float(
+            r["fc_energy"])
+    assert ref == eps["tuned_v1_friction"]  # the same lifts, the same profile
+    t, tlo, thi = _paired(teacher, ref)
+    quotes += [_fmt(t / np.mean(list(ref.values())), tlo, thi) + " kJ on all 256"]
+    for p in (chosen, "student"):
+        d, _, _ = _paired(eps[p], ref)
+        quotes += [f"`{p}` recovers {100 * d / t:.0f} %"]
+    d, lo, hi = _paired(eps[chosen], teacher)
+    quotes += [f"{d:+.3f} kJ [{lo:+.3f}, {hi:+.3f}] above the teacher"]
+    # where the teacher saves: broadly, and where the student falls short
+    saved = np.array([teacher[k] - ref[k] for k in sorted(ref)])
+    stud = np.array([eps["student"][k] - ref[k] for k in sorted(ref)])
+    best = np.argsort(saved)[:10]
+    rest = np.setdiff1d(np.arange(len(saved)), best)
+    quotes += [f"the median lift saves {-np.median(saved):.3f} kJ",
+               f"its ten best lifts give {100 * saved[best].sum() / saved.sum():.0f} % of the whole",
+               f"the student saves {100 * stud[best].sum() / saved[best].sum():.0f} % of what the "
+               f"teacher does, on the other {len(rest)} lifts "
+               f"{100 * stud[rest].sum() / saved[rest].sum():.0f} %"]
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its after-DAgger tables: {missing}"
+
+
+def test_committed_copies_fly_as_their_tables_say():
+    """The student and the PPO agent on it, as committed under docs/, fly the first two
+    held-out lifts to the F+C and lift time their held-out table holds for them."""
+    import csv
+
+    import pytest
+    from test_docs import ROOT
+
+    import agents  # noqa: F401  (registers the loader of saved policies)
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+
+    rep = ROOT / "docs" / "agents_v1" / "friction"
+    rows = {(r["policy"], int(r["episode"])): r for r in csv.DictReader(
+        open(rep / "dagger_liftoff_more" / "heldout" / "episodes.csv"))}
+    scen = get_scenario_set("heldout", 2, seed=10000)
+    for name, path in (("student", rep / "dagger_liftoff" / "student"),
+                       ("ppo_on_student_s1", rep / "dagger_liftoff_more" / "ppo_on_student")):
+        for r in evaluate(str(path), scen, env_id="CraneLift-v1",
+                          env_kwargs={"reward_preset": "friction"}, progress=False):
+            want = rows[(name, int(r["episode"]))]
+            assert r["fc_energy"] == pytest.approx(float(want["fc_energy"]), rel=1e-4), name
+            assert r["lift_time"] == pytest.approx(float(want["lift_time"]), abs=1e-9), name
