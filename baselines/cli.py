@@ -138,6 +138,36 @@ def policy_list(spec: str) -> list[str]:
     return out
 
 
+def policy_labels(names: list[str]) -> list[str]:
+    """The label of each ``--policy`` item in the tables: a name as given, a path by its last
+    component, or by as many trailing components as tell it from the others' labels (two
+    students saved as ``s3/best`` and ``s4/best`` would otherwise share one row, their lifts
+    pooled). ConfigError when one policy is given twice (by the same name or path)."""
+    import os
+
+    from crane_env.errors import ConfigError
+
+    paths = [Path(os.path.normpath(n)) if Path(n).exists() else None for n in names]
+    keys = [str(p.resolve()) if p is not None else n for p, n in zip(paths, names, strict=True)]
+    twice = sorted({n for n, k in zip(names, keys, strict=True) if keys.count(k) > 1})
+    if twice:
+        raise ConfigError("--policy", f"{', '.join(twice)}: the same policy given more than "
+                                      "once (its rows would be pooled); give each one once")
+
+    def label(i: int, k: int) -> str:
+        p = paths[i]
+        return names[i] if p is None else "/".join(p.parts[-k:])
+
+    out = []
+    for i in range(len(names)):
+        k = 1
+        while (paths[i] is not None and k < len(paths[i].parts)
+               and any(label(i, k) == label(j, k) for j in range(len(names)) if j != i)):
+            k += 1
+        out.append(label(i, k))
+    return out
+
+
 def _positive(name: str, value: int | None) -> None:
     from crane_env.errors import ConfigError
 
@@ -165,6 +195,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     names = policy_list(args.policy)
     if not names:
         raise ConfigError("--policy", "no policy given")
+    labels = policy_labels(names)  # (a policy given twice is refused before any is loaded)
     options = {"normalize": False} if args.no_normalize else {}
     policies = []
     for name in names:
@@ -174,7 +205,6 @@ def run_evaluate(args: argparse.Namespace) -> int:
             raise ConfigError("--policy", str(exc)) from None
     env_kwargs = {"reward_preset": args.reward_preset} if args.env == "CraneLift-v1" else {}
     results = []
-    labels = [Path(name).name if Path(name).exists() else name for name, _ in policies]
     if _wants_ray(args):  # the same rows, one Ray task per (policy, chunk of lifts)
         from crane_env import distributed
 

@@ -95,3 +95,36 @@ def test_cli_evaluate_unknown_policy(tmp_path, capsys):
                "--out", str(tmp_path)])
     assert rc == 2
     assert "unknown policy" in capsys.readouterr().err
+
+
+def test_policies_with_one_directory_name_keep_their_own_rows(tmp_path, capsys):
+    """Two saved policies whose directories share a name are labelled by as much of their
+    paths as tells them apart (not pooled into one row); one policy given twice is refused."""
+    from baselines.cli import policy_labels
+    from baselines.tuning_v1 import load_tuned_v1
+
+    from agents.distill import DistilledPolicy, fit
+
+    rng = np.random.default_rng(0)
+    base = load_tuned_v1("friction")
+    for k, d in enumerate(("s3", "s4")):
+        DistilledPolicy(fit(rng.normal(size=(32, 40)), np.full(32, 0.1 * k - 0.05), hidden=4,
+                            epochs=20), base.NAME, dict(base.params)).save(tmp_path / d / "best")
+    a, b = str(tmp_path / "s3" / "best"), str(tmp_path / "s4" / "best")
+    assert policy_labels([a, b, "full_speed"]) == ["s3/best", "s4/best", "full_speed"]
+    assert policy_labels([a, "full_speed"]) == ["best", "full_speed"]
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--policy", f"{a},{b}", "--env", "CraneLift-v1", "--scenarios",
+                 "heldout", "--n", "2", "--out", str(out), "--no-progress"]) == 0
+    with (out / "evaluation.csv").open() as fh:
+        rows = {r["policy"]: r for r in csv.DictReader(fh)}
+    assert set(rows) == {"s3/best", "s4/best"}
+    assert all(r["episodes"] == "2" for r in rows.values())
+    assert rows["s3/best"]["fc_energy"] != rows["s4/best"]["fc_energy"]
+    capsys.readouterr()
+    again = str(tmp_path / "s3" / "." / "best")
+    assert main(["evaluate", "--policy", f"{a},{again}", "--env", "CraneLift-v1",
+                 "--scenarios", "heldout", "--n", "2", "--out", str(tmp_path / "e2")]) == 2
+    assert "given more than once" in capsys.readouterr().err
+    assert main(["evaluate", "--policy", "tuned,tuned", "--scenarios", "table3", "--n", "1",
+                 "--out", str(tmp_path / "e3")]) == 2
