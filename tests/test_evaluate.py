@@ -100,10 +100,9 @@ def test_cli_evaluate_unknown_policy(tmp_path, capsys):
 def test_policies_with_one_directory_name_keep_their_own_rows(tmp_path, capsys):
     """Two saved policies whose directories share a name are labelled by as much of their
     paths as tells them apart (not pooled into one row); one policy given twice is refused."""
+    from agents.distill import DistilledPolicy, fit
     from baselines.cli import policy_labels
     from baselines.tuning_v1 import load_tuned_v1
-
-    from agents.distill import DistilledPolicy, fit
 
     rng = np.random.default_rng(0)
     base = load_tuned_v1("friction")
