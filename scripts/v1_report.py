@@ -93,11 +93,17 @@ def main(argv: list[str] | None = None) -> int:
     # the best family is the reference itself
     policies = ["full_speed", "tuned", ref] + [f"{ref}_{f}" for f in FAMILIES if f != best]
     policies += [a for a in args.agents.split(",") if a]
+    from baselines.cli import policy_labels
+    from crane_env.errors import ConfigError
+
+    try:  # (two agents saved in directories of one name keep their own rows)
+        labels = dict(zip(policies, policy_labels(policies), strict=True))
+    except ConfigError as exc:
+        print(f"v1_report: --agents: {exc}", file=sys.stderr)
+        return 2
     results = []
     cluster = None
     if wants_ray(args):  # the same rows, on Ray
-        from crane_env.errors import ConfigError
-
         try:
             cluster = connect_from_args(args)
         except ConfigError as exc:  # Ray not installed, or no cluster at --address
@@ -106,12 +112,12 @@ def main(argv: list[str] | None = None) -> int:
     if cluster is not None:
         from crane_env.distributed import evaluate_ray
 
-        results = evaluate_ray(cluster, [(p, {}, Path(p).name if Path(p).exists() else p)
-                                         for p in policies], scen, env_id="CraneLift-v1",
+        results = evaluate_ray(cluster, [(p, {}, labels[p]) for p in policies], scen,
+                               env_id="CraneLift-v1",
                                env_kwargs=kw, progress=False)
     else:
         for pol in policies:
-            name = Path(pol).name if Path(pol).exists() else pol
+            name = labels[pol]
             print(f"evaluating {name} on {len(scen)} lifts", flush=True)
             results += evaluate(pol, scen, env_id="CraneLift-v1", env_kwargs=kw,
                                 progress=False, name=name)

@@ -127,3 +127,12 @@ def test_policies_with_one_directory_name_keep_their_own_rows(tmp_path, capsys):
     assert "given more than once" in capsys.readouterr().err
     assert main(["evaluate", "--policy", "tuned,tuned", "--scenarios", "table3", "--n", "1",
                  "--out", str(tmp_path / "e3")]) == 2
+
+
+def test_v1_report_refuses_an_agent_given_twice(tmp_path, capsys):
+    from scripts.v1_report import main as report
+
+    assert report(["--preset", "friction", "--n", "2", "--agents", "tuned", "--planner-n", "0",
+                   "--out", str(tmp_path / "r")]) == 2
+    assert "given more than once" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
