@@ -90,6 +90,45 @@ class JitteredPolicy(HoistPolicy):
         return np.clip(a + jitter[:, None], -1.0, 1.0).astype(np.float32)
 
 
+class ReplayPolicy(HoistPolicy):
+    """A recorded speed-reference sequence flown open loop: step ``k`` of a lift applies
+    ``actions[k]`` whatever it observes, and ``fallback``'s action after the sequence ends
+    (a lift that runs longer than the recorded one). Replayed on the recorded lift it is that
+    lift again; on a perturbed copy, what the same commands do there."""
+
+    def __init__(self, actions: Any, fallback: Any, name: str = "replay"):
+        self.actions = np.asarray(actions, dtype=np.float64).ravel()
+        if not self.actions.size or not np.all(np.isfinite(self.actions)):
+            raise ValueError("ReplayPolicy: actions must be a non-empty sequence of finite "
+                             f"speed references, got {self.actions.size} values")
+        self.fallback = as_policy(fallback)
+        self.name = name
+        self._time_index: int | None = None
+
+    def set_observation_spec(self, spec) -> None:
+        if hasattr(self.fallback, "set_observation_spec"):
+            self.fallback.set_observation_spec(spec)
+        self._time_index = spec.names.index("time_fraction")
+
+    def reset(self, num_envs: int) -> None:
+        self.fallback.reset(num_envs)
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._last_time: np.ndarray | None = None
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self._time_index is None:
+            raise RuntimeError("ReplayPolicy needs the observation spec (a CraneLift-v1 env) "
+                               "to see where a lift starts")
+        out = np.array(self.fallback.act(obs), dtype=np.float64).reshape(len(obs), 1)
+        t = obs[:, self._time_index].astype(np.float64)
+        self._steps[lift_starts(t, self._last_time)] = 0
+        self._last_time = t
+        have = self._steps < self.actions.size
+        out[have, 0] = self.actions[self._steps[have]]
+        self._steps += 1
+        return out.astype(np.float32)
+
+
 def perturbed_runs(policy: Any, scenario: Scenario, *, kind: str, size: float, k: int = 32,
                    seed: int = 0, env_kwargs: Mapping[str, Any] | None = None
                    ) -> list[dict]:
@@ -120,4 +159,5 @@ def perturbed_runs(policy: Any, scenario: Scenario, *, kind: str, size: float, k
                     batch=k, name=getattr(pol, "name", None))
 
 
-__all__ = ["JitteredPolicy", "KINDS", "KNOT_PERIOD", "perturbed_runs", "shift_load"]
+__all__ = ["JitteredPolicy", "KINDS", "KNOT_PERIOD", "ReplayPolicy", "perturbed_runs",
+           "shift_load"]

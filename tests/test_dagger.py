@@ -307,3 +307,64 @@ def test_ppo_residual_on_a_distilled_student(tmp_path):
                         epochs=3), base.NAME, dict(base.params)).save(sdir)
     with pytest.raises(ConfigError, match="restore the student it was trained on"):
         SB3Policy(run)
+
+
+def test_replayed_teacher_is_its_lift_again_and_the_replay_script(tmp_path, capsys):
+    """ReplayPolicy flies recorded actions open loop: on the recorded lift it gives that
+    lift's F+C to the last digit, the fallback after the sequence; replay_teacher.py tabulates
+    the saving on the lift and on copies with the centre of mass moved, and refuses a round a
+    student flew."""
+    import csv
+
+    from baselines.scenario_sets import get_scenario_set
+    from baselines.sensitivity import ReplayPolicy, perturbed_runs
+    from scripts.dagger_planner import main as dagger
+    from scripts.replay_teacher import main
+
+    cache = tmp_path / "cache"
+    assert dagger(["collect", "--cache", str(cache), "--planner", TINY_JSON, "--round", "0",
+                   "--first", "0", "--count", "1"]) == 0
+    rec = np.load(cache / "round0" / "lift_00000.npz")
+    sc = get_scenario_set("train", 1)[0]
+    kw = {"reward_preset": "friction"}
+    rows = perturbed_runs(ReplayPolicy(rec["actions"], "tuned_v1_friction"), sc, kind="com",
+                          size=0.002, k=3, env_kwargs=kw)
+    assert rows[0]["fc_energy"] == pytest.approx(float(rec["fc_energy"]), rel=1e-12)
+    assert rows[0]["lift_time"] == pytest.approx(float(rec["lift_time"]), abs=1e-9)
+    assert rows[1]["fc_energy"] != rows[0]["fc_energy"]  # another lift
+    prof = perturbed_runs("tuned_v1_friction", sc, kind="com", size=0.002, k=3, env_kwargs=kw)
+    # step by step: the sequence, then the fallback's action; a lift start restarts it
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    env = CraneLiftV1Env(reward_preset="friction")
+    env.reset(seed=0)
+    spec = env.observation_spec()
+    pol = ReplayPolicy([0.1, 0.2, 0.3], "full_speed")
+    pol.set_observation_spec(spec)
+    pol.reset(2)
+    obs = np.zeros((2, len(spec.names)))
+    ti = spec.names.index("time_fraction")
+    got = []
+    for t in (0.0, 0.01, 0.02, 0.03, 0.04):
+        obs[:, ti] = t
+        got.append(pol.act(obs)[:, 0])
+    obs[1, ti] = 0.0  # row 1's next lift
+    got.append(pol.act(obs)[:, 0])
+    np.testing.assert_allclose(np.array(got), [[0.1, 0.1], [0.2, 0.2], [0.3, 0.3], [1, 1],
+                                               [1, 1], [1, 0.1]], rtol=1e-6)
+    with pytest.raises(ValueError, match="non-empty"):
+        ReplayPolicy([], "tuned_v1_friction")
+    out = tmp_path / "replay"
+    assert main(["--cache", str(cache), "--round", "0", "--sizes", "0.002", "--k", "3",
+                 "--out", str(out)]) == 0
+    table = list(csv.DictReader(open(out / "replay.csv")))
+    assert [float(r["com_shift_mm"]) for r in table] == [0.0, 2.0]
+    assert float(table[0]["saving_kJ"]) == pytest.approx(rows[0]["fc_energy"]
+                                                         - prof[0]["fc_energy"], rel=1e-5)
+    assert float(table[0]["kept"]) == 1.0
+    assert main(["--cache", str(cache), "--round", "0", "--out", str(out)]) == 2
+    assert "holds a table" in capsys.readouterr().err
+    assert main(["--cache", str(cache), "--round", "0", "--sizes", "-1", "--out",
+                 str(tmp_path / "r2")]) == 2
+    assert main(["--cache", str(cache), "--round", "3", "--out", str(tmp_path / "r3")]) == 2
+    assert "holds no lift records" in capsys.readouterr().err
