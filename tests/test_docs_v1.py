@@ -334,6 +334,13 @@ def test_agents_v1_after_dagger_figures_are_the_reports():
                f"the student saves {100 * stud[best].sum() / saved[best].sum():.0f} % of what the "
                f"teacher does, on the other {len(rest)} lifts "
                f"{100 * stud[rest].sum() / saved[rest].sum():.0f} %"]
+    replay = {float(r["com_shift_mm"]): r for r in csv.DictReader(
+        open(rep / "replay" / "replay.csv"))}
+    r0 = rounds["0"]  # the replayed lifts are round 0's, to the last digit
+    assert int(replay[0.0]["lifts"]) == int(r0["lifts"]) == 192
+    assert abs(float(replay[0.0]["saving_kJ"]) - float(r0["difference"])) < 1e-5
+    quotes += [f"0.5 mm, keep {100 * float(replay[0.5]['kept']):.0f} % of the saving, and "
+               f"{100 * float(replay[2.0]['kept']):.0f} % at 2 mm"]
     missing = [q for q in quotes if q not in text]
     assert not missing, f"docs/agents.md does not quote its after-DAgger tables: {missing}"
 
