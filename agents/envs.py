@@ -227,6 +227,7 @@ def student_base(name: str, sha256: str | None = None):
     ``name`` is no such directory. ``sha256``: the digest of its ``distilled.pt`` recorded when
     the agent was trained; another file is refused (the agent corrects that student)."""
     from agents.distill import DistilledPolicy
+    from crane_env.io import file_sha256
 
     path = student_path(name)
     if path is None:
@@ -249,13 +250,6 @@ def student_path(name: str) -> Path | None:
         if DistilledPolicy.looks_like(path):
             return path
     return None
-
-
-def file_sha256(path: Path) -> str:
-    """The SHA-256 digest of the file at ``path``."""
-    import hashlib
-
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def wrap_memory(venv, frame_stack: int | None):

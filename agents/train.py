@@ -43,7 +43,6 @@ from agents.envs import (
     TRAIN_SEED,
     env_kwargs,
     episode_metrics,
-    file_sha256,
     load_estimator,
     make_base_policy,
     make_fixed_vec_env,
@@ -55,7 +54,7 @@ from agents.envs import (
     wrap_residual,
 )
 from crane_env.errors import ConfigError
-from crane_env.io import atomic_path, atomic_write_text, check_writable
+from crane_env.io import atomic_path, atomic_write_text, check_writable, file_sha256
 
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
                "gelu": "GELU", "silu": "SiLU"}

@@ -263,6 +263,20 @@ PAIRED_COLUMNS = ("policy", "reference", "metric", "lifts", "reference_mean", "p
                   "difference", "se", "ci95_low", "ci95_high", "relative")
 
 
+def mean_ci(d: np.ndarray) -> tuple[float, float, float, float]:
+    """``(mean, se, low, high)`` of the values ``d``: the standard error ``sd / sqrt(n)`` and
+    the 95 % interval ``mean +- t(0.975, n - 1) se`` (Student's t); NaN where ``n`` is too
+    small (no value: all NaN; one: its mean)."""
+    from scipy.stats import t as student_t
+
+    d = np.asarray(d, dtype=float)
+    n = len(d)
+    mean = float(d.mean()) if n else math.nan
+    se = float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+    half = float(student_t.ppf(0.975, n - 1) * se) if n > 1 else math.nan
+    return mean, se, mean - half, mean + half
+
+
 def paired(results: Sequence[Mapping[str, Any]], reference: str,
            metrics: Sequence[str] = ("friction_energy", "contact_energy", "objective")
            ) -> list[dict]:
@@ -273,8 +287,6 @@ def paired(results: Sequence[Mapping[str, Any]], reference: str,
     95 % interval ``mean +- t(0.975, n - 1) se`` (Student's t), and the difference relative to
     the reference's mean on those lifts. Lifts are matched by their ``episode`` index, so all
     policies must have been evaluated on the same scenario list."""
-    from scipy.stats import t as student_t
-
     by = {}
     for r in results:
         by.setdefault(r["policy"], {})[r["episode"]] = r
@@ -294,14 +306,12 @@ def paired(results: Sequence[Mapping[str, Any]], reference: str,
             ok = np.isfinite(a) & np.isfinite(b)
             d = a[ok] - b[ok]
             n = int(ok.sum())
-            mean = float(d.mean()) if n else math.nan
-            se = float(d.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
-            half = float(student_t.ppf(0.975, n - 1) * se) if n > 1 else math.nan
+            mean, se, lo, hi = mean_ci(d)
             base = float(b[ok].mean()) if n else math.nan
             rows.append({"policy": name, "reference": reference, "metric": m, "lifts": n,
                          "reference_mean": base, "policy_mean": float(a[ok].mean()) if n
                          else math.nan, "difference": mean, "se": se,
-                         "ci95_low": mean - half, "ci95_high": mean + half,
+                         "ci95_low": lo, "ci95_high": hi,
                          "relative": mean / base if n and base != 0 else math.nan})
     return rows
 
@@ -355,5 +365,5 @@ def write_table(rows: Sequence[Mapping[str, Any]], path_stem: str | Path,
 
 __all__ = ["ENVS", "FAILURE_PENALTY", "METRICS", "METRICS_V1", "PAIRED_COLUMNS",
            "SUMMARY_COLUMNS", "SUMMARY_COLUMNS_V1", "paired", "TIME_WEIGHT", "T_REF",
-           "episode_objective", "evaluate", "format_markdown", "objective", "summarize",
+           "episode_objective", "evaluate", "format_markdown", "mean_ci", "objective", "summarize",
            "write_table"]

@@ -92,10 +92,10 @@ class LiftoffLoadEstimator:
         if not path.is_file():
             raise FileNotFoundError(f"no load estimator at {path}; fit one with "
                                     f"scripts/fit_load_estimator.py")
-        import hashlib
+        from crane_env.io import file_sha256
 
         #: the file's digest (an agent trained on this estimator records it)
-        self.sha256 = hashlib.sha256(path.read_bytes()).hexdigest()
+        self.sha256 = file_sha256(path)
         with np.load(path, allow_pickle=False) as z:
             self.steps = tuple(int(k) for k in z["steps"])
             self.meta = {k[5:]: z[k].item() if z[k].ndim == 0 else z[k].copy()

@@ -102,6 +102,14 @@ def atomic_write_text(path: str | Path, text: str, encoding: str = "utf-8") -> P
     return atomic_write_bytes(path, text.encode(encoding))
 
 
+def file_sha256(path: str | Path) -> str:
+    """The SHA-256 digest of the file at ``path`` (hex): what a run records of a file it
+    depends on, to refuse another one later."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def check_writable(directory: str | Path, what: str = "--out") -> Path:
     """Create ``directory`` if needed and check that a file can be created in it; raise
     :class:`~crane_env.ConfigError` naming ``what`` and the reason otherwise."""
@@ -134,5 +142,5 @@ def numbered_dir(base: str | Path) -> Path:
             k += 1
 
 
-__all__ = ["atomic_dir", "atomic_path", "atomic_write_bytes", "atomic_write_text",
+__all__ = ["atomic_dir", "atomic_path", "atomic_write_bytes", "atomic_write_text", "file_sha256",
            "check_writable", "numbered_dir", "temp_path"]

@@ -122,6 +122,15 @@ def _fc_columns(f: dict) -> dict:
                               "ci95_high", "relative")}
 
 
+def _save_taken(args) -> bool:
+    """Whether ``--save`` holds files that ``--force`` was not given to replace (said)."""
+    if args.save.exists() and any(args.save.iterdir()) and not args.force:
+        print(f"dagger_planner: {args.save} is not empty; --force replaces the policy there",
+              file=sys.stderr)
+        return True
+    return False
+
+
 def reference_results(recs: list[dict], preset: str) -> list[dict]:
     """The best fixed profile's evaluation rows on the train lifts of ``recs``, in their
     order (episode k: ``recs[k]``'s lift)."""
@@ -160,9 +169,7 @@ def fit_cmd(args) -> int:
     from baselines.tuning_v1 import load_tuned_v1
     from crane_env.envs.lift_v1 import CraneLiftV1Env
 
-    if args.save.exists() and any(args.save.iterdir()) and not args.force:
-        print(f"dagger_planner: {args.save} is not empty; --force replaces the policy there",
-              file=sys.stderr)
+    if _save_taken(args):
         return 2
     if args.members < 1:
         print(f"dagger_planner: --members must be >= 1, got {args.members}", file=sys.stderr)
@@ -250,9 +257,7 @@ def combine(args) -> int:
         print(f"dagger_planner: --students must name two or more saved students (directories "
               f"with distilled.pt and base.json); not one: {what}", file=sys.stderr)
         return 2
-    if args.save.exists() and any(args.save.iterdir()) and not args.force:
-        print(f"dagger_planner: {args.save} is not empty; --force replaces the policy there",
-              file=sys.stderr)
+    if _save_taken(args):
         return 2
     pols = [DistilledPolicy.load(p) for p in students]
     bases = {(p.base_family, json.dumps(p.base_params, sort_keys=True)) for p in pols}
@@ -339,8 +344,7 @@ def select(args) -> int:
 def rounds_cmd(args) -> int:
     """What flew each round, paired against the best fixed profile on the same train lifts
     (round 0: the planner itself; a round at beta 0: its student alone)."""
-    from baselines.evaluate import evaluate, paired, write_table
-    from baselines.scenario_sets import get_scenario_set
+    from baselines.evaluate import paired, write_table
     from crane_env.io import atomic_dir
 
     if (args.out / "rounds.md").exists() and not args.force:
@@ -353,16 +357,12 @@ def rounds_cmd(args) -> int:
         print(f"dagger_planner: {e}", file=sys.stderr)
         return 2
     ref = f"tuned_v1_{args.preset}"
-    kw = {"reward_preset": args.preset}
-    top = max(int(r["train_index"]) for r in recs) + 1
-    train = get_scenario_set("train", top)
     rows = []
     for rnd in wanted:
         mine = [r for r in recs if r["round"] == rnd]
         meta = json.loads((args.cache / f"round{rnd}" / "collect.json").read_text())
         idx = [int(r["train_index"]) for r in mine]
-        res = evaluate(ref, [train[i] for i in idx], env_id="CraneLift-v1", env_kwargs=kw,
-                       progress=False)
+        res = reference_results(mine, args.preset)
         res += [{"policy": "flown", "episode": k, "fc_energy": float(r["fc_energy"]),
                  "lift_time": float(r["lift_time"]) if bool(r["success"]) else float("nan")}
                 for k, r in enumerate(mine)]

@@ -17,6 +17,7 @@ lifts.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -36,16 +37,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--force", action="store_true", help="replace an existing OUT")
     args = ap.parse_args(argv)
 
-    from scipy.stats import t as student_t
-
-    from baselines.evaluate import write_table
+    from baselines.evaluate import mean_ci, write_table
     from baselines.scenario_sets import get_scenario_set
     from baselines.sensitivity import ReplayPolicy, perturbed_runs
     from crane_env.io import atomic_dir
-
-    def paired_ci(d: np.ndarray) -> tuple[float, float, float]:
-        half = student_t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d))
-        return float(d.mean()), float(d.mean() - half), float(d.mean() + half)
 
     try:
         sizes = [float(s) for s in args.sizes.split(",") if s.strip()]
@@ -64,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"replay_teacher: {args.cache / f'round{args.round}'} holds no lift records",
               file=sys.stderr)
         return 2
-    if meta.exists() and '"student": null' not in meta.read_text():
+    if meta.exists() and json.loads(meta.read_text()).get("student") is not None:
         print(f"replay_teacher: round {args.round} was flown by a student, not the planner",
               file=sys.stderr)
         return 2
@@ -102,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     exact = np.mean(saving[0.0])
     rows = []
     for s in [0.0, *sizes]:
-        m, lo, hi = paired_ci(np.asarray(saving[s]))
+        m, _, lo, hi = mean_ci(np.asarray(saving[s]))
         rows.append({"com_shift_mm": 1000 * s, "lifts": len(saving[s]),
                      "copies": 1 if s == 0 else args.k - 1, "saving_kJ": m, "ci95_low": lo,
                      "ci95_high": hi, "kept": m / exact})

@@ -269,12 +269,13 @@ def test_ppo_residual_on_a_distilled_student(tmp_path):
     from conftest import normalised_as_in_training, tiny_v1_ppo
 
     from agents.distill import DistilledPolicy, fit
-    from agents.envs import file_sha256, make_fixed_vec_env, wrap_residual
+    from agents.envs import make_fixed_vec_env, wrap_residual
     from agents.policy import SB3Policy
     from agents.train import load_train_config, train
     from baselines.scenario_sets import get_scenario_set
     from baselines.tuning_v1 import load_tuned_v1
     from crane_env.errors import ConfigError
+    from crane_env.io import file_sha256
 
     rng = np.random.default_rng(1)
     base = load_tuned_v1("friction")
