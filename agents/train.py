@@ -854,6 +854,13 @@ def read_monitor(run_dir: str | Path) -> dict[str, np.ndarray]:
     return {k: np.asarray(v) for k, v in cols.items()}
 
 
+def run_title(record: Mapping) -> str:
+    """``"PPO on CraneLift-v1 (seed 1)"``: a run record's (``config.yaml``) algorithm, env and
+    seed; the env of a record without one is ``CraneLift-v0``, the default."""
+    env = ((record.get("config") or {}).get("env") or {}).get("id") or "CraneLift-v0"
+    return f"{str(record.get('algo', '')).upper()} on {env} (seed {record.get('seed')})"
+
+
 def plot_learning_curve(run_dir: str | Path, path: str | Path | None = None) -> Path:
     """``learning_curve.png``: training return, evaluation return, friction + contact energy
     and lift time against the step count."""
@@ -909,7 +916,7 @@ def plot_learning_curve(run_dir: str | Path, path: str | Path | None = None) -> 
     cfg = {}
     if (run_dir / "config.yaml").exists():
         cfg = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
-    fig.suptitle(f"{str(cfg.get('algo', '')).upper()} on CraneLift-v0 (seed {cfg.get('seed')})")
+    fig.suptitle(run_title(cfg))
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=90)

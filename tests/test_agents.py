@@ -67,6 +67,13 @@ def test_train_save_load_deterministic(tmp_path):
     rec = yaml.safe_load((a / "config.yaml").read_text())
     assert rec["seed"] == 3 and rec["algo"] == "ppo" and rec["git_revision"]
     assert rec["config"]["env"]["max_episode_steps"] == 200 and rec["num_timesteps"] == 1024
+    from agents.train import run_title
+
+    # the learning curve is titled with the run's env (a v1 run once read "CraneLift-v0")
+    assert run_title(rec) == "PPO on CraneLift-v0 (seed 3)"
+    v1 = {**rec, "config": {**rec["config"], "env": {**rec["config"]["env"],
+                                                     "id": "CraneLift-v1"}}}
+    assert run_title(v1) == "PPO on CraneLift-v1 (seed 3)"
     pa, ra = evaluate_run(a)
     pa2, ra2 = evaluate_run(a)
     pb, rb = evaluate_run(b)
