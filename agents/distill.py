@@ -171,14 +171,26 @@ def lift_record(scenario: Scenario, planner, env_kwargs: dict | None = None,
             "wall_time": np.float64(out["wall_time"])}
 
 
-def _net(n_in: int, hidden: int, limit: float):
+#: the hidden layers' activations a network may use
+ACTIVATIONS = ("tanh", "silu")
+
+
+def _net(n_in: int, hidden: int, limit: float, layers: int = 2, activation: str = "tanh"):
     import torch.nn as nn
+
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got "
+                         f"{activation!r}")
+    act = nn.Tanh if activation == "tanh" else nn.SiLU
 
     class Net(nn.Module):
         def __init__(self):
             super().__init__()
-            self.body = nn.Sequential(nn.Linear(n_in, hidden), nn.Tanh(), nn.Linear(hidden, hidden),
-                                      nn.Tanh(), nn.Linear(hidden, 1), nn.Tanh())
+            mods, n = [], n_in
+            for _ in range(layers):
+                mods += [nn.Linear(n, hidden), act()]
+                n = hidden
+            self.body = nn.Sequential(*mods, nn.Linear(n, 1), nn.Tanh())
             self.limit = limit
 
         def forward(self, x):
@@ -189,12 +201,28 @@ def _net(n_in: int, hidden: int, limit: float):
 
 def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
         epochs: int = 1500, lr: float = 3e-3, seed: int = 0,
-        weight_decay: float = 0.0, sample_weight: np.ndarray | None = None) -> dict[str, Any]:
+        weight_decay: float = 0.0, sample_weight: np.ndarray | None = None,
+        layers: int = 2, activation: str = "tanh",
+        batch_size: int | None = None) -> dict[str, Any]:
     """Train the correction network; returns its state (weights, statistics, settings).
     ``weight_decay`` > 0 trains with AdamW and that decoupled decay; ``sample_weight`` (n,),
-    non-negative, weighs each sample's squared error (the loss is their weighted mean)."""
+    non-negative, weighs each sample's squared error (the loss is their weighted mean).
+    ``layers`` hidden layers of ``hidden`` units with ``activation`` (``tanh`` or ``silu``).
+    ``batch_size`` None: full-batch steps at a constant rate ``lr``, one per epoch; a number:
+    each epoch one pass over the samples in seeded random minibatches of that size, the rate
+    falling from ``lr`` to 0 on a cosine over all the steps."""
     import torch
 
+    for name, v in (("hidden", hidden), ("epochs", epochs), ("layers", layers)):
+        if not (isinstance(v, (int, np.integer)) and v >= 1):
+            raise ValueError(f"fit: {name} must be a positive integer, got {v!r}")
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"fit: activation must be one of {', '.join(ACTIVATIONS)}, got "
+                         f"{activation!r}")
+    if batch_size is not None and not (isinstance(batch_size, (int, np.integer))
+                                       and batch_size >= 1):
+        raise ValueError(f"fit: batch_size must be a positive integer or None (full batch), "
+                         f"got {batch_size!r}")
     if sample_weight is not None:
         sample_weight = np.asarray(sample_weight, dtype=np.float64)
         if (sample_weight.shape != (len(x),) or not np.all(np.isfinite(sample_weight))
@@ -208,16 +236,32 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
     yt = torch.as_tensor(np.clip(y, -limit, limit), dtype=torch.float32)
     wt = torch.as_tensor(np.ones(len(x)) if sample_weight is None
                          else sample_weight / sample_weight.mean(), dtype=torch.float32)
-    net = _net(x.shape[1], hidden, limit)
+    net = _net(x.shape[1], hidden, limit, layers, activation)
     opt = (torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay)
            if weight_decay > 0 else torch.optim.Adam(net.parameters(), lr=lr))
-    for _ in range(epochs):
-        opt.zero_grad()
-        loss = torch.mean(wt * (net(xt) - yt) ** 2)
-        loss.backward()
-        opt.step()
+    if batch_size is None:
+        for _ in range(epochs):
+            opt.zero_grad()
+            loss = torch.mean(wt * (net(xt) - yt) ** 2)
+            loss.backward()
+            opt.step()
+    else:
+        per_epoch = max(1, len(x) // batch_size)
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs * per_epoch)
+        gen = torch.Generator().manual_seed(seed)
+        for _ in range(epochs):
+            perm = torch.randperm(len(x), generator=gen)
+            for b in range(per_epoch):
+                idx = perm[b * batch_size:(b + 1) * batch_size]
+                opt.zero_grad()
+                torch.mean(wt[idx] * (net(xt[idx]) - yt[idx]) ** 2).backward()
+                opt.step()
+                sched.step()
+        with torch.no_grad():
+            loss = torch.mean(wt * (net(xt) - yt) ** 2)
     return {"state": {k: v.detach().clone() for k, v in net.state_dict().items()},
-            "mean": mean, "std": std, "limit": limit, "hidden": hidden,
+            "mean": mean, "std": std, "limit": limit, "hidden": hidden, "layers": int(layers),
+            "activation": activation,
             "n_in": int(x.shape[1]), "loss": float(loss.detach()), "samples": int(len(x)),
             "target_var": _wvar(np.clip(y, -limit, limit), wt.numpy().astype(np.float64))}
 
@@ -230,7 +274,9 @@ def _wvar(y: np.ndarray, w: np.ndarray) -> float:
 
 def _load_net(model: dict[str, Any]):
     """The fitted network of ``model`` (a :func:`fit` result), in evaluation mode."""
-    net = _net(model["n_in"], model["hidden"], model["limit"])
+    # (models saved before ``layers`` and ``activation`` existed: two tanh layers)
+    net = _net(model["n_in"], model["hidden"], model["limit"], model.get("layers", 2),
+               model.get("activation", "tanh"))
     net.load_state_dict(model["state"])
     net.eval()
     return net

@@ -9,6 +9,9 @@ all of them (copy 0 unperturbed), so the spread of F+C shows how sensitive the l
   copy in its own random direction (the observing planner reads the X offset to about 2 mm);
 * ``"mass"``: the cargo mass scaled by ``1 +- size`` (random sign; the planner reads it to
   about 0.3 %);
+* ``"phase"``: the ship's X and Y motion shifted in phase by ``size`` rad, each axis
+  earlier or later at random (the same hold motion, ``size / (2 pi f)`` s off);
+* ``"gap"``: both gaps scaled by ``1 +- size`` (random sign), the initial offset with them;
 * ``"speed"``: the policy's speed reference plus a slow jitter, linear between knots
   :data:`KNOT_PERIOD` apart drawn from N(0, ``size``) (fractions of full speed).
 
@@ -22,6 +25,7 @@ slightly wrong load) and the planner's ensemble.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -32,7 +36,7 @@ from baselines.base import HoistPolicy, as_policy, lift_starts
 from baselines.evaluate import evaluate
 from crane_env.scenario import Scenario, shift_load
 
-KINDS = ("com", "mass", "speed")
+KINDS = ("com", "mass", "phase", "gap", "speed")
 #: time between the speed jitter's knots (s)
 KNOT_PERIOD = 1.0
 
@@ -129,18 +133,65 @@ class ReplayPolicy(HoistPolicy):
         return out.astype(np.float32)
 
 
-def perturbed_runs(policy: Any, scenario: Scenario, *, kind: str, size: float, k: int = 32,
-                   seed: int = 0, env_kwargs: Mapping[str, Any] | None = None
-                   ) -> list[dict]:
-    """``k`` lifts of ``scenario`` under ``policy`` in ``CraneLift-v1`` (one batch), copy 0 as
-    it is and copies 1..k-1 perturbed by ``kind`` of ``size`` (see the module docstring);
-    the harness's rows (:func:`baselines.evaluate.evaluate`), ``episode`` = the copy."""
+class CorrectionReplayPolicy(HoistPolicy):
+    """Recorded corrections added to a profile, one sequence per env row: row ``i`` applies
+    ``clip(base(obs) + corrections[i][k], -1, 1)`` at step ``k`` of its lift (the profile
+    alone after its sequence ends). The profile stays closed loop; only the correction is
+    open loop. How one lift's planned correction does on another lift."""
+
+    def __init__(self, corrections: Any, base: Any, name: str = "correction replay"):
+        seqs = [np.asarray(c, dtype=np.float64).ravel() for c in corrections]
+        if not seqs or any(not c.size or not np.all(np.isfinite(c)) for c in seqs):
+            raise ValueError("CorrectionReplayPolicy: corrections must be one non-empty "
+                             "sequence of finite values per env row")
+        self.width = max(c.size for c in seqs)
+        self.table = np.zeros((len(seqs), self.width))  # (zero after a sequence's end)
+        for i, c in enumerate(seqs):
+            self.table[i, :c.size] = c
+        self.base = as_policy(base)
+        self.name = name
+        self._time_index: int | None = None
+
+    def set_observation_spec(self, spec) -> None:
+        if hasattr(self.base, "set_observation_spec"):
+            self.base.set_observation_spec(spec)
+        self._time_index = spec.names.index("time_fraction")
+
+    def reset(self, num_envs: int) -> None:
+        if num_envs != len(self.table):
+            raise ValueError(f"CorrectionReplayPolicy holds {len(self.table)} sequences, one "
+                             f"per env row; asked to fly {num_envs} rows")
+        self.base.reset(num_envs)
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._last_time: np.ndarray | None = None
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self._time_index is None:
+            raise RuntimeError("CorrectionReplayPolicy needs the observation spec (a "
+                               "CraneLift-v1 env) to see where a lift starts")
+        a = np.asarray(self.base.act(obs), dtype=np.float64).reshape(len(obs))
+        t = obs[:, self._time_index].astype(np.float64)
+        self._steps[lift_starts(t, self._last_time)] = 0
+        self._last_time = t
+        k = np.minimum(self._steps, self.width - 1)
+        add = np.where(self._steps < self.width, self.table[np.arange(len(obs)), k], 0.0)
+        self._steps += 1
+        return np.clip(a + add, -1.0, 1.0).astype(np.float32)[:, None]
+
+
+def perturbed_copies(scenario: Scenario, *, kind: str, size: float, k: int = 32,
+                     seed: int = 0) -> list[Scenario]:
+    """``k`` copies of ``scenario``, copy 0 as it is and copies 1..k-1 perturbed by ``kind``
+    of ``size`` (see the module docstring; ``"speed"`` leaves the scenario as it is)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
     if not (isinstance(size, (int, float)) and math.isfinite(size) and size > 0):
         raise ValueError(f"size must be a positive number, got {size!r}")
     if not (isinstance(k, int) and k >= 2):
         raise ValueError(f"k must be an integer >= 2 (copy 0 is the unperturbed lift), got {k!r}")
+    if kind == "gap" and size >= 1.0:
+        raise ValueError(f"a gap perturbation scales the gaps by 1 +- size; size must be "
+                         f"below 1, got {size!r}")
     rng = np.random.default_rng(seed)
     copies = [scenario]
     for _ in range(k - 1):
@@ -149,8 +200,28 @@ def perturbed_runs(policy: Any, scenario: Scenario, *, kind: str, size: float, k
                                      direction=rng.uniform(0.0, 2.0 * math.pi)))
         elif kind == "mass":
             copies.append(shift_load(scenario, mass_factor=1.0 + size * rng.choice((-1, 1))))
+        elif kind == "phase":
+            px, py, pz = scenario.ship_phase
+            sx, sy = size * rng.choice((-1, 1), size=2)
+            copies.append(dataclasses.replace(scenario, ship_phase=(px + sx, py + sy, pz)))
+        elif kind == "gap":
+            f = 1.0 + size * rng.choice((-1, 1))
+            ox, oy = scenario.initial_offset
+            copies.append(dataclasses.replace(
+                scenario, gap_x=scenario.gap_x * f, gap_y=scenario.gap_y * f,
+                initial_offset=(ox * f, oy * f)))
         else:
             copies.append(scenario)
+    return copies
+
+
+def perturbed_runs(policy: Any, scenario: Scenario, *, kind: str, size: float, k: int = 32,
+                   seed: int = 0, env_kwargs: Mapping[str, Any] | None = None
+                   ) -> list[dict]:
+    """``k`` lifts of ``scenario`` under ``policy`` in ``CraneLift-v1`` (one batch), copy 0 as
+    it is and copies 1..k-1 perturbed by ``kind`` of ``size`` (:func:`perturbed_copies`);
+    the harness's rows (:func:`baselines.evaluate.evaluate`), ``episode`` = the copy."""
+    copies = perturbed_copies(scenario, kind=kind, size=size, k=k, seed=seed)
     kw = dict(env_kwargs or {})
     pol = as_policy(policy)
     if kind == "speed":
@@ -159,5 +230,5 @@ def perturbed_runs(policy: Any, scenario: Scenario, *, kind: str, size: float, k
                     batch=k, name=getattr(pol, "name", None))
 
 
-__all__ = ["JitteredPolicy", "KINDS", "KNOT_PERIOD", "ReplayPolicy", "perturbed_runs",
-           "shift_load"]
+__all__ = ["CorrectionReplayPolicy", "JitteredPolicy", "KINDS", "KNOT_PERIOD", "ReplayPolicy",
+           "perturbed_copies", "perturbed_runs", "shift_load"]

@@ -174,6 +174,14 @@ def fit_cmd(args) -> int:
     if args.members < 1:
         print(f"dagger_planner: --members must be >= 1, got {args.members}", file=sys.stderr)
         return 2
+    bad = [f"--{k} must be >= 1, got {v}" for k, v in (
+        ("hidden", args.hidden), ("layers", args.layers), ("epochs", args.epochs),
+        ("batch-size", 1 if args.batch_size is None else args.batch_size)) if v < 1]
+    if not (np.isfinite(args.lr) and args.lr > 0):
+        bad.append(f"--lr must be a positive rate, got {args.lr}")
+    if bad:
+        print(f"dagger_planner: {'; '.join(bad)}", file=sys.stderr)
+        return 2
     try:
         rounds, recs = _rounds(args.cache, args.rounds)
     except ValueError as e:
@@ -197,7 +205,8 @@ def fit_cmd(args) -> int:
     ws = [np.full(len(y), w) for y, w in zip(ys, lift_w, strict=True)]
     val = ""
     settings = {"hidden": args.hidden, "epochs": args.epochs,
-                "weight_decay": args.weight_decay}
+                "weight_decay": args.weight_decay, "layers": args.layers,
+                "activation": args.activation, "batch_size": args.batch_size, "lr": args.lr}
 
     def fit_all(x, y, w):
         # --members networks from seeds seed, seed + 1, ...: one, or their mean (ensemble)
@@ -407,7 +416,14 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--name", default=None)
     f.add_argument("--preset", default="friction", choices=("friction", "smooth"))
     f.add_argument("--hidden", type=int, default=64)
-    f.add_argument("--epochs", type=int, default=1500)
+    f.add_argument("--layers", type=int, default=2, help="hidden layers (default 2)")
+    f.add_argument("--activation", default="tanh", choices=("tanh", "silu"))
+    f.add_argument("--epochs", type=int, default=1500,
+                   help="full-batch steps, or passes over the samples with --batch-size")
+    f.add_argument("--batch-size", type=int, default=None,
+                   help="minibatches of this size, the rate on a cosine to 0 (default: full "
+                        "batch at a constant rate)")
+    f.add_argument("--lr", type=float, default=3e-3, help="Adam's (peak) rate")
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--weight-decay", type=float, default=0.0,
                    help="AdamW's decoupled weight decay (0: Adam)")

@@ -261,6 +261,40 @@ def test_sample_weights_decide_between_contradicting_labels():
             fit(x, y, epochs=1, sample_weight=bad)
 
 
+def test_deeper_silu_minibatch_student_learns_and_round_trips(tmp_path):
+    """Three SiLU layers fitted in seeded minibatches learn a smooth map a linear fit cannot
+    (explained variance on unseen inputs), repeat exactly from the seed, survive save/load,
+    and bad settings are refused by name. A model saved without the new keys loads as the
+    two tanh layers it was."""
+    from agents.distill import DistilledPolicy, _load_net, fit, predict
+    from baselines.tuning_v1 import load_tuned_v1
+
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(4000, 5))
+    y = 0.2 * np.sin(2.0 * x[:, 0]) * np.tanh(x[:, 1])
+    kw = dict(hidden=32, layers=3, activation="silu", batch_size=256, epochs=30, lr=3e-3)
+    m = fit(x[:3000], y[:3000], **kw)
+    err = predict(m, x[3000:]) - y[3000:]
+    assert 1.0 - err.var() / y[3000:].var() > 0.9
+    lin = np.linalg.lstsq(np.c_[x[:3000], np.ones(3000)], y[:3000], rcond=None)[0]
+    lin_err = np.c_[x[3000:], np.ones(1000)] @ lin - y[3000:]
+    assert 1.0 - lin_err.var() / y[3000:].var() < 0.2
+    np.testing.assert_array_equal(predict(fit(x[:3000], y[:3000], **kw), x[3000:3010]),
+                                  predict(m, x[3000:3010]))
+    assert (m["layers"], m["activation"]) == (3, "silu")
+    base = load_tuned_v1("friction")
+    d = DistilledPolicy(m, base.NAME, dict(base.params)).save(tmp_path / "s")
+    np.testing.assert_array_equal(predict(DistilledPolicy.load(d).model, x[:5]),
+                                  predict(m, x[:5]))
+    old = fit(x[:200], y[:200], hidden=4, epochs=2)
+    legacy = {k: v for k, v in old.items() if k not in ("layers", "activation")}
+    assert len(list(_load_net(legacy).parameters())) == 6  # two hidden layers and the output
+    for bad, match in (({"layers": 0}, "layers"), ({"activation": "relu"}, "activation"),
+                       ({"batch_size": 0}, "batch_size"), ({"hidden": 0}, "hidden")):
+        with pytest.raises(ValueError, match=match):
+            fit(x[:10], y[:10], epochs=1, **bad)
+
+
 def test_ppo_residual_on_a_distilled_student(tmp_path):
     """A residual agent on a saved student: the run records the student's digest, the
     harness applies clip(student + scale * agent) as training did, and a changed student
@@ -369,3 +403,49 @@ def test_replayed_teacher_is_its_lift_again_and_the_replay_script(tmp_path, caps
                  str(tmp_path / "r2")]) == 2
     assert main(["--cache", str(cache), "--round", "3", "--out", str(tmp_path / "r3")]) == 2
     assert "holds no lift records" in capsys.readouterr().err
+
+
+def test_correction_replay_adds_each_rows_sequence_and_the_transfer_script(tmp_path):
+    """CorrectionReplayPolicy: a row given the planner's recorded corrections flies the
+    planner's lift again, a row given zeros the profile's own lift, in the same batch; a
+    batch of another size is refused. transfer_teacher.py: the nearest scenario of a
+    library's own member is itself, and its table's rows are the means of its per-lift
+    rows."""
+    import csv
+
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+    from baselines.sensitivity import CorrectionReplayPolicy
+    from scripts.dagger_planner import main as dagger
+    from scripts.transfer_teacher import main, nearest
+
+    cache = tmp_path / "cache"
+    assert dagger(["collect", "--cache", str(cache), "--planner", TINY_JSON, "--round", "0",
+                   "--first", "0", "--count", "2"]) == 0
+    rec = np.load(cache / "round0" / "lift_00000.npz")
+    train = get_scenario_set("train", 2)
+    kw = {"env_id": "CraneLift-v1", "env_kwargs": {"reward_preset": "friction"},
+          "progress": False}
+    pol = CorrectionReplayPolicy([rec["corrections"], np.zeros(3)], "tuned_v1_friction")
+    rows = evaluate(pol, [train[0], train[0]], batch=2, **kw)
+    fc = [r["friction_energy"] + r["contact_energy"] for r in rows]
+    assert fc[0] == pytest.approx(float(rec["fc_energy"]), rel=1e-9)
+    prof = evaluate("tuned_v1_friction", [train[0]], **kw)[0]
+    assert fc[1] == pytest.approx(prof["friction_energy"] + prof["contact_energy"], rel=1e-12)
+    assert fc[0] != pytest.approx(fc[1], rel=1e-6)
+    with pytest.raises(ValueError, match="2 sequences"):
+        evaluate(pol, [train[0]] * 3, batch=3, **kw)
+    with pytest.raises(ValueError, match="non-empty"):
+        CorrectionReplayPolicy([[]], "tuned_v1_friction")
+    heldout = get_scenario_set("heldout", 5)
+    np.testing.assert_array_equal(nearest(heldout, heldout[::-1]), [4, 3, 2, 1, 0])
+    out = tmp_path / "transfer"
+    assert main(["--cache", str(cache), "--n", "3", "--out", str(out)]) == 0
+    table = list(csv.DictReader(open(out / "transfer.csv")))
+    lifts = list(csv.DictReader(open(out / "lifts.csv")))
+    assert [r["corrections_from"] for r in table] == ["nearest", "random", "mean"]
+    for row in table:
+        d = [float(x["dFC_kJ"]) for x in lifts if x["corrections_from"] == row["corrections_from"]]
+        assert len(d) == 3 and float(row["dFC_kJ"]) == pytest.approx(np.mean(d), abs=1e-3)
+    assert main(["--cache", str(cache), "--n", "3", "--out", str(out)]) == 2
+    assert main(["--cache", str(cache), "--n", "1", "--out", str(tmp_path / "o")]) == 2

@@ -7,7 +7,7 @@ import pytest
 
 from baselines.base import CallablePolicy
 from baselines.evaluate import evaluate
-from baselines.sensitivity import JitteredPolicy, perturbed_runs, shift_load
+from baselines.sensitivity import JitteredPolicy, perturbed_copies, perturbed_runs, shift_load
 from crane_env.scenario import Scenario
 
 SC = Scenario(cargo_mass=20000.0, gap_x=0.02, gap_y=0.02, com_offset=(0.05, -0.02, 0.0))
@@ -26,9 +26,9 @@ def test_shift_load_moves_the_centre_of_mass_and_scales_the_mass_exactly():
         shift_load(SC, mass_factor=0.0)
 
 
-@pytest.mark.parametrize("kind", ["com", "mass", "speed"])
+@pytest.mark.parametrize("kind", ["com", "mass", "phase", "gap", "speed"])
 def test_perturbed_runs_keep_copy_zero_and_perturb_the_others(kind):
-    size = {"com": 0.01, "mass": 0.05, "speed": 0.05}[kind]
+    size = {"com": 0.01, "mass": 0.05, "phase": 0.5, "gap": 0.3, "speed": 0.05}[kind]
     rows = perturbed_runs("two_phase", SC, kind=kind, size=size, k=4, seed=1, env_kwargs=V1)
     alone = evaluate("two_phase", [SC], env_id="CraneLift-v1", env_kwargs=V1, progress=False)
     assert len(rows) == 4
@@ -41,8 +41,34 @@ def test_perturbed_runs_keep_copy_zero_and_perturb_the_others(kind):
         assert all(r["cargo_mass_t"] == SC.cargo_mass / 1e3 for r in rows)
 
 
+def test_phase_and_gap_copies_change_that_alone_by_the_size():
+    """A phase copy shifts the ship's X and Y phase by exactly +- size (Z and the rest kept);
+    a gap copy scales both gaps and the initial offset by 1 +- size; a gap scale of 1 or more
+    is refused."""
+    import dataclasses
+
+    sc = dataclasses.replace(SC, initial_offset=(0.004, -0.002), ship_phase=(0.3, -1.0, 0.5))
+    ph = perturbed_copies(sc, kind="phase", size=0.2, k=9, seed=4)
+    assert ph[0] == sc
+    for c in ph[1:]:
+        d = np.subtract(c.ship_phase, sc.ship_phase)
+        np.testing.assert_allclose(np.abs(d), [0.2, 0.2, 0.0], atol=1e-12)
+        assert dataclasses.replace(c, ship_phase=sc.ship_phase) == sc
+    assert len({c.ship_phase for c in ph[1:]}) > 1  # both signs drawn
+    gp = perturbed_copies(sc, kind="gap", size=0.25, k=9, seed=4)
+    factors = {round(c.gap_x / sc.gap_x, 12) for c in gp[1:]}
+    assert factors == {0.75, 1.25}
+    for c in gp[1:]:
+        f = c.gap_x / sc.gap_x
+        assert c.gap_y == pytest.approx(sc.gap_y * f)
+        assert c.initial_offset == pytest.approx((0.004 * f, -0.002 * f))
+        assert (c.cargo_mass, c.ship_phase) == (sc.cargo_mass, sc.ship_phase)
+    with pytest.raises(ValueError, match="below 1"):
+        perturbed_copies(sc, kind="gap", size=1.0)
+
+
 def test_perturbed_runs_check_their_arguments():
-    with pytest.raises(ValueError, match="kind must be one of com, mass, speed"):
+    with pytest.raises(ValueError, match="kind must be one of com, mass, phase, gap, speed"):
         perturbed_runs("two_phase", SC, kind="wind", size=0.1)
     with pytest.raises(ValueError, match="size"):
         perturbed_runs("two_phase", SC, kind="com", size=0.0)
