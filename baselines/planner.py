@@ -43,6 +43,10 @@ lift-off load estimator of :mod:`baselines.load_estimator` (a fitted map from th
 ``fine_replan`` re-plans more often during the lift-off (until ``fine_until`` s), when that
 reading is new.
 
+``memoryless=True`` starts each plan from no correction with the same random draws instead of
+from the rest of the last plan, so that the planner's action depends on the state it plans
+from alone (a teacher whose labels a policy of the observation can fit).
+
 For studies of what the observing planner lacks: ``given`` hands it named fields of the true
 scenario (from ``given_from`` s on), ``plan_lift(told=...)`` hands them from a slightly wrong
 one instead, and ``ensemble`` makes it score each candidate over several nearby loads
@@ -84,7 +88,10 @@ class Planner:
     only the observation), ``given`` (for ablations of the observing planner: the
     :class:`~crane_env.scenario.Scenario` fields it takes from the true scenario instead of
     estimating them) and ``given_from`` (the lift time in s from which it has them; its
-    estimate before).
+    estimate before). ``memoryless=True`` starts every plan afresh, from no correction (or
+    full speed) with the same random draws, instead of from the rest of the last plan: the
+    planner's action is then a function of the state it plans from alone (its model's state
+    and load reading), what a policy of the observation can learn.
     """
 
     horizon: float = 3.0
@@ -108,6 +115,7 @@ class Planner:
     load_estimator: str | None = None
     fine_replan: float = 0.0
     fine_until: float = 1.5
+    memoryless: bool = False
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -129,6 +137,9 @@ class Planner:
             raise ValueError("Planner.delta_max must lie in (0, 1]")
         if not isinstance(self.oracle, bool):
             raise ValueError(f"Planner.oracle must be True or False, got {self.oracle!r}")
+        if not isinstance(self.memoryless, bool):
+            raise ValueError(f"Planner.memoryless must be True or False, got "
+                             f"{self.memoryless!r}")
         names = [f.name for f in dataclasses.fields(Scenario)]
         self.given = tuple(self.given)
         bad = [g for g in self.given if g not in names]
@@ -453,6 +464,10 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                               else model_load + (reading - seen))
         plans += 1
         sd = np.full(planner.knots, planner.sigma)
+        if planner.memoryless:
+            mean = np.zeros(planner.knots) if base is not None else np.full(planner.knots,
+                                                                              planner.v_max)
+            rng = np.random.default_rng(planner.seed)
         best_seq, best_ret = None, -math.inf
         if state is None:  # keep the current plan
             twin_stopped += 1

@@ -16,7 +16,9 @@ ensemble 4 at 2 mm": the observing planner scoring its candidates by their mean 
 its estimate and three models with the centre of mass 2 mm from it (``Planner(ensemble=4)``).
 "replanning every 0.5 s": the planner re-optimised twice a second (its second plan, at 0.5 s,
 comes during the lift-off, before the observation shows the load); "reading 3 samples": its
-load reading the mean of the last 3 load samples instead of 20 (``Planner(load_window=3)``).
+load reading the mean of the last 3 load samples instead of 20 (``Planner(load_window=3)``); "memoryless": every plan starts
+afresh from no correction instead of from the rest of the last one
+(``Planner(memoryless=True)``).
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -58,6 +60,7 @@ class Variant(NamedTuple):
     estimator: bool = False  # the observing planner's load from the lift-off load estimator
     fine: float = 0.0  # re-planning period (s) until 1.5 s into the lift (0: `replan` always)
     extra: bool = False  # run only when named in --variants
+    memoryless: bool = False  # every plan afresh, not from the rest of the last (Planner)
 
 ALL = tuple(f.name for f in dataclasses.fields(Scenario))
 #: the variants by name
@@ -89,6 +92,9 @@ GROUPS: dict[str, Variant] = {
         (), replan=0.5, fine=0.1, extra=True),
     "oracle replanning every 0.5 s and 0.1 s until 1.5 s": Variant(
         None, replan=0.5, fine=0.1, extra=True),
+    "memoryless observing with the lift-off estimator replanning every 0.5 s and 0.1 s "
+    "until 1.5 s": Variant((), replan=0.5, estimator=True, fine=0.1, extra=True,
+                           memoryless=True),
 }
 
 #: what runs without --variants: all but the extra ones (the "told" and ensemble variants)
@@ -146,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
                           given_from=v.since, ensemble=v.ensemble, replan=v.replan,
                           load_window=v.load_window,
                           load_estimator=args.estimator if v.estimator else None,
-                          fine_replan=v.fine)
+                          fine_replan=v.fine, memoryless=v.memoryless)
         print(f"{name} on {len(scen)} lifts", flush=True)
         results += evaluate_planner(scen, planner, env_kwargs=kw, name=name,
                                     told=told_scenarios(scen, v), jobs=args.jobs)

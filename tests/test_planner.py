@@ -56,6 +56,25 @@ def test_planner_around_a_base_profile_keeps_to_its_corrections():
         Planner(delta_max=0.0)
 
 
+def test_memoryless_planner_starts_every_plan_afresh():
+    """memoryless=True: the first plan is the usual one (it starts from no correction with
+    the same draws), the later ones differ from the warm-started planner's, which starts from
+    the rest of its last plan; the lift repeats exactly; a non-bool setting is refused."""
+    import dataclasses
+
+    warm = Planner(horizon=1.0, replan=0.5, knots=2, candidates=4, elite=2, iterations=2,
+                   base="two_phase", sigma=0.15)
+    fresh = dataclasses.replace(warm, memoryless=True)
+    a, b = plan_lift(LIGHT, warm), plan_lift(LIGHT, fresh)
+    np.testing.assert_array_equal(a["actions"][:5], b["actions"][:5])  # the first 0.5 s
+    n = min(len(a["actions"]), len(b["actions"]))
+    assert np.abs(a["actions"][5:n] - b["actions"][5:n]).max() > 1e-6
+    np.testing.assert_array_equal(plan_lift(LIGHT, fresh)["actions"], b["actions"])
+    assert b["info"]["is_success"]
+    with pytest.raises(ValueError, match="memoryless"):
+        Planner(memoryless=1)
+
+
 def test_distilled_planner_round_trips(tmp_path):
     """Behaviour cloning of the planner: pairs collected, a network fitted, the policy acts
     as its base plus a bounded correction, and saves / loads to the same actions."""
