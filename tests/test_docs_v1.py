@@ -32,13 +32,16 @@ def test_agents_v1_results_table_is_the_reports():
         said = {h: row[i] for i, h in enumerate(t.header)}
         full = float(ev["full_speed"]["lift_time"])
         if label.startswith(("observing planner with the lift-off load estimator",
-                             "the same planner on all 256 lifts")):
+                             "the same planner on all 256 lifts",
+                             "the same planner starting each plan afresh")):
             # its own table: the ablation's (paired on the planners' 64 lifts, or all 256)
+            afresh = "afresh" in label
             fine = rep / ("liftoff_estimator/fine" if label.startswith("observing") else
+                          "dagger_liftoff_more/teacher_memoryless" if afresh else
                           "dagger_liftoff_more/teacher")
             r = list(csv.DictReader(open(fine / "ablation.csv")))[1]
-            assert r["variant"] == ("observing with the lift-off estimator replanning every "
-                                    "0.5 s and 0.1 s until 1.5 s")
+            assert r["variant"] == ("memoryless " * afresh + "observing with the lift-off "
+                                    "estimator replanning every 0.5 s and 0.1 s until 1.5 s")
             assert [n for n in numbers(label) if n in ("64", "256")][-1] == r["lifts"], label
             times = [float(e["lift_time"]) for e in csv.DictReader(open(fine / "episodes.csv"))
                      if e["policy"] != f"tuned_v1_{preset}"]
@@ -70,7 +73,7 @@ def test_agents_v1_results_table_is_the_reports():
         diff = numbers(said["difference against the best fixed profile"])
         assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 12
+    assert checked >= 13
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
@@ -343,6 +346,97 @@ def test_agents_v1_after_dagger_figures_are_the_reports():
                f"{100 * float(replay[2.0]['kept']):.0f} % at 2 mm"]
     missing = [q for q in quotes if q not in text]
     assert not missing, f"docs/agents.md does not quote its after-DAgger tables: {missing}"
+
+
+def test_agents_v1_how_lift_specific_the_teacher_is_quotes_its_tables():
+    """docs/agents.md's figures on how tied the teacher's saving is to its lift: the replays
+    with the mass, the gaps and the ship's phase changed (each on round 0's 192 lifts, their
+    exact replay the centre-of-mass table's to the digit), and the corrections moved to
+    other lifts (on the evaluation set: the profile's lifts those of the evaluation table)."""
+    import csv
+
+    import numpy as np
+    from test_docs import AGENTS, ROOT
+
+    text = " ".join(AGENTS.read_text().split())
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more"
+    com = {float(r["com_shift_mm"]): r for r in csv.DictReader(open(rep / "replay" /
+                                                                    "replay.csv"))}
+    quotes = []
+    for kind, sizes, words in (
+            ("mass", (0.01, 0.1), "the cargo mass scaled by 1 +- 1 % the references keep "
+                                  "{} % of the saving ({} % at 10 %"),
+            ("gap", (0.05, 0.2), "with the gaps scaled by 1 +- 5 % {} % ({} % at 20 %"),
+            ("phase", (0.3, 1.0), "shifted in phase by 0.3 rad (about 0.16 s at 0.3 Hz) only "
+                                  "{} % ({} % at 1 rad")):
+        rows = {float(r[f"{kind}_size"]): r for r in csv.DictReader(
+            open(rep / f"replay_{kind}" / "replay.csv"))}
+        assert sorted(rows) == [0.0, *sizes]
+        assert rows[0.0]["saving_kJ"] == com[0.0]["saving_kJ"]  # the same recorded lifts
+        assert int(rows[0.0]["lifts"]) == 192
+        quotes.append(words.format(*(f"{100 * float(rows[x]['kept']):.0f}" for x in sizes)))
+    tr = {r["corrections_from"]: r for r in csv.DictReader(open(rep / "transfer" /
+                                                                 "transfer.csv"))}
+    for name, words in (("nearest", " kJ taken from the recorded lift of the nearest"),
+                        ("random", " from a random one"), ("mean", " as their mean")):
+        r = tr[name]
+        assert int(r["lifts"]) == 256 and int(r["lost"]) == 0
+        quotes.append(_fmt(float(r["dFC_pct"]) / 100, float(r["ci95_low"]),
+                           float(r["ci95_high"])) + words)
+    prof = [float(r["profile_fc_kJ"]) for r in csv.DictReader(open(rep / "transfer" /
+                                                                     "lifts.csv"))
+            if r["corrections_from"] == "mean"]
+    ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation" / "evaluation.csv"))}
+    assert abs(np.mean(prof) - float(ev["tuned_v1_friction"]["fc_energy"])) < 1e-3
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its replay and transfer tables: {missing}"
+
+
+def test_agents_v1_deeper_and_memoryless_students_quote_their_tables():
+    """docs/agents.md's deeper and memoryless-teacher students are those of their tables on
+    the evaluation set (the same lifts and profile as the evaluation table, `student` as it
+    flew there), and the memoryless teacher's round 0 is quoted beside the usual one's."""
+    import csv
+
+    from test_docs import AGENTS, ROOT
+
+    text = " ".join(AGENTS.read_text().split())
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more"
+    ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation" / "paired.csv"))
+          if r["metric"] == "fc_energy"}
+    quotes = []
+    for d, names in (("deeper", ("r04_h256x3_silu", "r04_h256x3_silu_ensemble5",
+                                 "r03_h256x3_silu")),
+                     ("memoryless_bc", ("ml_r00_silu", "ml_r00_h64", "r00_silu"))):
+        pair = {r["policy"]: r for r in csv.DictReader(open(rep / d / "paired.csv"))
+                if r["metric"] == "fc_energy"}
+        assert set(pair) >= set(names)
+        for r in pair.values():
+            assert r["reference_mean"] == ev["student"]["reference_mean"]  # the same lifts
+        if "student" in pair:
+            assert pair["student"]["difference"] == ev["student"]["difference"]
+        quotes += [f"`{n}` {100 * float(pair[n]['relative']):.1f} %" for n in names]
+    for d in ("rounds", "memoryless_rounds"):
+        r0 = {r["round"]: r for r in csv.DictReader(open(rep / d / "rounds.csv"))}["0"]
+        assert int(r0["lifts"]) == 192 and r0["flown_by"] == "planner"
+        quotes.append(_fmt(float(r0["relative"]), float(r0["ci95_low"]),
+                           float(r0["ci95_high"])))
+    # the memoryless teacher on the held-out lifts, and against the usual one on them
+    row = list(csv.DictReader(open(rep / "teacher_memoryless" / "ablation.csv")))[1]
+    quotes.append(_fmt(float(row["fc_relative"]), float(row["ci95_low"]),
+                       float(row["ci95_high"])) + " kJ on all 256 held-out lifts")
+    fc: dict = {}
+    for d in ("teacher", "teacher_memoryless"):
+        for r in csv.DictReader(open(rep / d / "episodes.csv")):
+            key = "profile" if r["policy"] == "tuned_v1_friction" else d
+            fc.setdefault((key, d if key == "profile" else ""), {})[int(r["episode"])] = float(
+                r["fc_energy"])
+    assert fc[("profile", "teacher")] == fc[("profile", "teacher_memoryless")]
+    d, lo, hi = _paired(fc[("teacher_memoryless", "")], fc[("teacher", "")])
+    quotes.append(f"{d:+.3f} kJ [{lo:+.3f}, {hi:+.3f}] against the usual teacher".replace(
+        "+-", "-"))
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its deeper/memoryless tables: {missing}"
 
 
 def test_committed_copies_fly_as_their_tables_say():
