@@ -175,6 +175,23 @@ def lift_record(scenario: Scenario, planner, env_kwargs: dict | None = None,
 ACTIVATIONS = ("tanh", "silu")
 
 
+def planner_round(cache: str | Path, rnd: int, count: int | None = None,
+                  at_least: int = 1) -> list[Path]:
+    """The lift records (``<cache>/round<rnd>/lift_*.npz``, in lift order, the first ``count``)
+    of a DAgger round the planner flew alone; ValueError naming what is wrong when the round
+    holds fewer than ``at_least`` records or was flown by a student (its ``collect.json``)."""
+    directory = Path(cache) / f"round{rnd}"
+    files = sorted(directory.glob("lift_*.npz"))[:count]
+    if len(files) < max(1, at_least):
+        raise ValueError(f"{directory} holds no lift records" if not files else
+                         f"{directory} holds {len(files)} lift records; at least {at_least} "
+                         f"are needed")
+    meta = directory / "collect.json"
+    if meta.exists() and json.loads(meta.read_text()).get("student") is not None:
+        raise ValueError(f"round {rnd} was flown by a student, not the planner")
+    return files
+
+
 def _net(n_in: int, hidden: int, limit: float, layers: int = 2, activation: str = "tanh"):
     import torch.nn as nn
 
@@ -394,4 +411,4 @@ class DistilledPolicy(HoistPolicy):
 
 
 __all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "ensemble", "fit", "inputs",
-           "lift_record", "predict"]
+           "lift_record", "planner_round", "predict"]

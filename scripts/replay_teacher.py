@@ -20,7 +20,6 @@ lifts.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -51,6 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--force", action="store_true", help="replace an existing OUT")
     args = ap.parse_args(argv)
 
+    from agents.distill import planner_round
     from baselines.evaluate import mean_ci, write_table
     from baselines.scenario_sets import get_scenario_set
     from baselines.sensitivity import ReplayPolicy, perturbed_runs
@@ -67,15 +67,10 @@ def main(argv: list[str] | None = None) -> int:
     if (args.out / "replay.md").exists() and not args.force:
         print(f"replay_teacher: {args.out} holds a table; --force replaces it", file=sys.stderr)
         return 2
-    meta = args.cache / f"round{args.round}" / "collect.json"
-    files = sorted((args.cache / f"round{args.round}").glob("lift_*.npz"))[:args.count]
-    if not files:
-        print(f"replay_teacher: {args.cache / f'round{args.round}'} holds no lift records",
-              file=sys.stderr)
-        return 2
-    if meta.exists() and json.loads(meta.read_text()).get("student") is not None:
-        print(f"replay_teacher: round {args.round} was flown by a student, not the planner",
-              file=sys.stderr)
+    try:
+        files = planner_round(args.cache, args.round, args.count)
+    except ValueError as e:
+        print(f"replay_teacher: {e}", file=sys.stderr)
         return 2
     recs = []
     for f in files:

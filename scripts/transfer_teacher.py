@@ -23,7 +23,6 @@ profile's, the lift time over the profile's, lost lifts).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -68,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--force", action="store_true", help="replace an existing OUT")
     args = ap.parse_args(argv)
 
+    from agents.distill import planner_round
     from baselines.evaluate import evaluate, mean_ci, write_table
     from baselines.scenario_sets import get_scenario_set
     from baselines.sensitivity import CorrectionReplayPolicy
@@ -81,16 +81,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"transfer_teacher: {args.out} holds a table; --force replaces it",
               file=sys.stderr)
         return 2
-    directory = args.cache / f"round{args.round}"
-    files = sorted(directory.glob("lift_*.npz"))
-    if len(files) < 2:
-        print(f"transfer_teacher: {directory} holds {len(files)} lift records; at least 2 "
-              f"are needed", file=sys.stderr)
-        return 2
-    meta = directory / "collect.json"
-    if meta.exists() and json.loads(meta.read_text()).get("student") is not None:
-        print(f"transfer_teacher: round {args.round} was flown by a student, not the planner",
-              file=sys.stderr)
+    try:
+        files = planner_round(args.cache, args.round, at_least=2)
+    except ValueError as e:
+        print(f"transfer_teacher: {e}", file=sys.stderr)
         return 2
     corr, idx = [], []
     for f in files:

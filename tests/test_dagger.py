@@ -449,3 +449,35 @@ def test_correction_replay_adds_each_rows_sequence_and_the_transfer_script(tmp_p
         assert len(d) == 3 and float(row["dFC_kJ"]) == pytest.approx(np.mean(d), abs=1e-3)
     assert main(["--cache", str(cache), "--n", "3", "--out", str(out)]) == 2
     assert main(["--cache", str(cache), "--n", "1", "--out", str(tmp_path / "o")]) == 2
+
+
+def test_saving_timeline_accumulates_to_the_lifts_saving(tmp_path):
+    """saving_timeline.py: the profile against itself saves nothing at any time; the planner's
+    saving after the lift's end is its recorded F+C minus the profile's on the lift; the
+    saving is accumulated (0 before the first step); bad times and a round a student flew
+    are refused, an existing table kept."""
+    import csv
+
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+    from scripts.dagger_planner import main as dagger
+    from scripts.saving_timeline import main
+
+    cache = tmp_path / "cache"
+    assert dagger(["collect", "--cache", str(cache), "--planner", TINY_JSON, "--round", "0",
+                   "--first", "0", "--count", "1"]) == 0
+    out = tmp_path / "timeline"
+    assert main(["--cache", str(cache), "--policy", "tuned_v1_friction", "--times",
+                 "0.05,1,5,40", "--out", str(out)]) == 0
+    rows = list(csv.DictReader(open(out / "timeline.csv")))
+    assert [float(r["time_s"]) for r in rows] == [0.05, 1.0, 5.0, 40.0]
+    assert all(float(r["tuned_v1_friction_kJ"]) == 0.0 for r in rows)
+    assert float(rows[0]["planner_kJ"]) == 0.0  # (no contact energy before the first step)
+    rec = np.load(cache / "round0" / "lift_00000.npz")
+    prof = evaluate("tuned_v1_friction", get_scenario_set("train", 1), env_id="CraneLift-v1",
+                    env_kwargs={"reward_preset": "friction"}, progress=False)[0]
+    assert float(rows[-1]["planner_kJ"]) == pytest.approx(
+        float(rec["fc_energy"]) - (prof["friction_energy"] + prof["contact_energy"]),
+        abs=1e-5)
+    assert main(["--cache", str(cache), "--out", str(out)]) == 2
+    assert main(["--cache", str(cache), "--times", "0,-1", "--out", str(tmp_path / "o")]) == 2

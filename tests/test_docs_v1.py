@@ -439,6 +439,30 @@ def test_agents_v1_deeper_and_memoryless_students_quote_their_tables():
     assert not missing, f"docs/agents.md does not quote its deeper/memoryless tables: {missing}"
 
 
+def test_agents_v1_saving_timeline_is_quoted_from_its_table():
+    """docs/agents.md's timeline figures (the student's share of the teacher's saving at 12 s,
+    what each has at the end) are those of dagger_liftoff_more/timeline/timeline.csv."""
+    import csv
+
+    from test_docs import AGENTS, ROOT
+
+    text = " ".join(AGENTS.read_text().split())
+    rows = {float(r["time_s"]): r for r in csv.DictReader(open(
+        ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more" / "timeline" /
+        "timeline.csv"))}
+    at = lambda t, k: float(rows[t][f"{k}_kJ"])  # noqa: E731
+    end = max(rows)
+    quotes = [f"`student` accumulates {100 * at(12.0, 'student') / at(12.0, 'planner'):.0f} % "
+              f"of the teacher's saving ({at(12.0, 'student'):.3f} against "
+              f"{at(12.0, 'planner'):.3f} kJ per lift)",
+              f"({at(end, 'student'):.3f} kJ per lift at the end, the teacher "
+              f"{at(end, 'planner'):.3f})",
+              f"gives back less ({at(end, 'ppo_on_student'):.3f} at the end)"]
+    assert 0.4 < at(end, "student") / at(12.0, "student") < 0.6  # "half of it back"
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"docs/agents.md does not quote its timeline table: {missing}"
+
+
 def test_committed_copies_fly_as_their_tables_say():
     """The student and the PPO agent on it, as committed under docs/, fly the first two
     held-out lifts to the F+C and lift time their held-out table holds for them."""
