@@ -216,6 +216,25 @@ def _net(n_in: int, hidden: int, limit: float, layers: int = 2, activation: str 
     return Net()
 
 
+def check_fit_settings(*, hidden: int = 64, epochs: int = 1500, layers: int = 2,
+                       activation: str = "tanh", batch_size: int | None = None,
+                       lr: float = 3e-3) -> None:
+    """ValueError naming the first of :func:`fit`'s network and training settings that is
+    not allowed (so that a caller can refuse them before it builds the samples)."""
+    for name, v in (("hidden", hidden), ("epochs", epochs), ("layers", layers)):
+        if not (isinstance(v, (int, np.integer)) and v >= 1):
+            raise ValueError(f"fit: {name} must be a positive integer, got {v!r}")
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"fit: activation must be one of {', '.join(ACTIVATIONS)}, got "
+                         f"{activation!r}")
+    if batch_size is not None and not (isinstance(batch_size, (int, np.integer))
+                                       and batch_size >= 1):
+        raise ValueError(f"fit: batch_size must be a positive integer or None (full batch), "
+                         f"got {batch_size!r}")
+    if not (isinstance(lr, (int, float)) and np.isfinite(lr) and lr > 0):
+        raise ValueError(f"fit: lr must be a positive rate, got {lr!r}")
+
+
 def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
         epochs: int = 1500, lr: float = 3e-3, seed: int = 0,
         weight_decay: float = 0.0, sample_weight: np.ndarray | None = None,
@@ -230,16 +249,8 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
     falling from ``lr`` to 0 on a cosine over all the steps."""
     import torch
 
-    for name, v in (("hidden", hidden), ("epochs", epochs), ("layers", layers)):
-        if not (isinstance(v, (int, np.integer)) and v >= 1):
-            raise ValueError(f"fit: {name} must be a positive integer, got {v!r}")
-    if activation not in ACTIVATIONS:
-        raise ValueError(f"fit: activation must be one of {', '.join(ACTIVATIONS)}, got "
-                         f"{activation!r}")
-    if batch_size is not None and not (isinstance(batch_size, (int, np.integer))
-                                       and batch_size >= 1):
-        raise ValueError(f"fit: batch_size must be a positive integer or None (full batch), "
-                         f"got {batch_size!r}")
+    check_fit_settings(hidden=hidden, epochs=epochs, layers=layers, activation=activation,
+                       batch_size=batch_size, lr=lr)
     if sample_weight is not None:
         sample_weight = np.asarray(sample_weight, dtype=np.float64)
         if (sample_weight.shape != (len(x),) or not np.all(np.isfinite(sample_weight))
@@ -411,4 +422,4 @@ class DistilledPolicy(HoistPolicy):
 
 
 __all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "ensemble", "fit", "inputs",
-           "lift_record", "planner_round", "predict"]
+           "check_fit_settings", "lift_record", "planner_round", "predict"]

@@ -420,6 +420,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     else:
         lo, hi = planner.v_min, planner.v_max
         mean = np.full(planner.knots, planner.v_max)
+    first_mean = mean.copy()
     student = None
     if act_with is not None:
         from baselines.base import as_policy
@@ -464,9 +465,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                               else model_load + (reading - seen))
         plans += 1
         sd = np.full(planner.knots, planner.sigma)
-        if planner.memoryless:
-            mean = np.zeros(planner.knots) if base is not None else np.full(planner.knots,
-                                                                              planner.v_max)
+        if planner.memoryless:  # (the first plan's start and draws, again)
+            mean = first_mean.copy()
             rng = np.random.default_rng(planner.seed)
         best_seq, best_ret = None, -math.inf
         if state is None:  # keep the current plan

@@ -94,7 +94,42 @@ class JitteredPolicy(HoistPolicy):
         return np.clip(a + jitter[:, None], -1.0, 1.0).astype(np.float32)
 
 
-class ReplayPolicy(HoistPolicy):
+class _SequencePolicy(HoistPolicy):
+    """What the recorded-sequence policies share: an inner policy (the fallback or base) told
+    the env's observation spec and reset with them, and each row's step count within its
+    lift, restarted where the lift starts (:func:`baselines.base.lift_starts`)."""
+
+    def __init__(self, inner: Any, name: str):
+        self.inner = as_policy(inner)
+        self.name = name
+        self._time_index: int | None = None
+
+    def set_observation_spec(self, spec) -> None:
+        if hasattr(self.inner, "set_observation_spec"):
+            self.inner.set_observation_spec(spec)
+        self._time_index = spec.names.index("time_fraction")
+
+    def reset(self, num_envs: int) -> None:
+        self.inner.reset(num_envs)
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._last_time: np.ndarray | None = None
+
+    def _step_and_inner(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each row's step within its lift (0 at its first) and the inner policy's actions
+        ``(n,)`` on ``obs``; the counts move on by one."""
+        if self._time_index is None:
+            raise RuntimeError(f"{type(self).__name__} needs the observation spec (a "
+                               f"CraneLift-v1 env) to see where a lift starts")
+        a = np.asarray(self.inner.act(obs), dtype=np.float64).reshape(len(obs))
+        t = obs[:, self._time_index].astype(np.float64)
+        self._steps[lift_starts(t, self._last_time)] = 0
+        self._last_time = t
+        steps = self._steps.copy()
+        self._steps += 1
+        return steps, a
+
+
+class ReplayPolicy(_SequencePolicy):
     """A recorded speed-reference sequence flown open loop: step ``k`` of a lift applies
     ``actions[k]`` whatever it observes, and ``fallback``'s action after the sequence ends
     (a lift that runs longer than the recorded one). Replayed on the recorded lift it is that
@@ -105,35 +140,16 @@ class ReplayPolicy(HoistPolicy):
         if not self.actions.size or not np.all(np.isfinite(self.actions)):
             raise ValueError("ReplayPolicy: actions must be a non-empty sequence of finite "
                              f"speed references, got {self.actions.size} values")
-        self.fallback = as_policy(fallback)
-        self.name = name
-        self._time_index: int | None = None
-
-    def set_observation_spec(self, spec) -> None:
-        if hasattr(self.fallback, "set_observation_spec"):
-            self.fallback.set_observation_spec(spec)
-        self._time_index = spec.names.index("time_fraction")
-
-    def reset(self, num_envs: int) -> None:
-        self.fallback.reset(num_envs)
-        self._steps = np.zeros(num_envs, dtype=np.int64)
-        self._last_time: np.ndarray | None = None
+        super().__init__(fallback, name)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        if self._time_index is None:
-            raise RuntimeError("ReplayPolicy needs the observation spec (a CraneLift-v1 env) "
-                               "to see where a lift starts")
-        out = np.array(self.fallback.act(obs), dtype=np.float64).reshape(len(obs), 1)
-        t = obs[:, self._time_index].astype(np.float64)
-        self._steps[lift_starts(t, self._last_time)] = 0
-        self._last_time = t
-        have = self._steps < self.actions.size
-        out[have, 0] = self.actions[self._steps[have]]
-        self._steps += 1
-        return out.astype(np.float32)
+        steps, out = self._step_and_inner(obs)
+        have = steps < self.actions.size
+        out[have] = self.actions[steps[have]]
+        return out.astype(np.float32)[:, None]
 
 
-class CorrectionReplayPolicy(HoistPolicy):
+class CorrectionReplayPolicy(_SequencePolicy):
     """Recorded corrections added to a profile, one sequence per env row: row ``i`` applies
     ``clip(base(obs) + corrections[i][k], -1, 1)`` at step ``k`` of its lift (the profile
     alone after its sequence ends). The profile stays closed loop; only the correction is
@@ -144,38 +160,21 @@ class CorrectionReplayPolicy(HoistPolicy):
         if not seqs or any(not c.size or not np.all(np.isfinite(c)) for c in seqs):
             raise ValueError("CorrectionReplayPolicy: corrections must be one non-empty "
                              "sequence of finite values per env row")
-        self.width = max(c.size for c in seqs)
-        self.table = np.zeros((len(seqs), self.width))  # (zero after a sequence's end)
+        # one row per sequence, zero after its end (the profile alone)
+        self.table = np.zeros((len(seqs), max(c.size for c in seqs) + 1))
         for i, c in enumerate(seqs):
             self.table[i, :c.size] = c
-        self.base = as_policy(base)
-        self.name = name
-        self._time_index: int | None = None
-
-    def set_observation_spec(self, spec) -> None:
-        if hasattr(self.base, "set_observation_spec"):
-            self.base.set_observation_spec(spec)
-        self._time_index = spec.names.index("time_fraction")
+        super().__init__(base, name)
 
     def reset(self, num_envs: int) -> None:
         if num_envs != len(self.table):
             raise ValueError(f"CorrectionReplayPolicy holds {len(self.table)} sequences, one "
                              f"per env row; asked to fly {num_envs} rows")
-        self.base.reset(num_envs)
-        self._steps = np.zeros(num_envs, dtype=np.int64)
-        self._last_time: np.ndarray | None = None
+        super().reset(num_envs)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        if self._time_index is None:
-            raise RuntimeError("CorrectionReplayPolicy needs the observation spec (a "
-                               "CraneLift-v1 env) to see where a lift starts")
-        a = np.asarray(self.base.act(obs), dtype=np.float64).reshape(len(obs))
-        t = obs[:, self._time_index].astype(np.float64)
-        self._steps[lift_starts(t, self._last_time)] = 0
-        self._last_time = t
-        k = np.minimum(self._steps, self.width - 1)
-        add = np.where(self._steps < self.width, self.table[np.arange(len(obs)), k], 0.0)
-        self._steps += 1
+        steps, a = self._step_and_inner(obs)
+        add = self.table[np.arange(len(obs)), np.minimum(steps, self.table.shape[1] - 1)]
         return np.clip(a + add, -1.0, 1.0).astype(np.float32)[:, None]
 
 

@@ -161,6 +161,7 @@ def fit_cmd(args) -> int:
         DistilledPolicy,
         LiftoffMemory,
         LoadMemory,
+        check_fit_settings,
         ensemble,
         fit,
         inputs,
@@ -174,14 +175,14 @@ def fit_cmd(args) -> int:
     if args.members < 1:
         print(f"dagger_planner: --members must be >= 1, got {args.members}", file=sys.stderr)
         return 2
-    bad = [f"--{k} must be >= 1, got {v}" for k, v in (
-        ("hidden", args.hidden), ("layers", args.layers), ("epochs", args.epochs),
-        ("batch-size", 1 if args.batch_size is None else args.batch_size)) if v < 1]
-    if not (np.isfinite(args.lr) and args.lr > 0):
-        bad.append(f"--lr must be a positive rate, got {args.lr}")
-    if bad:
-        print(f"dagger_planner: {'; '.join(bad)}", file=sys.stderr)
+    settings = {"hidden": args.hidden, "epochs": args.epochs, "layers": args.layers,
+                "activation": args.activation, "batch_size": args.batch_size, "lr": args.lr}
+    try:  # (refused before the samples are built, which takes minutes)
+        check_fit_settings(**settings)
+    except ValueError as e:
+        print(f"dagger_planner: {e}", file=sys.stderr)
         return 2
+    settings["weight_decay"] = args.weight_decay
     try:
         rounds, recs = _rounds(args.cache, args.rounds)
     except ValueError as e:
@@ -204,9 +205,6 @@ def fit_cmd(args) -> int:
         lift_w = np.ones(len(recs))
     ws = [np.full(len(y), w) for y, w in zip(ys, lift_w, strict=True)]
     val = ""
-    settings = {"hidden": args.hidden, "epochs": args.epochs,
-                "weight_decay": args.weight_decay, "layers": args.layers,
-                "activation": args.activation, "batch_size": args.batch_size, "lr": args.lr}
 
     def fit_all(x, y, w):
         # --members networks from seeds seed, seed + 1, ...: one, or their mean (ensemble)

@@ -93,10 +93,13 @@ def main(argv: list[str] | None = None) -> int:
     grid = np.asarray(times)
     names = ["planner", *labels]
     total = {n: np.zeros(len(grid)) for n in names}
+    recs = []
     for f in files:
         with np.load(f) as z:
-            actions, i = z["actions"], int(z["train_index"])
-        sc = get_scenario_set("train", i + 1)[i]
+            recs.append((z["actions"], int(z["train_index"])))
+    train = get_scenario_set("train", max(i for _, i in recs) + 1)
+    for actions, i in recs:
+        sc = train[i]
         prof = cumulative_fc(as_policy(ref), sc, args.preset)
         at = lambda c: np.interp(grid, c[:, 0], c[:, 1])  # noqa: E731 (held after the end)
         for name, pol in zip(names, [ReplayPolicy(actions, ref), *policies], strict=True):

@@ -107,6 +107,11 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save",
                  str(tmp_path / "s3"), "--members", "0"]) == 2
     assert "--members must be >= 1" in capsys.readouterr().err
+    for bad, word in ((["--layers", "0"], "layers"), (["--lr", "0"], "lr"),
+                      (["--batch-size", "0"], "batch_size")):
+        assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save",
+                     str(tmp_path / "s3"), *bad]) == 2
+        assert f"fit: {word} must be" in capsys.readouterr().err
     assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "s4"),
                  "--epochs", "5", "--members", "2", "--val-every", "1"]) == 0
     assert "2 network(s)" in capsys.readouterr().out
