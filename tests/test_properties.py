@@ -8,7 +8,7 @@ the contact law's penetration at the force it carries.
 """
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from crane_env import Scenario, closure_error, simulate
@@ -49,6 +49,10 @@ def wall_penetration(tr):
 # 300 examples take ~3 s; a one-off run of 5000 examples (2026-12-15) found no failure
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sc=scenarios, levels=commands)
+@example(sc=Scenario(cargo_mass=2000.0, gap_x=0.047884709325629035, gap_y=0.0625,
+                     com_offset=(0.0, 0.0, 0.0), ship_amplitude=(0.024165948355605402, 0.0, 0.0),
+                     ship_frequency=(1.0, 1.0, 1.0), ship_phase=(0.0, 0.0, 0.0),
+                     initial_slack=0.0), levels=[0.0, 0.5625, 0.0])
 def test_random_lifts_stay_physical(fast, sc, levels):
     check_lift(fast, sc, levels)
 
@@ -70,10 +74,16 @@ def check_lift(cfg, sc, levels):
     assert tr.fall_tension.min() >= 0.0
     assert tr.peak_fall_tension.min() >= 0.0
     # 1e-6 holds for the reference lifts (test_physics) and a full-speed drop onto the floor
-    # (test_refinement). The worst random case found is a 2 t box resting on a floor that
-    # heaves 7.8 mm at 1 Hz: 1.2e-5 at the default step, RK4 truncation that falls to 4e-7 at
-    # a quarter of the step; 5e-5 catches any gross failure of the ledger or the integration
-    assert closure_error(tr) < 5e-5
+    # (test_refinement). The worst random cases found are light boxes shaken hard by the
+    # hold: a 2 t box on a floor that heaves 7.8 mm at 1 Hz, 1.2e-5 at the default step; a
+    # 2 t box in a hold swaying 24 mm at 1 Hz (the explicit example below), 6.0e-5, then
+    # 1.8e-5 at half the step and 3.1e-7 at a quarter: RK4 truncation, not the ledger. 5e-5
+    # catches any gross failure of the ledger or the integration; a lift above it must be
+    # truncation, its error falling below 5e-5 and by at least 4x at a quarter of the step
+    err = closure_error(tr)
+    if err >= 5e-5:
+        fine = simulate(cfg, sc, piecewise(levels), t_end=float(len(levels)), dt=tr.dt / 4)
+        assert closure_error(fine) < min(5e-5, err / 4), (err, closure_error(fine))
     pen = wall_penetration(tr)
     # the contact law's static penetration at the largest corner force of the lift, with
     # margin for the damping term and sampling
