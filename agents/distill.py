@@ -135,17 +135,41 @@ def memory_from_dict(mem: dict[str, Any] | None) -> LoadMemory | LiftoffMemory |
         return None
     if mem.get("kind") == "liftoff":
         return LiftoffMemory(mem["sha256"])
+    if mem.get("kind") == "forecast":
+        from agents.forecast import ForecastMemory
+
+        return ForecastMemory.from_dict(mem)
     return LoadMemory(mem["params"], mem["spreader_mass"])
 
 
-def inputs(observations: np.ndarray, memory: LoadMemory | LiftoffMemory | None) -> np.ndarray:
-    """The network's input over one lift's observations, in order (what the policy sees)."""
+def same_memory(a: dict[str, Any] | None, b: dict[str, Any] | None) -> bool:
+    """Whether two saved memories (``model["memory"]``) give the same inputs."""
+    def key(m):
+        return json.dumps(m, sort_keys=True, default=lambda v: np.asarray(v).tolist())
+
+    return key(a) == key(b)
+
+
+def inputs(observations: np.ndarray, memory: Any,
+           actions: np.ndarray | None = None) -> np.ndarray:
+    """The network's input over one lift's observations, in order (what the policy sees).
+    ``actions``: the actions applied on them, for a memory that must be told them (one with
+    a ``record`` method, :class:`agents.forecast.ForecastMemory`)."""
     obs = np.asarray(observations, dtype=np.float64)
     if memory is None:
         return obs
     memory.reset(1)
-    return np.concatenate([obs, np.concatenate([memory.features(o[None]) for o in obs])],
-                          axis=1)
+    told = hasattr(memory, "record")
+    if told and (actions is None or len(actions) != len(obs)):
+        raise ValueError(f"inputs: this memory must be told the {len(obs)} actions applied on "
+                         f"the observations; got "
+                         f"{'none' if actions is None else len(actions)}")
+    feats = []
+    for k, o in enumerate(obs):
+        feats.append(memory.features(o[None]))
+        if told:
+            memory.record(np.asarray(actions[k:k + 1], dtype=np.float32))
+    return np.concatenate([obs, np.concatenate(feats)], axis=1)
 
 
 def lift_record(scenario: Scenario, planner, env_kwargs: dict | None = None,
@@ -321,9 +345,13 @@ def _apply(net, model: dict[str, Any], x: np.ndarray) -> np.ndarray:
 
 def predict(model: dict[str, Any], x: np.ndarray) -> np.ndarray:
     """The fitted network's corrections on inputs ``x`` (n, n_in); an :func:`ensemble`'s
-    mean correction."""
+    mean correction; plus its ``prior``'s (a residual fit on a student, see
+    :class:`DistilledPolicy`)."""
     members = model["members"] if "members" in model else [model]
-    return np.mean([_apply(_load_net(m), m, x) for m in members], axis=0)
+    out = np.mean([_apply(_load_net(m), m, x) for m in members], axis=0)
+    if "prior" in model:
+        out = out + predict(model["prior"], x)
+    return out
 
 
 def ensemble(models: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -332,6 +360,9 @@ def ensemble(models: Sequence[dict[str, Any]]) -> dict[str, Any]:
     the same inputs (count and load reading); the first member's ``training`` is kept, the
     others' under ``members_training``."""
     flat: list[dict[str, Any]] = []
+    if any("prior" in m for m in models):
+        raise ValueError("ensemble: a residual student (a model with a prior) cannot be a "
+                         "member; fit the ensemble's members on the prior instead")
     for m in models:
         flat += list(m["members"]) if "members" in m else [m]
     if not flat:
@@ -357,7 +388,9 @@ class DistilledPolicy(HoistPolicy):
     """``clip(base(obs) + net(x), -1, 1)`` on ``CraneLift-v1`` observations; ``x`` is the
     observation, and the load reading of a :class:`LoadMemory` when the model has one
     (``model["memory"]``). For an :func:`ensemble` model ``net(x)`` is the mean of its
-    members' corrections."""
+    members' corrections. A model with a ``prior`` (another student's model on the same
+    inputs; ``dagger_planner.py fit --residual-of``) adds the prior's correction to its own:
+    ``net(x) = prior(x) + residual(x)``."""
 
     def __init__(self, model: dict[str, Any], base_family: str, base_params: dict[str, float],
                  name: str = "bc_planner"):
@@ -370,6 +403,14 @@ class DistilledPolicy(HoistPolicy):
         self.memory = memory_from_dict(model.get("memory"))
         self.members = list(model["members"]) if "members" in model else [model]
         self.nets = [_load_net(m) for m in self.members]
+        self.prior = (None if "prior" not in model else
+                      DistilledPolicy(model["prior"], base_family, base_params,
+                                      name=f"{name} prior"))
+        if self.prior is not None and not same_memory(model["prior"].get("memory"),
+                                                      model.get("memory")):
+            raise ValueError(f"{name}: the prior student takes other inputs (memory "
+                             f"{model['prior'].get('memory', {}).get('kind')!r}, not "
+                             f"{model.get('memory', {}).get('kind')!r})")
 
     def set_observation_spec(self, spec) -> None:
         self.base.set_observation_spec(spec)
@@ -381,6 +422,13 @@ class DistilledPolicy(HoistPolicy):
         if self.memory is not None:
             self.memory.reset(num_envs)
 
+    def correction(self, x: np.ndarray) -> np.ndarray:
+        """The network's corrections ``(n,)`` on inputs ``x`` ``(n, n_in)`` (the observation
+        and the memory's features), the members' mean for an ensemble."""
+        out = np.mean([_apply(net, m, x) for net, m in
+                       zip(self.nets, self.members, strict=True)], axis=0)
+        return out if self.prior is None else out + self.prior.correction(x)
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
         b = np.asarray(self.base.act(obs), dtype=np.float64)[:, 0]
@@ -390,9 +438,11 @@ class DistilledPolicy(HoistPolicy):
             raise ValueError(f"{self.name}: the network takes {self.model['n_in']} inputs, "
                              f"got {x.shape[1]} (a CraneLift-v1 observation of "
                              f"{obs.shape[1]} elements; is this the env it was trained on?)")
-        corr = np.mean([_apply(net, m, x) for net, m in
-                        zip(self.nets, self.members, strict=True)], axis=0)
-        return np.clip(b + corr, -1.0, 1.0).astype(np.float32)[:, None]
+        corr = self.correction(x)
+        out = np.clip(b + corr, -1.0, 1.0).astype(np.float32)[:, None]
+        if hasattr(self.memory, "record"):  # (a model forecast runs on the applied actions)
+            self.memory.record(out[:, 0])
+        return out
 
     def save(self, directory: str | Path) -> Path:
         import torch

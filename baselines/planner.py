@@ -47,6 +47,14 @@ reading is new.
 from the rest of the last plan, so that the planner's action depends on the state it plans
 from alone (a teacher whose labels a policy of the observation can fit).
 
+``continue_with`` (a saved student's directory, :class:`agents.distill.DistilledPolicy`) makes
+it a **policy-improvement** teacher for that student: every rollout is flown by the student
+(its corrections on the rollout's own observations, with its load reading of the real lift so
+far as a fixed input: exact once the lift-off estimate is final, at 1.5 s), and the
+candidates add their change to the student's correction over the first ``window`` s only.
+The zero change is the student itself; the teacher's action is the best first move given
+that the student takes over after it, a label the student can follow.
+
 For studies of what the observing planner lacks: ``given`` hands it named fields of the true
 scenario (from ``given_from`` s on), ``plan_lift(told=...)`` hands them from a slightly wrong
 one instead, and ``ensemble`` makes it score each candidate over several nearby loads
@@ -116,6 +124,8 @@ class Planner:
     fine_replan: float = 0.0
     fine_until: float = 1.5
     memoryless: bool = False
+    continue_with: str | None = None
+    window: float = 1.0
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -169,6 +179,14 @@ class Planner:
         if self.fine_replan > self.replan:
             raise ValueError(f"Planner.fine_replan ({self.fine_replan}) must not exceed "
                              f"replan ({self.replan})")
+        if self.continue_with is not None:
+            if self.base is None:
+                raise ValueError("Planner.continue_with needs a base profile (the student's "
+                                 "corrections are to it)")
+            if not (isinstance(self.window, (int, float)) and math.isfinite(self.window)
+                    and self.replan <= self.window < self.horizon):
+                raise ValueError(f"Planner.window must lie in [replan, horizon) = "
+                                 f"[{self.replan}, {self.horizon}) s, got {self.window!r}")
         if not (isinstance(self.ensemble, int) and self.ensemble >= 1):
             raise ValueError(f"Planner.ensemble must be a positive integer, got "
                              f"{self.ensemble!r}")
@@ -421,6 +439,21 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         lo, hi = planner.v_min, planner.v_max
         mean = np.full(planner.knots, planner.v_max)
     first_mean = mean.copy()
+    cont = cont_mem = cont_x = None
+    w_steps = h_steps
+    if planner.continue_with is not None:
+        from agents.distill import DistilledPolicy, memory_from_dict
+
+        cont = DistilledPolicy.load(planner.continue_with)
+        if cont.model.get("memory", {}).get("kind") == "forecast":
+            raise ValueError("Planner.continue_with: a student with a model forecast "
+                             "(ForecastMemory) cannot fly the planner's rollouts")
+        cont_mem = memory_from_dict(cont.model.get("memory"))
+        if cont_mem is not None:
+            cont_mem.set_observation_spec(spec)
+            cont_mem.reset(1)
+            cont_x = cont_mem.features(obs[None])
+        w_steps = max(1, round(planner.window / period))
     student = None
     if act_with is not None:
         from baselines.base import as_policy
@@ -476,7 +509,9 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             levels = np.clip(mean + sd * rng.standard_normal((planner.candidates,
                                                               planner.knots)), lo, hi)
             levels[0] = np.clip(mean, lo, hi)  # keep the current plan
-            seqs = _sequences(levels, h_steps)
+            seqs = _sequences(levels, w_steps)
+            if w_steps < h_steps:  # (the student's corrections after the window)
+                seqs = np.concatenate([seqs, np.zeros((len(seqs), h_steps - w_steps))], axis=1)
             for m, st in enumerate([state] if twin is None else members):
                 sim.set_state(range(m * c, (m + 1) * c), st)  # row m c + j: candidate j
             rows = np.tile(seqs, (planner.ensemble, 1))
@@ -485,6 +520,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             alive = np.ones(sim.n, dtype=bool)
             for k in range(h_steps):
                 a = rows[:, k]
+                if cont is not None:  # the student's correction, the candidate's on top
+                    a = a + cont.correction(_cont_inputs(sim.obs, cont_x))
                 if bsim is not None:
                     a = np.clip(bsim.act(sim.obs)[:, 0] + a, -1.0, 1.0)
                 term = sim.step(np.where(alive, a, 0.0))
@@ -503,6 +540,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         r = f_steps if len(actions) * period < planner.fine_until - 1e-9 else r_steps
         for k in range(r):
             a = float(best_seq[k])
+            if cont is not None:
+                a += float(cont.correction(_cont_inputs(obs[None], cont_x))[0])
             observations.append(obs.copy())
             if base is not None:
                 b = float(base.act(obs[None])[0, 0])
@@ -518,11 +557,13 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             history.append(obs.copy())
             if estimator is not None:
                 estimator.update(obs)
+            if cont_mem is not None:
+                cont_x = cont_mem.features(obs[None])
             if term or len(actions) >= max_steps:
                 done = True
                 break
         # the next plan starts from the rest of this one
-        rest = best_seq[r:]
+        rest = best_seq[r:w_steps]
         if rest.size:
             mean = np.interp(np.linspace(0, rest.size - 1, planner.knots),
                              np.arange(rest.size), rest)
@@ -534,6 +575,13 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             "estimate": None if estimator is None else estimator.scenario(
                 model_load if learned_load is None else learned_load),
             "twin_stopped": twin_stopped, "plans": plans}
+
+
+def _cont_inputs(obs: np.ndarray, feats: np.ndarray | None) -> np.ndarray:
+    """A continuing student's inputs on observations ``(n, 40)``: with its memory's features
+    of the real lift (one row) repeated."""
+    o = np.asarray(obs, dtype=np.float64)
+    return o if feats is None else np.concatenate([o, np.repeat(feats, len(o), axis=0)], axis=1)
 
 
 def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], obs: np.ndarray,

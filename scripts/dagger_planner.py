@@ -76,6 +76,20 @@ def collect(args) -> int:
     directory = args.cache / f"round{args.round}"
     scen = get_scenario_set("train", args.first + args.count)[args.first:]
     kw = {"reward_preset": args.preset}
+    if args.weights is not None:
+        # (the planner's own trade of lift time against its preset's cost: the lifts' F+C
+        # and times are measured as always)
+        from crane_env.envs.spec import reward_weights
+
+        try:
+            w = json.loads(args.weights)
+            if not isinstance(w, dict):
+                raise ValueError("not a JSON object of reward terms")
+            reward_weights(args.preset, w)
+        except ValueError as e:
+            print(f"dagger_planner: --weights: {e}", file=sys.stderr)
+            return 2
+        kw["reward_weights"] = w
     done = 0
     for j, sc in enumerate(scen):
         i = args.first + j
@@ -96,7 +110,7 @@ def collect(args) -> int:
     if not meta.exists():
         atomic_write_text(meta, json.dumps({
             "preset": args.preset, "replan": args.replan, "beta": args.beta,
-            "planner": args.planner,
+            "planner": args.planner, "weights": args.weights,
             "student": None if args.student is None else str(args.student)}, indent=2) + "\n")
     print(f"round {args.round}: {done} lifts collected, {len(scen) - done} were there")
     return 0
@@ -152,8 +166,48 @@ def load_rounds(cache: Path, rounds: list[int]) -> list[dict]:
             raise FileNotFoundError(f"{cache / f'round{r}'} holds no lift records")
         for f in files:
             with np.load(f) as z:
-                recs.append({k: z[k] for k in z.files} | {"round": r})
+                recs.append({k: z[k] for k in z.files} | {"round": r, "path": str(f)})
     return recs
+
+
+def _forecast_job(job: tuple) -> np.ndarray:
+    memory, obs, actions = job
+    from agents.distill import inputs
+
+    return inputs(obs, memory, actions)
+
+
+def forecast_inputs(recs: list[dict], memory, jobs: int = 1) -> list[np.ndarray]:
+    """The inputs of every lift record with a model forecast (``memory``, an
+    :class:`agents.forecast.ForecastMemory`; about 1.5 s per lift and core), on ``jobs``
+    processes; each record's inputs are kept in its ``<cache>/round<r>/forecast/`` file, keyed
+    by the memory's settings, and read from there next time."""
+    import hashlib
+    from concurrent.futures import ProcessPoolExecutor
+
+    key = hashlib.sha256(json.dumps(memory.to_dict(), sort_keys=True, default=lambda v: (
+        np.asarray(v).tolist())).encode()).hexdigest()[:16]
+    out: list[np.ndarray | None] = [None] * len(recs)
+    todo = []
+    for k, r in enumerate(recs):
+        path = Path(r["path"]).parent / "forecast" / f"{Path(r['path']).stem}_{key}.npy"
+        if path.is_file():
+            out[k] = np.load(path)
+        else:
+            todo.append((k, path))
+    jobs_ = [(memory, recs[k]["observations"], recs[k]["actions"]) for k, _ in todo]
+    if jobs > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            done = list(pool.map(_forecast_job, jobs_, chunksize=4))
+    else:
+        done = [_forecast_job(j) for j in jobs_]
+    for (k, path), x in zip(todo, done, strict=True):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as fh:
+                np.save(fh, x)
+        out[k] = x
+    return out
 
 
 def fit_cmd(args) -> int:
@@ -190,12 +244,39 @@ def fit_cmd(args) -> int:
         return 2
     env = CraneLiftV1Env(reward_preset=args.preset)
     env.reset(seed=0)  # (the observation spec is known after a reset)
-    memory = (None if args.no_memory else LiftoffMemory() if args.memory == "liftoff"
-              else LoadMemory.of_env(env))
+    base = load_tuned_v1(args.preset)
+    if args.no_memory:
+        memory = None
+    elif args.memory == "forecast":
+        from agents.forecast import ForecastMemory
+
+        memory = ForecastMemory.of_env(env, base.NAME, dict(base.params))
+    else:
+        memory = LiftoffMemory() if args.memory == "liftoff" else LoadMemory.of_env(env)
     if memory is not None:
         memory.set_observation_spec(env.observation_spec())
-    xs = [inputs(r["observations"], memory) for r in recs]
+    if args.memory == "forecast" and memory is not None:
+        xs = forecast_inputs(recs, memory, args.jobs)
+    else:
+        xs = [inputs(r["observations"], memory) for r in recs]
     ys = [r["corrections"] for r in recs]
+    prior = None
+    if args.residual_of is not None:
+        # the network learns the labels' departure from a student's corrections (its prior)
+        from agents.distill import same_memory
+
+        if not DistilledPolicy.looks_like(args.residual_of):
+            print(f"dagger_planner: --residual-of {args.residual_of} is not a saved student "
+                  f"(a directory with distilled.pt and base.json)", file=sys.stderr)
+            return 2
+        prior = DistilledPolicy.load(args.residual_of).model
+        mine = None if memory is None else memory.to_dict()
+        if not same_memory(prior.get("memory"), mine):
+            print(f"dagger_planner: the student of --residual-of reads another memory "
+                  f"({(prior.get('memory') or {}).get('kind', 'reading')!r}) than --memory "
+                  f"{args.memory!r}", file=sys.stderr)
+            return 2
+        ys = [y - predict(prior, x) for x, y in zip(xs, ys, strict=True)]
     if args.weight == "reference":
         # a lift's samples weigh by what is at stake on it: half a share each, half in
         # proportion to the fixed profile's F+C on that lift
@@ -225,23 +306,35 @@ def fit_cmd(args) -> int:
         held = np.arange(len(recs)) % args.val_every == args.val_every - 1
         part = fit_all(*(np.concatenate([a[k] for k in np.flatnonzero(~held)])
                          for a in (xs, ys, ws)))
+        if prior is not None:  # (scored on the labels themselves, prior included)
+            part["prior"] = prior
         xv = np.concatenate([xs[k] for k in np.flatnonzero(held)])
-        yv = np.clip(np.concatenate([ys[k] for k in np.flatnonzero(held)]), -part["limit"],
-                     part["limit"])
+        yv = np.concatenate([ys[k] for k in np.flatnonzero(held)])
+        if prior is not None:
+            yv = yv + predict(prior, np.concatenate([xs[k] for k in np.flatnonzero(held)]))
+        else:
+            yv = np.clip(yv, -part["limit"], part["limit"])
         wv = np.concatenate([ws[k] for k in np.flatnonzero(held)])
         # (weighted as the fit's loss: plain means for --weight uniform)
         mse = float(np.average((predict(part, xv) - yv) ** 2, weights=wv))
         var = float(np.average((yv - np.average(yv, weights=wv)) ** 2, weights=wv))
         val = (f"; held-back lifts ({int(held.sum())}): MSE {mse:.3e}, explained "
                f"{1.0 - mse / var:.1%} (train "
-               f"{1.0 - part['loss'] / part['target_var']:.1%})")
+               f"{1.0 - part['loss'] / part['target_var']:.1%}"
+               + ("" if prior is None else ", of the residual") + ")")
+        if prior is not None:
+            alone = float(np.average((predict(prior, xv) - yv) ** 2, weights=wv))
+            val += f"; the prior alone explains {1.0 - alone / var:.1%} there"
     model = fit_all(np.concatenate(xs), np.concatenate(ys), np.concatenate(ws))
+    if prior is not None:
+        model["prior"] = prior
     if memory is not None:
         model["memory"] = memory.to_dict()
     model["training"] = {"rounds": rounds, "lifts": len(recs), "cache": str(args.cache),
                          "preset": args.preset, "weight": args.weight,
-                         "members": args.members, **settings, "seed": args.seed}
-    base = load_tuned_v1(args.preset)
+                         "members": args.members, **settings, "seed": args.seed,
+                         "residual_of": (None if args.residual_of is None
+                                         else str(args.residual_of))}
     pol = DistilledPolicy(model, base.NAME, dict(base.params),
                           name=args.name or args.save.name)
     pol.save(args.save)
@@ -405,6 +498,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="probability that the planner flies a replanning period itself")
     c.add_argument("--preset", default="friction", choices=("friction", "smooth"))
     c.add_argument("--replan", type=float, default=0.5)
+    c.add_argument("--weights", default=None,
+                   help="JSON object of reward-term weights that replace the preset's in "
+                        "the reward the planner maximises, e.g. '{\"progress\": 3.0}' (per "
+                        "m of height gained; the friction preset's is 1.0)")
     c.add_argument("--planner", default=None,
                    help="JSON object of baselines.planner.Planner settings over the defaults")
     f = sub.add_parser("fit", help="fit the student on collected rounds")
@@ -435,10 +532,16 @@ def main(argv: list[str] | None = None) -> int:
                         "proportion to the fixed profile's F+C on that lift")
     f.add_argument("--no-memory", action="store_true",
                    help="the observation alone, without the load reading")
-    f.add_argument("--memory", default="reading", choices=("reading", "liftoff"),
+    f.add_argument("--memory", default="reading", choices=("reading", "liftoff", "forecast"),
                    help="the load reading given to the student: the observing planner's "
                         "(agents.distill.LoadMemory) or the lift-off load estimator's "
-                        "(LiftoffMemory)")
+                        "(LiftoffMemory); forecast: the latter and the nominal model's "
+                        "forecast F+C under the base profile (agents.forecast.ForecastMemory)")
+    f.add_argument("--residual-of", type=Path, default=None,
+                   help="a saved student (same --memory): fit the labels' departure from "
+                        "its corrections; the saved student applies both")
+    f.add_argument("--jobs", type=int, default=1,
+                   help="processes computing the forecast inputs (--memory forecast)")
     f.add_argument("--force", action="store_true")
     m = sub.add_parser("combine", help="one student applying the mean correction of several")
     m.add_argument("--students", required=True, help="comma-separated student directories")

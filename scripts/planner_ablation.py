@@ -18,7 +18,9 @@ its estimate and three models with the centre of mass 2 mm from it (``Planner(en
 comes during the lift-off, before the observation shows the load); "reading 3 samples": its
 load reading the mean of the last 3 load samples instead of 20 (``Planner(load_window=3)``); "memoryless": every plan starts
 afresh from no correction instead of from the rest of the last one
-(``Planner(memoryless=True)``).
+(``Planner(memoryless=True)``); "continued by the student": the memoryless planner whose
+rollouts the student of ``--continue-with`` flies, its candidates changing the student's
+correction over the first ``--window`` s (``Planner(continue_with=..., window=...)``).
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -61,6 +63,7 @@ class Variant(NamedTuple):
     fine: float = 0.0  # re-planning period (s) until 1.5 s into the lift (0: `replan` always)
     extra: bool = False  # run only when named in --variants
     memoryless: bool = False  # every plan afresh, not from the rest of the last (Planner)
+    continued: bool = False  # the student of --continue-with flies the rollouts (Planner)
 
 ALL = tuple(f.name for f in dataclasses.fields(Scenario))
 #: the variants by name
@@ -95,6 +98,9 @@ GROUPS: dict[str, Variant] = {
     "memoryless observing with the lift-off estimator replanning every 0.5 s and 0.1 s "
     "until 1.5 s": Variant((), replan=0.5, estimator=True, fine=0.1, extra=True,
                            memoryless=True),
+    "memoryless observing with the lift-off estimator replanning every 0.5 s and 0.1 s "
+    "until 1.5 s continued by the student": Variant(
+        (), replan=0.5, estimator=True, fine=0.1, extra=True, memoryless=True, continued=True),
 }
 
 #: what runs without --variants: all but the extra ones (the "told" and ensemble variants)
@@ -129,6 +135,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--estimator", default="default",
                     help="the lift-off load estimator of the variants that use one (default: "
                          "the shipped baselines/load_estimator.npz)")
+    ap.add_argument("--continue-with", default=None,
+                    help="the saved student that flies the rollouts of the 'continued by the "
+                         "student' variant (Planner.continue_with)")
+    ap.add_argument("--window", type=float, default=1.0,
+                    help="s of the horizon over which that variant's candidates change the "
+                         "student's correction (Planner.window)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (one lift each)")
     args = ap.parse_args(argv)
     names = [v.strip() for v in args.variants.split(",") if v.strip()]
@@ -136,6 +148,10 @@ def main(argv: list[str] | None = None) -> int:
     if bad or not names or args.n < 2:
         print(f"planner_ablation: --variants from {', '.join(GROUPS)} (got {bad or names}); "
               f"--n >= 2 (got {args.n})", file=sys.stderr)
+        return 2
+    if any(GROUPS[n].continued for n in names) and args.continue_with is None:
+        print("planner_ablation: a 'continued by the student' variant needs --continue-with "
+              "(a saved student's directory)", file=sys.stderr)
         return 2
     if args.out.exists() and any(args.out.iterdir()) and not args.force:
         print(f"planner_ablation: {args.out} is not empty; --force replaces it",
@@ -152,7 +168,9 @@ def main(argv: list[str] | None = None) -> int:
                           given_from=v.since, ensemble=v.ensemble, replan=v.replan,
                           load_window=v.load_window,
                           load_estimator=args.estimator if v.estimator else None,
-                          fine_replan=v.fine, memoryless=v.memoryless)
+                          fine_replan=v.fine, memoryless=v.memoryless,
+                          **({"continue_with": args.continue_with, "window": args.window}
+                             if v.continued else {}))
         print(f"{name} on {len(scen)} lifts", flush=True)
         results += evaluate_planner(scen, planner, env_kwargs=kw, name=name,
                                     told=told_scenarios(scen, v), jobs=args.jobs)
@@ -176,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
            + ("" if names == DEFAULT else f" --variants \"{','.join(names)}\"")
            + ("" if args.estimator == "default" or not any(GROUPS[n].estimator for n in names)
               else f" --estimator {args.estimator}")
+           + ("" if not any(GROUPS[n].continued for n in names) else
+              f" --continue-with {args.continue_with} --window {args.window:g}")
            + " --out DIR`.")
     with atomic_dir(args.out) as tmp:
         write_table(table, tmp / "ablation", preamble=pre)

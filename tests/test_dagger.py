@@ -120,6 +120,18 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "s5"),
                  "--epochs", "5", "--weight", "reference"]) == 0
     assert as_policy(str(tmp_path / "s5")).model["training"]["weight"] == "reference"
+    # a residual student: the saved student's corrections plus a network fitted to the
+    # labels' departure from them, closer to the labels than the prior alone
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "s6"),
+                 "--epochs", "300", "--residual-of", str(save)]) == 0
+    res = as_policy(str(tmp_path / "s6"))
+    assert res.prior is not None and res.model["training"]["residual_of"] == str(save)
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "s7"),
+                 "--residual-of", str(save), "--memory", "liftoff"]) == 2
+    assert "reads another memory" in capsys.readouterr().err
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "s7"),
+                 "--residual-of", str(cache)]) == 2
+    assert "not a saved student" in capsys.readouterr().err
     pol = as_policy(str(save))
     assert pol.memory is not None and pol.model["training"]["lifts"] == 1
     # the policy's action is its base's plus the network's prediction on its inputs
@@ -136,6 +148,13 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     x = inputs(obs, pol.memory)
     np.testing.assert_allclose(acts, np.clip(rec["base_actions"] + predict(pol.model, x), -1, 1),
                                atol=1e-6)
+    y = rec["corrections"]
+    res.reset(1)
+    np.testing.assert_allclose(res.correction(x), predict(res.model, x))
+    np.testing.assert_allclose(predict(res.model, x), predict(pol.model, x)
+                               + predict({k: v for k, v in res.model.items() if k != "prior"}, x))
+    assert np.mean((predict(res.model, x) - y) ** 2) < 0.5 * np.mean((predict(pol.model, x)
+                                                                      - y) ** 2)
     sc = get_scenario_set("train", 2)[1]
     alone = evaluate(pol, [sc], env_id="CraneLift-v1",
                      env_kwargs={"reward_preset": "friction"}, progress=False)[0]
@@ -171,6 +190,21 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert main(["collect", "--cache", str(cache), "--round", "0", "--planner",
                  '{"horizn": 1}']) == 2
     assert "horizn" in capsys.readouterr().err
+    for bad, word in (('{"speed": 1}', "unknown reward term 'speed'"), ("[2]", "JSON object"),
+                      ("{x", "Expecting")):
+        assert main(["collect", *base, "--round", "0", "--count", "1", "--weights", bad]) == 2
+        assert word in capsys.readouterr().err
+    # the planner maximises the reward with the weights given: progress worth 50 times more
+    # makes it hoist no slower, and the round records them
+    fast = tmp_path / "fast"
+    assert main(["collect", "--cache", str(fast), "--planner", TINY_JSON, "--round", "0",
+                 "--count", "1", "--weights", '{"progress": 50.0}']) == 0
+    quick = np.load(fast / "round0" / "lift_00000.npz")
+    assert json.loads((fast / "round0" / "collect.json").read_text())["weights"] == (
+        '{"progress": 50.0}')
+    k = min(len(quick["actions"]), len(rec["actions"]))
+    assert np.abs(quick["actions"][:k] - rec["actions"][:k]).max() > 1e-3
+    assert float(quick["lift_time"]) <= float(rec["lift_time"])
 
 
 def test_ensemble_applies_the_mean_correction_and_the_script_combines_students(tmp_path, capsys):
@@ -486,3 +520,39 @@ def test_saving_timeline_accumulates_to_the_lifts_saving(tmp_path):
         abs=1e-5)
     assert main(["--cache", str(cache), "--out", str(out)]) == 2
     assert main(["--cache", str(cache), "--times", "0,-1", "--out", str(tmp_path / "o")]) == 2
+
+
+def test_policy_improvement_teacher_starts_from_the_student():
+    """Planner(continue_with=student): the student flies every rollout, the candidates add
+    their change over the first `window` s. With no change allowed the teacher's actions are
+    the student's own (those of the student flying the lift alone); with room to change it
+    departs from them. Settings that cannot work are refused."""
+    from pathlib import Path
+
+    from agents.distill import DistilledPolicy
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    student = str(Path(__file__).parents[1] / "docs/agents_v1/friction/dagger_liftoff/student")
+    kw = dict(horizon=1.0, replan=0.5, knots=2, candidates=3, elite=1, iterations=1,
+              base="tuned_v1_friction", oracle=False, sigma=0.15, load_estimator="default",
+              continue_with=student, window=0.5)
+    steps = 25
+    env = CraneLiftV1Env(reward_preset="friction")
+    obs, _ = env.reset(seed=0, options={"scenario": MEDIUM})
+    pol = DistilledPolicy.load(student)
+    pol.set_observation_spec(env.observation_spec())
+    pol.reset(1)
+    alone = []
+    for _ in range(steps):
+        a = pol.act(obs[None])
+        alone.append(float(a[0, 0]))
+        obs, *_ = env.step(a[0])
+    same = plan_lift(MEDIUM, Planner(**kw, delta_max=1e-9), {"reward_preset": "friction"},
+                     max_steps=steps)
+    np.testing.assert_allclose(same["actions"], alone, atol=1e-5)
+    free = plan_lift(MEDIUM, Planner(**kw), {"reward_preset": "friction"}, max_steps=steps)
+    assert np.abs(free["actions"] - np.array(alone)).max() > 1e-3
+    with pytest.raises(ValueError, match="needs a base profile"):
+        Planner(continue_with=student)
+    with pytest.raises(ValueError, match=r"window must lie in \[replan, horizon\)"):
+        Planner(**{**kw, "window": 1.0})

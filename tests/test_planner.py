@@ -349,3 +349,8 @@ def test_planner_ablation_script_checks_its_arguments_and_keeps_earlier_output(t
     (tmp_path / "b" / "ablation.md").write_text("an earlier run")
     assert mod.main(["--n", "4", "--out", str(tmp_path / "b")]) == 2
     assert (tmp_path / "b" / "ablation.md").read_text() == "an earlier run"
+    continued = [n for n, v in mod.GROUPS.items() if v.continued]
+    assert continued and all(mod.GROUPS[n].extra for n in continued)
+    assert mod.main(["--n", "4", "--variants", continued[0], "--out",
+                     str(tmp_path / "c")]) == 2
+    assert "needs --continue-with" in capsys.readouterr().err
