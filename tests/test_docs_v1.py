@@ -486,3 +486,48 @@ def test_committed_copies_fly_as_their_tables_say():
             want = rows[(name, int(r["episode"]))]
             assert r["fc_energy"] == pytest.approx(float(want["fc_energy"]), rel=1e-4), name
             assert r["lift_time"] == pytest.approx(float(want["lift_time"]), abs=1e-9), name
+
+
+def test_improvement_readme_quotes_its_tables():
+    """docs/agents_v1/friction/improvement/README.md quotes its rounds, weights, students'
+    and forecast tables (F+C paired against the fixed profile, the lift-time ratios against
+    the full-speed time it names) as they are."""
+    import csv
+
+    import pytest
+    from test_docs import ROOT
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "improvement"
+    text = " ".join((rep / "README.md").read_text().split())
+    quotes = []
+    for d in ("round5", "round5_p2"):
+        r = next(csv.DictReader(open(rep / d / "rounds.csv")))
+        assert int(r["lifts"]) == 192 and int(r["lost"]) == 0
+        quotes.append("**" + _fmt(float(r["relative"]), float(r["ci95_low"]),
+                                  float(r["ci95_high"])) + " kJ**")
+    w = {float(r["progress_weight"]): r for r in csv.DictReader(open(rep / "weights" /
+                                                                      "weights.csv"))}
+    quotes += [f"{100 * float(w[k]['relative']):+.1f} %".replace("+-", "-") for k in w]
+    pace = {r["policy"]: float(r["lift_time"]) for r in csv.DictReader(open(
+        rep / "pace" / "evaluation.csv"))}
+    full = pace["full_speed"]
+    assert f"lift time on the evaluation set is {full:.3f} s" in text
+    base_t = None
+    for d, name in (("students_p1", "r5_res_silu"), ("students_p2", "r5p2_res_silu"),
+                    ("students_all", "r5all_res_silu")):
+        rows = list(csv.DictReader(open(rep / d / "paired.csv")))
+        fc = {r["policy"]: r for r in rows if r["metric"] == "fc_energy"}[name]
+        t = {r["policy"]: r for r in rows if r["metric"] == "lift_time"}[name]
+        base_t = float(t["reference_mean"])
+        quotes.append(f"| {_fmt(float(fc['relative']), float(fc['ci95_low']), float(fc['ci95_high']))}"
+                      + (" kJ |" if d == "students_p1" else " |"))
+        quotes.append(f"| {float(t['policy_mean']) / full:.3f} |")
+    assert f"({base_t / full:.3f} x)" in text and base_t == pytest.approx(
+        pace["tuned_v1_friction"], abs=1e-3)
+    fc = {r["policy"]: r for r in csv.DictReader(open(rep / "forecast" / "paired.csv"))
+          if r["metric"] == "fc_energy"}["s04_silu"]
+    quotes.append(_fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+                  + " kJ on the evaluation set")
+    assert "explained 58.2%" in (rep / "forecast" / "fit.log").read_text()
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"improvement/README.md does not quote its tables: {missing}"
