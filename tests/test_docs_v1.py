@@ -531,3 +531,22 @@ def test_improvement_readme_quotes_its_tables():
     assert "explained 58.2%" in (rep / "forecast" / "fit.log").read_text()
     missing = [q for q in quotes if q not in text]
     assert not missing, f"improvement/README.md does not quote its tables: {missing}"
+    # docs/agents.md quotes the same figures
+    from test_docs import AGENTS
+
+    agents = " ".join(AGENTS.read_text().split())
+    r5, r5p2 = (next(csv.DictReader(open(rep / d / "rounds.csv"))) for d in ("round5",
+                                                                               "round5_p2"))
+    short = [_fmt(float(r5["relative"]), float(r5["ci95_low"]), float(r5["ci95_high"]))
+             + " kJ on 192 train lifts",
+             _fmt(float(r5p2["relative"]), float(r5p2["ci95_low"]), float(r5p2["ci95_high"])),
+             f"lifts {100 * float(r5['lift_time_relative']):.1f} % longer than the profile's"]
+    for d, name, tail in (("students_p1", "r5_res_silu", " kJ at "),
+                          ("students_all", "r5all_res_silu", " at ")):
+        rows = list(csv.DictReader(open(rep / d / "paired.csv")))
+        fc = {r["policy"]: r for r in rows if r["metric"] == "fc_energy"}[name]
+        t = {r["policy"]: r for r in rows if r["metric"] == "lift_time"}[name]
+        short.append(_fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+                     + f"{tail}{float(t['policy_mean']) / full:.3f} x")
+    missing = [q for q in short if q not in agents]
+    assert not missing, f"docs/agents.md does not quote the improvement tables: {missing}"
