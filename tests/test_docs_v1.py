@@ -548,5 +548,57 @@ def test_improvement_readme_quotes_its_tables():
         t = {r["policy"]: r for r in rows if r["metric"] == "lift_time"}[name]
         short.append(_fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
                      + f"{tail}{float(t['policy_mean']) / full:.3f} x")
+    # round 6, its students, and the held-out lifts (README and docs/agents.md)
+    r6 = next(csv.DictReader(open(rep / "round6" / "rounds.csv")))
+    quotes = [_fmt(float(r6["relative"]), float(r6["ci95_low"]), float(r6["ci95_high"]))
+              + " kJ on train lifts 1088-1279"]
+    for d, name in (("r6", "r6_res_silu"), ("r56", "r56_res_silu")):
+        rows = list(csv.DictReader(open(rep / "students6" / d / "paired.csv")))
+        fc = {r["policy"]: r for r in rows if r["metric"] == "fc_energy"}[name]
+        t = {r["policy"]: r for r in rows if r["metric"] == "lift_time"}[name]
+        quotes.append(_fmt(float(fc["relative"]), float(fc["ci95_low"]),
+                           float(fc["ci95_high"])) + f" kJ at {float(t['policy_mean']) / full:.3f} x"
+                      if d == "r6" else
+                      _fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+                      + f" at {float(t['policy_mean']) / full:.3f} x")
+        short.append(f"{100 * float(fc['relative']):+.1f} %".replace("+-", "-"))
+    for name in ("r5_res_silu", "r5all_res_silu"):
+        h = rep / "heldout" / name
+        fc = {r["policy"]: r for r in csv.DictReader(open(h / "paired.csv"))
+              if r["metric"] == "fc_energy"}[name]
+        t = {r["policy"]: float(r["lift_time"]) for r in csv.DictReader(open(
+            h / "evaluation.csv"))}
+        q = (f"`{name}` " + _fmt(float(fc["relative"]), float(fc["ci95_low"]),
+                                 float(fc["ci95_high"]))
+             + f"{' kJ' if name == 'r5_res_silu' else ''} at {t[name] / t['full_speed']:.3f} x")
+        quotes.append(q)
+        short.append(q)
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"improvement/README.md does not quote its tables: {missing}"
     missing = [q for q in short if q not in agents]
     assert not missing, f"docs/agents.md does not quote the improvement tables: {missing}"
+
+
+def test_improvement_copies_fly_as_their_held_out_tables_say():
+    """The residual students committed under docs/agents_v1/friction/improvement fly the
+    first two held-out lifts to the F+C and lift time of their held-out tables."""
+    import csv
+
+    import pytest
+    from test_docs import ROOT
+
+    import agents  # noqa: F401
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "improvement"
+    scen = get_scenario_set("heldout", 2, seed=10000)
+    for name in ("r5_res_silu", "r5all_res_silu"):
+        want = [r for r in csv.DictReader(open(rep / "heldout" / name / "episodes.csv"))
+                if r["policy"] == name and int(r["episode"]) < 2]
+        got = evaluate(str(rep / name), scen, env_id="CraneLift-v1",
+                       env_kwargs={"reward_preset": "friction"}, progress=False)
+        assert len(want) == 2
+        for w, g in zip(sorted(want, key=lambda r: int(r["episode"])), got, strict=True):
+            assert g["fc_energy"] == pytest.approx(float(w["fc_energy"]), rel=2e-3)  # (4 digits)
+            assert g["lift_time"] == pytest.approx(float(w["lift_time"]))
