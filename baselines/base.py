@@ -133,6 +133,8 @@ def _policy_loaders() -> list[Callable[..., HoistPolicy | None]]:
                 loaders.append(fn)
     except Exception:  # broken metadata must not hide the registered loaders
         pass
+    # (loading an entry point imports its package, which may register loaders of its own)
+    loaders += [fn for fn in _POLICY_LOADERS if fn not in loaders]
     return loaders
 
 

@@ -442,13 +442,19 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     cont = cont_mem = cont_x = None
     w_steps = h_steps
     if planner.continue_with is not None:
-        from agents.distill import DistilledPolicy, memory_from_dict
+        from baselines.base import as_policy
 
-        cont = DistilledPolicy.load(planner.continue_with)
-        if cont.model.get("memory", {}).get("kind") == "forecast":
+        # (a saved student, read by the loader its package registers; baselines know only
+        # its interface: correction(x) on the observation and its memory's features)
+        cont = as_policy(str(planner.continue_with))
+        if not hasattr(cont, "correction"):
+            raise ValueError(f"Planner.continue_with: {planner.continue_with} is not a saved "
+                             f"student (agents.distill.DistilledPolicy) whose corrections "
+                             f"can fly the rollouts")
+        cont_mem = getattr(cont, "memory", None)
+        if hasattr(cont_mem, "record"):
             raise ValueError("Planner.continue_with: a student with a model forecast "
                              "(ForecastMemory) cannot fly the planner's rollouts")
-        cont_mem = memory_from_dict(cont.model.get("memory"))
         if cont_mem is not None:
             cont_mem.set_observation_spec(spec)
             cont_mem.reset(1)

@@ -49,11 +49,13 @@ def test_agents_v1_results_table_is_the_reports():
             source = [r["fc_difference"], r["ci95_low"], r["ci95_high"],
                       repr(100 * float(r["fc_relative"]))]
         else:
-            own = {"DAgger student": ("dagger_liftoff", "student"),
-                   "PPO fine-tuning that student": ("dagger_liftoff_more", "ppo_on_student_s1")}
+            own = {"DAgger student": ("dagger_liftoff", "student", ""),
+                   "PPO fine-tuning that student": ("dagger_liftoff_more", "ppo_on_student_s1",
+                                                    ""),
+                   "residual student on it": ("improvement", "r5_res_silu", "r5_res_silu")}
             mine = next((v for k, v in own.items() if label.startswith(k)), None)
             if mine is not None:  # its own table, on the same 256 lifts
-                rep = rep / mine[0] / "heldout"
+                rep = rep / mine[0] / "heldout" / mine[2]
                 policy = mine[1]
                 assert next(csv.DictReader(open(rep / "evaluation.csv")))["cost"] == ev[
                     "tuned_v1_friction"]["cost"]  # the same lifts: the reference's cost
@@ -73,7 +75,7 @@ def test_agents_v1_results_table_is_the_reports():
         diff = numbers(said["difference against the best fixed profile"])
         assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 13
+    assert checked >= 14
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():

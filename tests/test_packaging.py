@@ -132,3 +132,16 @@ def test_non_editable_install_runs_demo_and_loads_profiles(tmp_path):
                          cwd=run_dir, env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert (tmp_path / "o" / "lift.rrd").is_file()
+
+
+def test_a_distilled_student_loads_by_path_without_importing_agents_first():
+    """baselines.base.as_policy reads a saved student in a fresh interpreter: the entry
+    point's package registers the loader that reads it while it is imported."""
+    root = Path(__file__).resolve().parent.parent
+    student = root / "docs" / "agents_v1" / "friction" / "dagger_liftoff" / "student"
+    code = ("from baselines.base import as_policy; "
+            f"p = as_policy({str(student)!r}); print(type(p).__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "DistilledPolicy"
