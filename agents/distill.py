@@ -142,12 +142,15 @@ def memory_from_dict(mem: dict[str, Any] | None) -> LoadMemory | LiftoffMemory |
     return LoadMemory(mem["params"], mem["spreader_mass"])
 
 
+def memory_key(mem: dict[str, Any] | None) -> str:
+    """A saved memory's settings (``model["memory"]``, a memory's ``to_dict()``) as one
+    canonical string: equal for memories that give the same inputs."""
+    return json.dumps(mem, sort_keys=True, default=lambda v: np.asarray(v).tolist())
+
+
 def same_memory(a: dict[str, Any] | None, b: dict[str, Any] | None) -> bool:
     """Whether two saved memories (``model["memory"]``) give the same inputs."""
-    def key(m):
-        return json.dumps(m, sort_keys=True, default=lambda v: np.asarray(v).tolist())
-
-    return key(a) == key(b)
+    return memory_key(a) == memory_key(b)
 
 
 def inputs(observations: np.ndarray, memory: Any,
@@ -472,4 +475,5 @@ class DistilledPolicy(HoistPolicy):
 
 
 __all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "ensemble", "fit", "inputs",
-           "check_fit_settings", "lift_record", "planner_round", "predict"]
+           "check_fit_settings", "lift_record", "memory_key", "planner_round", "predict",
+           "same_memory"]

@@ -25,6 +25,7 @@ lift's actions for the same purpose.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any
 
@@ -156,7 +157,7 @@ class ForecastMemory:
         out[:, :4] = load
         rows = np.flatnonzero(self._live)
         sim = self.sim
-        bsim = _copy_profile(self.base)  # (its state after the last observation)
+        bsim = copy.deepcopy(self.base)  # (its rate limiter after the last observation)
         self.base.act(obs)
         if rows.size == 0:
             return out
@@ -211,13 +212,6 @@ class ForecastMemory:
         return cls(d["params"], d["spreader_mass"], d["base_family"], d["base_params"],
                    horizon=d["horizon"], bins=d["bins"], env_kwargs=d["env_kwargs"],
                    sha256=d["sha256"])
-
-
-def _copy_profile(profile):
-    """A copy of a profile with its per-row state (the rate limiter's)."""
-    import copy
-
-    return copy.deepcopy(profile)
 
 
 def _fc_column() -> int:

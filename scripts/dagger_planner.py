@@ -185,8 +185,9 @@ def forecast_inputs(recs: list[dict], memory, jobs: int = 1) -> list[np.ndarray]
     import hashlib
     from concurrent.futures import ProcessPoolExecutor
 
-    key = hashlib.sha256(json.dumps(memory.to_dict(), sort_keys=True, default=lambda v: (
-        np.asarray(v).tolist())).encode()).hexdigest()[:16]
+    from agents.distill import memory_key
+
+    key = hashlib.sha256(memory_key(memory.to_dict()).encode()).hexdigest()[:16]
     out: list[np.ndarray | None] = [None] * len(recs)
     todo = []
     for k, r in enumerate(recs):
