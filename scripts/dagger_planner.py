@@ -75,21 +75,15 @@ def collect(args) -> int:
     student = None if args.student is None else as_policy(str(args.student))
     directory = args.cache / f"round{args.round}"
     scen = get_scenario_set("train", args.first + args.count)[args.first:]
-    kw = {"reward_preset": args.preset}
-    if args.weights is not None:
-        # (the planner's own trade of lift time against its preset's cost: the lifts' F+C
-        # and times are measured as always)
-        from crane_env.envs.spec import reward_weights
+    # (--weights: the planner's own trade of lift time against its preset's cost; the
+    # lifts' F+C and times are measured as always)
+    from crane_env.envs.spec import reward_kwargs
 
-        try:
-            w = json.loads(args.weights)
-            if not isinstance(w, dict):
-                raise ValueError("not a JSON object of reward terms")
-            reward_weights(args.preset, w)
-        except ValueError as e:
-            print(f"dagger_planner: --weights: {e}", file=sys.stderr)
-            return 2
-        kw["reward_weights"] = w
+    try:
+        kw = reward_kwargs(args.preset, args.weights)
+    except ValueError as e:
+        print(f"dagger_planner: --weights: {e}", file=sys.stderr)
+        return 2
     done = 0
     for j, sc in enumerate(scen):
         i = args.first + j

@@ -43,6 +43,7 @@ from baselines.evaluate import evaluate, paired, write_table
 from baselines.planner import Planner, evaluate_planner
 from baselines.scenario_sets import get_scenario_set
 from baselines.sensitivity import shift_load
+from crane_env.envs.spec import reward_kwargs
 from crane_env.io import atomic_dir
 from crane_env.scenario import Scenario
 
@@ -142,6 +143,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="s of the horizon over which that variant's candidates change the "
                          "student's correction (Planner.window)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (one lift each)")
+    ap.add_argument("--weights", default=None,
+                    help="the planners' own reward weights, a JSON object of terms "
+                         "('{\"progress\": 2.0}'); the lifts' F+C and times are measured as "
+                         "always")
     args = ap.parse_args(argv)
     names = [v.strip() for v in args.variants.split(",") if v.strip()]
     bad = [v for v in names if v not in GROUPS]
@@ -153,12 +158,16 @@ def main(argv: list[str] | None = None) -> int:
         print("planner_ablation: a 'continued by the student' variant needs --continue-with "
               "(a saved student's directory)", file=sys.stderr)
         return 2
+    try:
+        kw = reward_kwargs(args.preset, args.weights)
+    except ValueError as e:
+        print(f"planner_ablation: --weights: {e}", file=sys.stderr)
+        return 2
     if args.out.exists() and any(args.out.iterdir()) and not args.force:
         print(f"planner_ablation: {args.out} is not empty; --force replaces it",
               file=sys.stderr)
         return 2
     scen = get_scenario_set("heldout", args.n)
-    kw = {"reward_preset": args.preset}
     ref = f"tuned_v1_{args.preset}"
     results = evaluate(ref, scen, env_id="CraneLift-v1", env_kwargs=kw, progress=False,
                        name=ref)
@@ -196,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
               else f" --estimator {args.estimator}")
            + ("" if not any(GROUPS[n].continued for n in names) else
               f" --continue-with {args.continue_with} --window {args.window:g}")
+           + ("" if args.weights is None else f" --weights '{args.weights}'")
            + " --out DIR`.")
     with atomic_dir(args.out) as tmp:
         write_table(table, tmp / "ablation", preamble=pre)

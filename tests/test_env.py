@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import gymnasium as gym
@@ -169,6 +170,21 @@ def test_reward_weights_are_arguments():
     assert out["rew"] == [-2.0] * 5
     with pytest.raises(ValueError, match="unknown reward term"):
         CraneLiftEnv(reward_weights={"speed": 1.0})
+
+
+def test_reward_kwargs_read_a_command_lines_weights():
+    from crane_env.envs.spec import reward_kwargs
+
+    assert reward_kwargs("smooth") == {"reward_preset": "smooth"}
+    kw = reward_kwargs("friction", '{"progress": 2}')
+    assert kw == {"reward_preset": "friction", "reward_weights": {"progress": 2.0}}
+    gym.make("CraneLift-v1", **kw).close()  # what the v1 env takes
+    for bad, word in (('{"speed": 1}', "unknown reward term 'speed'"), ("[2]", "JSON object"),
+                      ('{"time": null}', "finite number"), ("{x", "not JSON")):
+        with pytest.raises(ValueError, match=re.escape(word)):
+            reward_kwargs("friction", bad)
+    with pytest.raises(ValueError, match="reward_preset must be one of"):
+        reward_kwargs("fast", '{"time": 1}')
 
 
 @pytest.mark.parametrize("scenario", [

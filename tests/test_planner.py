@@ -354,3 +354,9 @@ def test_planner_ablation_script_checks_its_arguments_and_keeps_earlier_output(t
     assert mod.main(["--n", "4", "--variants", continued[0], "--out",
                      str(tmp_path / "c")]) == 2
     assert "needs --continue-with" in capsys.readouterr().err
+    for bad, word in (('{"speed": 1}', "unknown reward term 'speed'"), ("[2]", "JSON object"),
+                      ('{"progress": "fast"}', "finite number"), ("{x", "not JSON")):
+        assert mod.main(["--n", "4", "--variants", "observing", "--weights", bad, "--out",
+                         str(tmp_path / "d")]) == 2
+        assert word in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()

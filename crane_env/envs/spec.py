@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -339,6 +340,26 @@ def reward_weights(preset: str = "friction",
             raise ValueError(f"reward weight {k!r} must be a finite number, got {v!r}")
         w[k] = float(v)
     return w
+
+
+def reward_kwargs(preset: str, weights_json: str | None = None) -> dict[str, Any]:
+    """The env keywords of a command line's ``--preset`` and ``--weights``: the reward preset
+    and, when given, the reward-weight overrides as JSON (``'{"progress": 2.0}'``), checked
+    against the preset (:func:`reward_weights`); ValueError naming what is wrong."""
+    import json
+
+    kw: dict[str, Any] = {"reward_preset": preset}
+    if weights_json is None:
+        return kw
+    try:
+        w = json.loads(weights_json)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"not JSON ({e}): {weights_json!r}") from None
+    if not isinstance(w, dict):
+        raise ValueError(f"not a JSON object of reward terms: {weights_json!r}")
+    reward_weights(preset, w)
+    kw["reward_weights"] = {k: float(v) for k, v in w.items()}
+    return kw
 
 
 # ---------------------------------------------------------------- episode metrics
