@@ -556,3 +556,26 @@ def test_policy_improvement_teacher_starts_from_the_student():
         Planner(continue_with=student)
     with pytest.raises(ValueError, match=r"window must lie in \[replan, horizon\)"):
         Planner(**{**kw, "window": 1.0})
+
+
+def test_shipped_student_configs_fine_tune_committed_students():
+    """The PPO configs that fine-tune a distilled student load and name a student that is
+    committed (a saved DistilledPolicy of the doc tables), with the same settings otherwise."""
+    from pathlib import Path
+
+    from agents.distill import DistilledPolicy
+    from agents.train import load_train_config
+
+    root = Path(__file__).resolve().parent.parent
+    cfgs = {}
+    for name in ("ppo_v1_friction_student", "ppo_v1_friction_own_flights"):
+        cfg = load_train_config(root / "configs" / "agents" / f"{name}.yaml", "ppo")
+        base = root / cfg["residual"]["baseline"]
+        assert DistilledPolicy.looks_like(base), base
+        assert DistilledPolicy.load(base).model["memory"]["kind"] == "liftoff"
+        cfgs[name] = cfg
+    a, b = (cfgs[n] for n in cfgs)
+    assert a["residual"]["scale"] == b["residual"]["scale"] == 0.15
+    assert a["residual"]["baseline"] != b["residual"]["baseline"]
+    assert {k: v for k, v in a.items() if k != "residual"} == {
+        k: v for k, v in b.items() if k != "residual"}

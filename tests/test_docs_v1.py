@@ -52,7 +52,10 @@ def test_agents_v1_results_table_is_the_reports():
             own = {"DAgger student": ("dagger_liftoff", "student", ""),
                    "PPO fine-tuning that student": ("dagger_liftoff_more", "ppo_on_student_s1",
                                                     ""),
-                   "residual student on it": ("improvement", "r5_res_silu", "r5_res_silu")}
+                   "residual student on it, taught by": ("improvement", "r5_res_silu",
+                                                         "r5_res_silu"),
+                   "residual student on it, taught on its own flights": (
+                       "own_flights", "r7all_res_silu_m3", "")}
             mine = next((v for k, v in own.items() if label.startswith(k)), None)
             if mine is not None:  # its own table, on the same 256 lifts
                 rep = rep / mine[0] / "heldout" / mine[2]
@@ -75,7 +78,7 @@ def test_agents_v1_results_table_is_the_reports():
         diff = numbers(said["difference against the best fixed profile"])
         assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 14
+    assert checked >= 15
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
@@ -582,8 +585,9 @@ def test_improvement_readme_quotes_its_tables():
 
 
 def test_improvement_copies_fly_as_their_held_out_tables_say():
-    """The residual students committed under docs/agents_v1/friction/improvement fly the
-    first two held-out lifts to the F+C and lift time of their held-out tables."""
+    """The residual students committed under docs/agents_v1/friction/improvement and
+    own_flights fly the first two held-out lifts to the F+C and lift time of their held-out
+    tables."""
     import csv
 
     import pytest
@@ -595,12 +599,108 @@ def test_improvement_copies_fly_as_their_held_out_tables_say():
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "improvement"
     scen = get_scenario_set("heldout", 2, seed=10000)
-    for name in ("r5_res_silu", "r5all_res_silu"):
-        want = [r for r in csv.DictReader(open(rep / "heldout" / name / "episodes.csv"))
+    for name, table in (("r5_res_silu", rep / "heldout" / "r5_res_silu"),
+                        ("r5all_res_silu", rep / "heldout" / "r5all_res_silu"),
+                        ("r7all_res_silu_m3", rep.parent / "own_flights" / "heldout")):
+        where = rep.parent / "own_flights" if name.startswith("r7") else rep
+        want = [r for r in csv.DictReader(open(table / "episodes.csv"))
                 if r["policy"] == name and int(r["episode"]) < 2]
-        got = evaluate(str(rep / name), scen, env_id="CraneLift-v1",
+        got = evaluate(str(where / name), scen, env_id="CraneLift-v1",
                        env_kwargs={"reward_preset": "friction"}, progress=False)
         assert len(want) == 2
         for w, g in zip(sorted(want, key=lambda r: int(r["episode"])), got, strict=True):
             assert g["fc_energy"] == pytest.approx(float(w["fc_energy"]), rel=2e-3)  # (4 digits)
             assert g["lift_time"] == pytest.approx(float(w["lift_time"]))
+
+
+def _own_flights_rows(path) -> list[dict]:
+    """The per-lift rows of an own_flights table (``episodes.csv`` or its ``.gz``) as the
+    evaluation harness gives them: episode as int, the metrics as float."""
+    import csv
+    import gzip
+
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt") as f:
+        rows = list(csv.DictReader(f))
+    return [{"policy": r["policy"], "episode": int(r["episode"]),
+             "fc_energy": float(r["fc_energy"])} for r in rows]
+
+
+def test_own_flights_readme_quotes_its_tables():
+    """docs/agents_v1/friction/own_flights/README.md quotes its rounds, the selection set's
+    table, the chosen student's paired difference against `student` (recomputed from the
+    per-lift tables) and its held-out tables as they are; docs/agents.md quotes the same."""
+    import csv
+
+    from test_docs import AGENTS, ROOT
+
+    from baselines.evaluate import paired
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    text = " ".join((rep / "README.md").read_text().split())
+    agents = " ".join(AGENTS.read_text().split())
+    quotes, short = [], []
+    for d, lifts, words in (("round7", 384, " kJ on round 7's 384 train lifts"),
+                            ("round8", 192, " on round 8's 192")):
+        r = next(csv.DictReader(open(rep / d / "rounds.csv")))
+        assert int(r["lifts"]) == lifts and int(r["lost"]) == 0
+        quotes.append(_fmt(float(r["relative"]), float(r["ci95_low"]), float(r["ci95_high"]))
+                      + words)
+
+    def table(d):
+        ev = {r["policy"]: r for r in csv.DictReader(open(rep / d / "evaluation.csv"))}
+        pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / d /
+                                                                          "paired.csv"))}
+        assert all(float(r["success_rate"]) == 1.0 for r in ev.values())  # no lift lost
+        return ev, pr, float(ev["full_speed"]["lift_time"])
+
+    ev, pr, full = table("selection")
+    assert f"full speed {full:.3f} s, the fixed profile " \
+           f"{float(ev['tuned_v1_friction']['lift_time']) / full:.3f} x" in text
+    for p in ev:
+        if p in ("tuned_v1_friction", "full_speed"):
+            continue
+        fc, pk = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
+        quotes.append(f"| `{p}` | {_fmt(float(fc['relative']), float(fc['ci95_low']), float(fc['ci95_high']))} "
+                      f"| {float(ev[p]['lift_time']) / full:.3f} "
+                      f"| {100 * float(pk['relative']):+.1f} % |".replace("+-", "-"))
+    chosen = "r7all_res_silu_m3"
+    for d, words in (("selection", " below `student` there"), ("heldout1024", " on the 1024")):
+        rows = [r for r in _own_flights_rows(rep / d / "episodes.csv.gz")
+                if r["policy"] in (chosen, "student")]
+        p = paired(rows, "student", ("fc_energy",))[0]
+        q = f"{p['difference']:+.3f} kJ [{p['ci95_low']:+.3f}, {p['ci95_high']:+.3f}]"
+        quotes.append(q.replace("+-", "-") + (words if d == "selection" else ""))
+        if d == "heldout1024":
+            assert f"Against `student`, paired: {q} on the 1024" in text
+            short.append(q)
+    ev, pr, full = table("heldout")
+    fc = pr[(chosen, "fc_energy")]
+    q = (_fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+         + f" kJ on the 256 held-out lifts at {float(ev[chosen]['lift_time']) / full:.3f} x")
+    quotes.append(q)
+    short.append(q)
+    quotes.append(f"peak 1 ms power {100 * float(pr[(chosen, 'peak_power_1ms')]['relative']):+.1f} %")
+    teacher = list(csv.DictReader(open(rep.parent / "dagger_liftoff_more" / "teacher_memoryless"
+                                       / "ablation.csv")))[1]
+    quotes.append(f"saves {100 * float(teacher['fc_relative']):+.1f} % "
+                  f"({float(teacher['fc_difference']):+.3f} kJ)".replace("+-", "-"))
+    quotes.append(f"recovers {100 * float(fc['difference']) / float(teacher['fc_difference']):.0f}"
+                  f" % of that")
+    rel256 = -100 * float(fc["relative"])
+    ev, pr, full = table("heldout1024")
+    rel = {p: -100 * float(pr[(p, "fc_energy")]["relative"]) for p in (chosen, "student")}
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"a student of {rel[chosen]:.1f} % on 1024 held-out lifts ({rel256:.1f} % on the "
+            f"256), not measurably more than the student's {rel['student']:.1f} % there"
+            in readme)
+    for p in (chosen, "student", "ppo_on_student"):
+        fc = pr[(p, "fc_energy")]
+        q = _fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+        quotes.append(q + (f" at {float(ev[p]['lift_time']) / full:.3f} x" if p == chosen
+                           else ""))
+        short.append(q)
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
+    missing = [q for q in short if q not in agents]
+    assert not missing, f"docs/agents.md does not quote the own_flights tables: {missing}"
