@@ -33,15 +33,19 @@ def test_agents_v1_results_table_is_the_reports():
         full = float(ev["full_speed"]["lift_time"])
         if label.startswith(("observing planner with the lift-off load estimator",
                              "the same planner on all 256 lifts",
-                             "the same planner starting each plan afresh")):
+                             "the same planner starting each plan afresh",
+                             "the same planner improving on `student`")):
             # its own table: the ablation's (paired on the planners' 64 lifts, or all 256)
             afresh = "afresh" in label
+            improving = "improving" in label
             fine = rep / ("liftoff_estimator/fine" if label.startswith("observing") else
                           "dagger_liftoff_more/teacher_memoryless" if afresh else
+                          "own_flights/teacher" if improving else
                           "dagger_liftoff_more/teacher")
             r = list(csv.DictReader(open(fine / "ablation.csv")))[1]
-            assert r["variant"] == ("memoryless " * afresh + "observing with the lift-off "
-                                    "estimator replanning every 0.5 s and 0.1 s until 1.5 s")
+            assert r["variant"] == ("memoryless " * (afresh or improving) + "observing with "
+                                    "the lift-off estimator replanning every 0.5 s and 0.1 s "
+                                    "until 1.5 s" + " continued by the student" * improving)
             assert [n for n in numbers(label) if n in ("64", "256")][-1] == r["lifts"], label
             times = [float(e["lift_time"]) for e in csv.DictReader(open(fine / "episodes.csv"))
                      if e["policy"] != f"tuned_v1_{preset}"]
@@ -78,7 +82,7 @@ def test_agents_v1_results_table_is_the_reports():
         diff = numbers(said["difference against the best fixed profile"])
         assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 15
+    assert checked >= 16
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
@@ -688,6 +692,19 @@ def test_own_flights_readme_quotes_its_tables():
     quotes.append(f"recovers {100 * float(fc['difference']) / float(teacher['fc_difference']):.0f}"
                   f" % of that")
     rel256 = -100 * float(fc["relative"])
+    # the teacher itself on the 256 held-out lifts, and the share the student recovers
+    mine = list(csv.DictReader(open(rep / "teacher" / "ablation.csv")))[1]
+    assert mine["variant"].endswith("continued by the student") and mine["lifts"] == "256"
+    times = [float(e["lift_time"]) for e in csv.DictReader(open(rep / "teacher" / "episodes.csv"))
+             if e["policy"] == mine["variant"]]
+    assert len(times) == 256
+    q = (_fmt(float(mine["fc_relative"]), float(mine["ci95_low"]), float(mine["ci95_high"]))
+         + f" kJ at {sum(times) / len(times) / full:.3f} x")
+    share = f"recovers {100 * float(fc['difference']) / float(mine['fc_difference']):.0f} % of it"
+    quotes += [q, share]
+    short += [q, share]
+    assert (f"{-100 * float(mine['fc_relative']):.1f} % on the 256 held-out lifts, the best "
+            f"saving measured there" in " ".join((ROOT / "README.md").read_text().split()))
     ev, pr, full = table("heldout1024")
     rel = {p: -100 * float(pr[(p, "fc_energy")]["relative"]) for p in (chosen, "student")}
     readme = " ".join((ROOT / "README.md").read_text().split())
