@@ -603,10 +603,10 @@ def test_improvement_copies_fly_as_their_held_out_tables_say():
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "improvement"
     scen = get_scenario_set("heldout", 2, seed=10000)
-    for name, table in (("r5_res_silu", rep / "heldout" / "r5_res_silu"),
-                        ("r5all_res_silu", rep / "heldout" / "r5all_res_silu"),
-                        ("r7all_res_silu_m3", rep.parent / "own_flights" / "heldout")):
-        where = rep.parent / "own_flights" if name.startswith("r7") else rep
+    own = rep.parent / "own_flights"
+    for name, where, table in (("r5_res_silu", rep, rep / "heldout" / "r5_res_silu"),
+                               ("r5all_res_silu", rep, rep / "heldout" / "r5all_res_silu"),
+                               ("r7all_res_silu_m3", own, own / "heldout")):
         want = [r for r in csv.DictReader(open(table / "episodes.csv"))
                 if r["policy"] == name and int(r["episode"]) < 2]
         got = evaluate(str(where / name), scen, env_id="CraneLift-v1",
@@ -643,6 +643,7 @@ def test_own_flights_readme_quotes_its_tables():
     rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
     text = " ".join((rep / "README.md").read_text().split())
     agents = " ".join(AGENTS.read_text().split())
+    readme = " ".join((ROOT / "README.md").read_text().split())
     quotes, short = [], []
     for d, lifts, words in (("round7", 384, " kJ on round 7's 384 train lifts"),
                             ("round8", 192, " on round 8's 192")):
@@ -704,10 +705,9 @@ def test_own_flights_readme_quotes_its_tables():
     quotes += [q, share]
     short += [q, share]
     assert (f"{-100 * float(mine['fc_relative']):.1f} % on the 256 held-out lifts, the best "
-            f"saving measured there" in " ".join((ROOT / "README.md").read_text().split()))
+            f"saving measured there" in readme)
     ev, pr, full = table("heldout1024")
     rel = {p: -100 * float(pr[(p, "fc_energy")]["relative"]) for p in (chosen, "student")}
-    readme = " ".join((ROOT / "README.md").read_text().split())
     assert (f"a student of {rel[chosen]:.1f} % on 1024 held-out lifts ({rel256:.1f} % on the "
             f"256), not measurably more than the student's {rel['student']:.1f} % there"
             in readme)
