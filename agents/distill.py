@@ -129,12 +129,90 @@ class LiftoffMemory:
         return {"kind": "liftoff", "sha256": self.est.sha256}
 
 
-def memory_from_dict(mem: dict[str, Any] | None) -> LoadMemory | LiftoffMemory | None:
+class ShipLookahead:
+    """:class:`LiftoffMemory`'s reading and, after it, where the ship (the cell's walls) will
+    be: for each axis and look-ahead ``tau`` (the fixed ``TAUS``, and the time the lift would
+    take to clear the rim at the present hook speed, at least half the full speed), the
+    change of the cell's offset from now, ``amp (sin(phase + w tau) - sin(phase))`` (m), and
+    its velocity then, ``amp w cos(phase + w tau)`` (m/s), from the observed amplitude,
+    frequency and phase; and that time to the rim itself (s, at most ``TAU_MAX``). All of it
+    is a function of the present observation; what it adds is the products and sines a
+    network would otherwise have to learn: whether the walls will close in on the container
+    when it passes them. Zero where the env does not show the ship's motion."""
+
+    TAUS = (0.5, 1.0, 2.0)
+    TAU_MAX = 20.0
+    DIM = LiftoffMemory.DIM + 4 * (len(TAUS) + 1) + 1
+
+    def __init__(self, sha256: str | None = None):
+        self.inner = LiftoffMemory(sha256)
+        self.spec = None
+
+    def set_observation_spec(self, spec) -> None:
+        self.inner.set_observation_spec(spec)
+        self.spec = spec
+
+    def reset(self, num_envs: int) -> None:
+        self.inner.reset(num_envs)
+
+    def ship_features(self, obs: np.ndarray) -> np.ndarray:
+        """``(n, DIM - LiftoffMemory.DIM)``: the look-ahead part, on a batch ``obs``."""
+        from crane_env.envs.spec import OBS_INDEX
+
+        if self.spec is None:
+            raise RuntimeError("ShipLookahead needs the env's observation spec first "
+                               "(set_observation_spec)")
+        ph = lambda name: self.spec.physical(obs, name)  # noqa: E731
+        depth = float(self.spec.divisors[OBS_INDEX["hoist_position"]])
+        full = float(self.spec.divisors[OBS_INDEX["hoist_speed"]])
+        v = np.maximum(ph("hoist_speed"), 0.5 * full)
+        to_rim = np.clip(depth - ph("hoist_position"), 0.0, None) / v
+        to_rim = np.minimum(to_rim, self.TAU_MAX)
+        taus = [np.full(len(obs), t) for t in self.TAUS] + [to_rim]
+        cols = []
+        for ax in ("x", "y"):
+            amp, w = ph(f"ship_amp_{ax}"), 2.0 * np.pi * ph(f"ship_freq_{ax}")
+            sn, cs = ph(f"ship_phase_sin_{ax}"), ph(f"ship_phase_cos_{ax}")
+            for tau in taus:
+                c, si = np.cos(w * tau), np.sin(w * tau)
+                cols.append(amp * (sn * c + cs * si - sn))  # (sin(phase + w tau) - sin(phase))
+                cols.append(amp * w * (cs * c - sn * si))  # (cos(phase + w tau))
+        cols.append(to_rim)
+        return np.stack(cols, axis=1)
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """``(n, DIM)``: the lift-off reading, then the look-ahead."""
+        obs = np.asarray(obs, dtype=np.float64)
+        return np.concatenate([self.inner.features(obs), self.ship_features(obs)], axis=1)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "liftoff_ship", "sha256": self.inner.est.sha256,
+                "taus": list(self.TAUS), "tau_max": self.TAU_MAX}
+
+
+def reads_prefix(prior: dict[str, Any] | None, mem: dict[str, Any] | None) -> bool:
+    """Whether a student with memory ``prior`` (``model["memory"]``) takes the leading
+    inputs of one with memory ``mem``: the same memory, or ``mem`` a :class:`ShipLookahead`
+    whose lift-off reading is ``prior``'s (its features follow that reading's)."""
+    if same_memory(prior, mem):
+        return True
+    return (mem is not None and prior is not None and mem.get("kind") == "liftoff_ship"
+            and prior.get("kind") == "liftoff" and prior.get("sha256") == mem.get("sha256"))
+
+
+def memory_from_dict(mem: dict[str, Any] | None):
     """The memory a saved model names (``model["memory"]``), or None."""
     if mem is None:
         return None
     if mem.get("kind") == "liftoff":
         return LiftoffMemory(mem["sha256"])
+    if mem.get("kind") == "liftoff_ship":
+        if (tuple(mem.get("taus", ())) != ShipLookahead.TAUS
+                or mem.get("tau_max") != ShipLookahead.TAU_MAX):
+            raise ValueError(f"a ship look-ahead memory with look-aheads {mem.get('taus')} "
+                             f"and tau_max {mem.get('tau_max')}; this version computes "
+                             f"{list(ShipLookahead.TAUS)} and {ShipLookahead.TAU_MAX}")
+        return ShipLookahead(mem["sha256"])
     if mem.get("kind") == "forecast":
         from agents.forecast import ForecastMemory
 
@@ -180,8 +258,11 @@ def lift_record(scenario: Scenario, planner, env_kwargs: dict | None = None,
                 mix_seed: int = 0) -> dict[str, np.ndarray]:
     """One lift with ``planner`` as teacher (flown by ``student`` but for a fraction ``beta``
     of the replanning periods, when given): the observations, the planner's corrections to its
-    base on them, the applied actions and the lift's F+C (kJ) and time (s)."""
-    from baselines.planner import plan_lift
+    base on them (``corrections``: those of the plan it follows; ``best_corrections`` and
+    ``elite_corrections``: its best plan's and its last elite's mean's; ``stakes``: what its
+    plan there gains in its model over no change, see :func:`~baselines.planner.plan_lift`),
+    the applied actions and the lift's F+C (kJ) and time (s)."""
+    from baselines.planner import FOLLOW, plan_lift
 
     if planner.base is None:
         raise ValueError("lift_record needs a planner with a base profile (its corrections "
@@ -191,6 +272,9 @@ def lift_record(scenario: Scenario, planner, env_kwargs: dict | None = None,
     info = out["info"]
     return {"observations": out["observations"].astype(np.float32),
             "corrections": out["teacher_actions"] - out["base_actions"],
+            **{f"{f}_corrections": out[f"{f}_actions"] - out["base_actions"]
+               for f in FOLLOW},
+            "stakes": out["stakes"],
             "actions": out["actions"], "base_actions": out["base_actions"],
             "fc_energy": np.float64(info["ep_fc_energy"] / 1e3),
             "lift_time": np.float64(info["ep_lift_time"]),
@@ -352,8 +436,8 @@ def predict(model: dict[str, Any], x: np.ndarray) -> np.ndarray:
     :class:`DistilledPolicy`)."""
     members = model["members"] if "members" in model else [model]
     out = np.mean([_apply(_load_net(m), m, x) for m in members], axis=0)
-    if "prior" in model:
-        out = out + predict(model["prior"], x)
+    if "prior" in model:  # (on its leading inputs, see reads_prefix)
+        out = out + predict(model["prior"], x[:, :int(model["prior"]["n_in"])])
     return out
 
 
@@ -392,8 +476,9 @@ class DistilledPolicy(HoistPolicy):
     observation, and the load reading of a :class:`LoadMemory` when the model has one
     (``model["memory"]``). For an :func:`ensemble` model ``net(x)`` is the mean of its
     members' corrections. A model with a ``prior`` (another student's model on the same
-    inputs; ``dagger_planner.py fit --residual-of``) adds the prior's correction to its own:
-    ``net(x) = prior(x) + residual(x)``."""
+    inputs, or on their leading part, see :func:`reads_prefix`; ``dagger_planner.py fit
+    --residual-of``) adds the prior's correction to its own: ``net(x) = prior(x) +
+    residual(x)``."""
 
     def __init__(self, model: dict[str, Any], base_family: str, base_params: dict[str, float],
                  name: str = "bc_planner"):
@@ -409,8 +494,8 @@ class DistilledPolicy(HoistPolicy):
         self.prior = (None if "prior" not in model else
                       DistilledPolicy(model["prior"], base_family, base_params,
                                       name=f"{name} prior"))
-        if self.prior is not None and not same_memory(model["prior"].get("memory"),
-                                                      model.get("memory")):
+        if self.prior is not None and not reads_prefix(model["prior"].get("memory"),
+                                                       model.get("memory")):
             raise ValueError(f"{name}: the prior student takes other inputs (memory "
                              f"{model['prior'].get('memory', {}).get('kind')!r}, not "
                              f"{model.get('memory', {}).get('kind')!r})")
@@ -430,7 +515,9 @@ class DistilledPolicy(HoistPolicy):
         and the memory's features), the members' mean for an ensemble."""
         out = np.mean([_apply(net, m, x) for net, m in
                        zip(self.nets, self.members, strict=True)], axis=0)
-        return out if self.prior is None else out + self.prior.correction(x)
+        if self.prior is None:
+            return out
+        return out + self.prior.correction(x[:, :int(self.prior.model["n_in"])])
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)

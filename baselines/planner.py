@@ -83,6 +83,11 @@ from crane_env.kernel import layout as L
 from crane_env.kernel.geometry import rot_matrix
 from crane_env.scenario import Scenario, shift_load
 
+#: which plan a planner applies: the best sequence its rollouts found ("best"), or the mean
+#: of the last iteration's elite ("elite", the cross-entropy method's estimate of the optimum:
+#: a smoother function of the state than the argmax over a fixed set of draws)
+FOLLOW = ("best", "elite")
+
 
 @dataclass
 class Planner:
@@ -99,7 +104,8 @@ class Planner:
     estimate before). ``memoryless=True`` starts every plan afresh, from no correction (or
     full speed) with the same random draws, instead of from the rest of the last plan: the
     planner's action is then a function of the state it plans from alone (its model's state
-    and load reading), what a policy of the observation can learn.
+    and load reading), what a policy of the observation can learn. ``follow`` (:data:`FOLLOW`)
+    picks the plan applied: the best rollout's or the last elite's mean.
     """
 
     horizon: float = 3.0
@@ -126,6 +132,7 @@ class Planner:
     memoryless: bool = False
     continue_with: str | None = None
     window: float = 1.0
+    follow: str = "best"
 
     def __post_init__(self):
         for name in ("horizon", "replan", "sigma"):
@@ -147,6 +154,9 @@ class Planner:
             raise ValueError("Planner.delta_max must lie in (0, 1]")
         if not isinstance(self.oracle, bool):
             raise ValueError(f"Planner.oracle must be True or False, got {self.oracle!r}")
+        if self.follow not in FOLLOW:
+            raise ValueError(f"Planner.follow must be one of {', '.join(FOLLOW)}, got "
+                             f"{self.follow!r}")
         if not isinstance(self.memoryless, bool):
             raise ValueError(f"Planner.memoryless must be True or False, got "
                              f"{self.memoryless!r}")
@@ -376,6 +386,12 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     in the replanning periods that the planner flies itself, each with probability ``beta``
     (drawn from ``mix_seed``); the planner plans every period from the state the lift is in,
     and ``teacher_actions`` are its actions on every observation (``actions``: those applied).
+    ``best_actions`` and ``elite_actions`` are the actions of either plan (:data:`FOLLOW`) on
+    every observation, whichever the planner follows (``teacher_actions`` is one of them).
+    ``stakes``: on every observation, how much its plan's best return (over the horizon, in
+    the model) exceeds that of the plan it started from (for a memoryless planner no change:
+    the base, or the student it continues), i.e. what following the teacher there is worth;
+    NaN in the periods the model's lift had ended and the plan was kept.
 
     ``told``: the scenario the observing planner's ``given`` fields are read from (default
     ``scenario``, the truth); a slightly wrong one (say, the centre of mass 2 mm off) measures
@@ -473,6 +489,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         mix = np.random.default_rng(mix_seed)  # (apart from the planner's own stream)
     actions: list[float] = []
     teacher: list[float] = []  # the planner's action on each observation
+    labels: dict[str, list[float]] = {f: [] for f in FOLLOW}  # (each plan's, followed or not)
+    stakes: list[float] = []  # on each observation: its plan's best return less its start's
     observations: list[np.ndarray] = []  # the observation each action was taken on
     base_actions: list[float] = []  # the base profile's action there (with a base)
     rollout_steps = 0
@@ -507,7 +525,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
         if planner.memoryless:  # (the first plan's start and draws, again)
             mean = first_mean.copy()
             rng = np.random.default_rng(planner.seed)
-        best_seq, best_ret = None, -math.inf
+        best_seq, best_ret, own_ret = None, -math.inf, math.nan
         if state is None:  # keep the current plan
             twin_stopped += 1
             best_seq = _sequences(np.clip(mean, lo, hi)[None], h_steps)[0]
@@ -527,7 +545,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             for k in range(h_steps):
                 a = rows[:, k]
                 if cont is not None:  # the student's correction, the candidate's on top
-                    a = a + cont.correction(_cont_inputs(sim.obs, cont_x))
+                    a = a + cont.correction(_cont_inputs(sim.obs, cont_x, cont_mem))
                 if bsim is not None:
                     a = np.clip(bsim.act(sim.obs)[:, 0] + a, -1.0, 1.0)
                 term = sim.step(np.where(alive, a, 0.0))
@@ -538,22 +556,33 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                     break
             ret = ret_rows.reshape(planner.ensemble, c).mean(axis=0)  # over the models
             order = np.argsort(-ret)
+            if math.isnan(own_ret):  # (candidate 0 of the first iteration: the plan it starts
+                own_ret = float(ret[0])  # from, for a memoryless one no change at all)
             if ret[order[0]] > best_ret:
                 best_ret, best_seq = ret[order[0]], seqs[order[0]]
             elite = levels[order[:planner.elite]]
             mean, sd = elite.mean(axis=0), elite.std(axis=0) + 0.02
+        plan = {"best": best_seq, "elite": best_seq}
+        if state is not None:  # (the last elite's mean, as the candidates are sequenced)
+            plan["elite"] = _sequences(np.clip(mean, lo, hi)[None], w_steps)[0]
+            if w_steps < h_steps:
+                plan["elite"] = np.concatenate([plan["elite"], np.zeros(h_steps - w_steps)])
         own = student is None or mix.random() < beta  # the planner flies this period
         r = f_steps if len(actions) * period < planner.fine_until - 1e-9 else r_steps
         for k in range(r):
-            a = float(best_seq[k])
-            if cont is not None:
-                a += float(cont.correction(_cont_inputs(obs[None], cont_x))[0])
+            add = 0.0 if cont is None else float(
+                cont.correction(_cont_inputs(obs[None], cont_x, cont_mem))[0])
             observations.append(obs.copy())
+            b = None
             if base is not None:
                 b = float(base.act(obs[None])[0, 0])
                 base_actions.append(b)
-                a = float(np.clip(b + a, -1.0, 1.0))
+            for f in FOLLOW:
+                v = float(plan[f][k]) + add
+                labels[f].append(v if b is None else float(np.clip(b + v, -1.0, 1.0)))
+            a = labels[planner.follow][-1]
             teacher.append(a)
+            stakes.append(float(best_ret) - own_ret)  # (NaN where no plan was made)
             if student is not None:
                 s_a = float(student.act(obs[None])[0, 0])  # (every step: its memory runs on)
                 if not own:
@@ -569,13 +598,15 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                 done = True
                 break
         # the next plan starts from the rest of this one
-        rest = best_seq[r:w_steps]
+        rest = plan[planner.follow][r:w_steps]
         if rest.size:
             mean = np.interp(np.linspace(0, rest.size - 1, planner.knots),
                              np.arange(rest.size), rest)
     wall = time.perf_counter() - t0
     return {"info": info, "actions": np.array(actions), "observations": np.array(observations),
             "teacher_actions": np.array(teacher),
+            **{f"{f}_actions": np.array(v) for f, v in labels.items()},
+            "stakes": np.array(stakes),
             "base_actions": np.array(base_actions), "wall_time": wall,
             "rollout_steps": rollout_steps, "steps": len(actions),
             "estimate": None if estimator is None else estimator.scenario(
@@ -583,11 +614,18 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             "twin_stopped": twin_stopped, "plans": plans}
 
 
-def _cont_inputs(obs: np.ndarray, feats: np.ndarray | None) -> np.ndarray:
+def _cont_inputs(obs: np.ndarray, feats: np.ndarray | None, memory: Any = None) -> np.ndarray:
     """A continuing student's inputs on observations ``(n, 40)``: with its memory's features
-    of the real lift (one row) repeated."""
+    of the real lift (one row) repeated; a memory's part that is a function of the present
+    observation alone (a look-ahead, ``ship_features``) is computed on each row's own."""
     o = np.asarray(obs, dtype=np.float64)
-    return o if feats is None else np.concatenate([o, np.repeat(feats, len(o), axis=0)], axis=1)
+    if feats is None:
+        return o
+    rows = np.repeat(feats, len(o), axis=0)
+    if hasattr(memory, "ship_features"):
+        own = memory.ship_features(o)
+        rows[:, rows.shape[1] - own.shape[1]:] = own
+    return np.concatenate([o, rows], axis=1)
 
 
 def _observed_state(twin: LiftTaskV1, sc: Scenario, actions: Sequence[float], obs: np.ndarray,

@@ -210,6 +210,7 @@ def fit_cmd(args) -> int:
         DistilledPolicy,
         LiftoffMemory,
         LoadMemory,
+        ShipLookahead,
         check_fit_settings,
         ensemble,
         fit,
@@ -247,18 +248,31 @@ def fit_cmd(args) -> int:
 
         memory = ForecastMemory.of_env(env, base.NAME, dict(base.params))
     else:
-        memory = LiftoffMemory() if args.memory == "liftoff" else LoadMemory.of_env(env)
+        memory = {"liftoff": LiftoffMemory, "liftoff_ship": ShipLookahead}.get(
+            args.memory, lambda: LoadMemory.of_env(env))()
     if memory is not None:
         memory.set_observation_spec(env.observation_spec())
     if args.memory == "forecast" and memory is not None:
         xs = forecast_inputs(recs, memory, args.jobs)
     else:
         xs = [inputs(r["observations"], memory) for r in recs]
-    ys = [r["corrections"] for r in recs]
+    # (records collected before the planner could follow its elite hold its best plan's
+    # corrections alone, as "corrections")
+    key = f"{args.labels}_corrections"
+    for r in recs:
+        if "best_corrections" not in r and "elite_corrections" not in r:
+            r["best_corrections"] = r["corrections"]
+    lacking = [r["path"] for r in recs if key not in r]
+    if lacking:
+        print(f"dagger_planner: --labels {args.labels}: {len(lacking)} of {len(recs)} lift "
+              f"records were collected before their elite's labels were kept (e.g. "
+              f"{lacking[0]}); collect them again", file=sys.stderr)
+        return 2
+    ys = [r[key] for r in recs]
     prior = None
     if args.residual_of is not None:
         # the network learns the labels' departure from a student's corrections (its prior)
-        from agents.distill import same_memory
+        from agents.distill import reads_prefix
 
         if not DistilledPolicy.looks_like(args.residual_of):
             print(f"dagger_planner: --residual-of {args.residual_of} is not a saved student "
@@ -266,12 +280,13 @@ def fit_cmd(args) -> int:
             return 2
         prior = DistilledPolicy.load(args.residual_of).model
         mine = None if memory is None else memory.to_dict()
-        if not same_memory(prior.get("memory"), mine):
+        if not reads_prefix(prior.get("memory"), mine):
             print(f"dagger_planner: the student of --residual-of reads another memory "
                   f"({(prior.get('memory') or {}).get('kind', 'reading')!r}) than --memory "
                   f"{args.memory!r}", file=sys.stderr)
             return 2
-        ys = [y - predict(prior, x) for x, y in zip(xs, ys, strict=True)]
+        n_prior = int(prior["n_in"])  # (it reads the leading inputs)
+        ys = [y - predict(prior, x[:, :n_prior]) for x, y in zip(xs, ys, strict=True)]
     if args.weight == "reference":
         # a lift's samples weigh by what is at stake on it: half a share each, half in
         # proportion to the fixed profile's F+C on that lift
@@ -280,6 +295,19 @@ def fit_cmd(args) -> int:
     else:
         lift_w = np.ones(len(recs))
     ws = [np.full(len(y), w) for y, w in zip(ys, lift_w, strict=True)]
+    if args.weight == "stake":
+        # a sample weighs by what following the teacher there gains in its model: half a
+        # share each, half in proportion to that stake (none where no plan was made); where
+        # little is at stake the teacher's choice among near-equal plans is mostly noise
+        lacking = [r["path"] for r in recs if "stakes" not in r]
+        if lacking:
+            print(f"dagger_planner: --weight stake: {len(lacking)} of {len(recs)} lift records "
+                  f"were collected before their stakes were kept (e.g. {lacking[0]}); collect "
+                  f"them again", file=sys.stderr)
+            return 2
+        st = [np.nan_to_num(np.maximum(r["stakes"], 0.0), nan=0.0) for r in recs]
+        scale = float(np.concatenate(st).mean())
+        ws = [0.5 + 0.5 * (s / scale if scale > 0 else 0.0) for s in st]
     val = ""
 
     def fit_all(x, y, w):
@@ -306,7 +334,8 @@ def fit_cmd(args) -> int:
         xv = np.concatenate([xs[k] for k in np.flatnonzero(held)])
         yv = np.concatenate([ys[k] for k in np.flatnonzero(held)])
         if prior is not None:
-            yv = yv + predict(prior, np.concatenate([xs[k] for k in np.flatnonzero(held)]))
+            yv = yv + predict(prior, np.concatenate([xs[k] for k in np.flatnonzero(held)])
+                              [:, :n_prior])
         else:
             yv = np.clip(yv, -part["limit"], part["limit"])
         wv = np.concatenate([ws[k] for k in np.flatnonzero(held)])
@@ -318,7 +347,7 @@ def fit_cmd(args) -> int:
                f"{1.0 - part['loss'] / part['target_var']:.1%}"
                + ("" if prior is None else ", of the residual") + ")")
         if prior is not None:
-            alone = float(np.average((predict(prior, xv) - yv) ** 2, weights=wv))
+            alone = float(np.average((predict(prior, xv[:, :n_prior]) - yv) ** 2, weights=wv))
             val += f"; the prior alone explains {1.0 - alone / var:.1%} there"
     model = fit_all(np.concatenate(xs), np.concatenate(ys), np.concatenate(ws))
     if prior is not None:
@@ -327,7 +356,8 @@ def fit_cmd(args) -> int:
         model["memory"] = memory.to_dict()
     model["training"] = {"rounds": rounds, "lifts": len(recs), "cache": str(args.cache),
                          "preset": args.preset, "weight": args.weight,
-                         "members": args.members, **settings, "seed": args.seed,
+                         "members": args.members, "labels": args.labels, **settings,
+                         "seed": args.seed,
                          "residual_of": (None if args.residual_of is None
                                          else str(args.residual_of))}
     pol = DistilledPolicy(model, base.NAME, dict(base.params),
@@ -522,19 +552,27 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--members", type=int, default=1,
                    help="networks fitted from seeds seed, seed + 1, ...; more than one "
                         "makes an ensemble that applies their mean correction")
-    f.add_argument("--weight", default="uniform", choices=("uniform", "reference"),
-                   help="each lift's weight in the loss: equal, or half equal and half in "
-                        "proportion to the fixed profile's F+C on that lift")
+    f.add_argument("--weight", default="uniform", choices=("uniform", "reference", "stake"),
+                   help="each sample's weight in the loss: equal; half equal and half in "
+                        "proportion to the fixed profile's F+C on its lift; or half equal "
+                        "and half in proportion to its stake (what the teacher's plan gains "
+                        "there over no change, in its model)")
     f.add_argument("--no-memory", action="store_true",
                    help="the observation alone, without the load reading")
-    f.add_argument("--memory", default="reading", choices=("reading", "liftoff", "forecast"),
+    f.add_argument("--memory", default="reading",
+                   choices=("reading", "liftoff", "liftoff_ship", "forecast"),
                    help="the load reading given to the student: the observing planner's "
                         "(agents.distill.LoadMemory) or the lift-off load estimator's "
-                        "(LiftoffMemory); forecast: the latter and the nominal model's "
-                        "forecast F+C under the base profile (agents.forecast.ForecastMemory)")
+                        "(LiftoffMemory); liftoff_ship: the latter and where the ship's walls "
+                        "will be (agents.distill.ShipLookahead); forecast: the lift-off "
+                        "reading and the nominal model's forecast F+C under the base profile "
+                        "(agents.forecast.ForecastMemory)")
     f.add_argument("--residual-of", type=Path, default=None,
                    help="a saved student (same --memory): fit the labels' departure from "
                         "its corrections; the saved student applies both")
+    f.add_argument("--labels", default="best", choices=("best", "elite"),
+                   help="the teacher's action learned: its best plan's or its last elite's "
+                        "mean (baselines.planner.FOLLOW), whichever it followed")
     f.add_argument("--jobs", type=int, default=1,
                    help="processes computing the forecast inputs (--memory forecast)")
     f.add_argument("--force", action="store_true")

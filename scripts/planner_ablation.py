@@ -20,7 +20,9 @@ load reading the mean of the last 3 load samples instead of 20 (``Planner(load_w
 afresh from no correction instead of from the rest of the last one
 (``Planner(memoryless=True)``); "continued by the student": the memoryless planner whose
 rollouts the student of ``--continue-with`` flies, its candidates changing the student's
-correction over the first ``--window`` s (``Planner(continue_with=..., window=...)``).
+correction over the first ``--window`` s (``Planner(continue_with=..., window=...)``);
+"following its elite": the planner applies its last elite's mean instead of its best plan
+(``Planner(follow="elite")``).
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -65,6 +67,7 @@ class Variant(NamedTuple):
     extra: bool = False  # run only when named in --variants
     memoryless: bool = False  # every plan afresh, not from the rest of the last (Planner)
     continued: bool = False  # the student of --continue-with flies the rollouts (Planner)
+    follow: str = "best"  # the plan it applies: its best, or its last elite's mean (Planner)
 
 ALL = tuple(f.name for f in dataclasses.fields(Scenario))
 #: the variants by name
@@ -102,6 +105,10 @@ GROUPS: dict[str, Variant] = {
     "memoryless observing with the lift-off estimator replanning every 0.5 s and 0.1 s "
     "until 1.5 s continued by the student": Variant(
         (), replan=0.5, estimator=True, fine=0.1, extra=True, memoryless=True, continued=True),
+    "memoryless observing with the lift-off estimator replanning every 0.5 s and 0.1 s "
+    "until 1.5 s continued by the student following its elite": Variant(
+        (), replan=0.5, estimator=True, fine=0.1, extra=True, memoryless=True, continued=True,
+        follow="elite"),
 }
 
 #: what runs without --variants: all but the extra ones (the "told" and ensemble variants)
@@ -177,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
                           given_from=v.since, ensemble=v.ensemble, replan=v.replan,
                           load_window=v.load_window,
                           load_estimator=args.estimator if v.estimator else None,
-                          fine_replan=v.fine, memoryless=v.memoryless,
+                          fine_replan=v.fine, memoryless=v.memoryless, follow=v.follow,
                           **({"continue_with": args.continue_with, "window": args.window}
                              if v.continued else {}))
         print(f"{name} on {len(scen)} lifts", flush=True)

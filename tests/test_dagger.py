@@ -101,6 +101,31 @@ def test_dagger_script_collects_resumes_fits_and_flies_the_student(tmp_path, cap
     assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(save),
                  "--epochs", "20"]) == 2
     assert "not empty" in capsys.readouterr().err
+    # the elite's labels: kept beside the best plan's, fitted with --labels elite; records
+    # kept before them are refused for it and fitted on their best plan's as before
+    np.testing.assert_array_equal(rec["best_corrections"], rec["corrections"])
+    # (TINY's one-member elite of one iteration is its best plan)
+    np.testing.assert_allclose(rec["elite_corrections"], rec["corrections"], rtol=0, atol=1e-12)
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "e"),
+                 "--epochs", "5", "--labels", "elite"]) == 0
+    assert as_policy(str(tmp_path / "e")).model["training"]["labels"] == "elite"
+    old = tmp_path / "old" / "round0"
+    old.mkdir(parents=True)
+    np.savez(old / "lift_00000.npz", **{k: rec[k] for k in rec.files if k not in (
+        "best_corrections", "elite_corrections", "stakes")})
+    assert main(["fit", "--cache", str(old.parent), "--rounds", "0", "--save",
+                 str(tmp_path / "e2"), "--epochs", "5", "--labels", "elite"]) == 2
+    assert "1 of 1 lift records were collected before" in capsys.readouterr().err
+    assert main(["fit", "--cache", str(old.parent), "--rounds", "0", "--save",
+                 str(tmp_path / "e3"), "--epochs", "5", "--weight", "stake"]) == 2
+    assert "before their stakes were kept" in capsys.readouterr().err
+    assert main(["fit", "--cache", str(old.parent), "--rounds", "0", "--save",
+                 str(tmp_path / "e2"), "--epochs", "5"]) == 0
+    capsys.readouterr()
+    assert np.nanmin(rec["stakes"]) >= 0 and np.nanmax(rec["stakes"]) > 0
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--save", str(tmp_path / "e4"),
+                 "--epochs", "5", "--weight", "stake"]) == 0
+    assert as_policy(str(tmp_path / "e4")).model["training"]["weight"] == "stake"
     assert main(["fit", "--cache", str(cache), "--rounds", "5", "--save",
                  str(tmp_path / "s2")]) == 2
     assert "round5 holds no lift records" in capsys.readouterr().err
@@ -579,3 +604,92 @@ def test_shipped_student_configs_fine_tune_committed_students():
     assert a["residual"]["baseline"] != b["residual"]["baseline"]
     assert {k: v for k, v in a.items() if k != "residual"} == {
         k: v for k, v in b.items() if k != "residual"}
+
+
+def test_ship_lookahead_foretells_the_cells_motion_and_a_residual_reads_its_prior(tmp_path):
+    """ShipLookahead's look-aheads are where the cell will be: the observed ship offset and
+    velocity tau seconds later (sinusoidal motion, exactly but for the observation's float32);
+    its time to the rim at the full-speed hoist is the time the lift then takes to end, within
+    a tenth. A residual fitted with it on a lift-off student reads the student on the leading
+    inputs; a student of another memory is refused as its prior."""
+    from pathlib import Path
+
+    from agents.distill import (
+        DistilledPolicy,
+        LiftoffMemory,
+        ShipLookahead,
+        inputs,
+        memory_from_dict,
+        predict,
+    )
+    from baselines.planner import _cont_inputs
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+    from scripts.dagger_planner import main
+
+    sc = Scenario(cargo_mass=12000.0, ship_amplitude=(0.03, 0.02, 0.0),
+                  ship_frequency=(0.2, 0.35, 0.3), ship_phase=(0.4, -1.1, 0.0))
+    env = CraneLiftV1Env(reward_preset="friction")
+    obs, _ = env.reset(seed=0, options={"scenario": sc})
+    spec = env.observation_spec()
+    seen = [obs]
+    done = False
+    while not done:
+        obs, _, term, trunc, _ = env.step(np.array([1.0], dtype=np.float32))
+        seen.append(obs)
+        done = term or trunc
+    seen = np.array(seen, dtype=np.float64)
+    mem = ShipLookahead()
+    mem.set_observation_spec(spec)
+    f = mem.ship_features(seen)
+    assert f.shape == (len(seen), ShipLookahead.DIM - LiftoffMemory.DIM)
+    dt = env.task.control_period
+    x, y = spec.physical(seen, "ship_x"), spec.physical(seen, "ship_y")
+    vx, vy = spec.physical(seen, "ship_vx"), spec.physical(seen, "ship_vy")
+    n_tau = len(ShipLookahead.TAUS) + 1
+    for j, tau in enumerate(ShipLookahead.TAUS):
+        k = round(tau / dt)
+        for a, (pos, vel) in enumerate(((x, vx), (y, vy))):
+            col = 2 * (a * n_tau + j)
+            np.testing.assert_allclose(f[:-k, col], pos[k:] - pos[:-k], rtol=0, atol=2e-6)
+            np.testing.assert_allclose(f[:-k, col + 1], vel[k:], rtol=0, atol=2e-6)
+    assert np.abs(f[:, 0]).max() > 0.01  # (the cell does move that much in half a second)
+    to_rim = f[:, -1]
+    mid = len(seen) // 2  # (the hoist at full speed by then)
+    assert to_rim[mid] == pytest.approx((len(seen) - 1 - mid) * dt, rel=0.1)
+    assert (np.diff(to_rim[mid:]) <= 1e-9).all() and to_rim[-1] < 0.5
+    # a residual with the look-ahead on the lift-off student: prior(x[:, :44]) + residual(x)
+    student = Path(__file__).parents[1] / "docs/agents_v1/friction/dagger_liftoff/student"
+    prior = DistilledPolicy.load(student)
+    rec = {"observations": seen[:-1].astype(np.float32),
+           "corrections": np.linspace(-0.1, 0.2, len(seen) - 1),
+           "actions": np.ones(len(seen) - 1), "base_actions": np.ones(len(seen) - 1),
+           "fc_energy": np.float64(1.0), "lift_time": np.float64(15.0),
+           "success": np.bool_(True), "wall_time": np.float64(1.0),
+           "train_index": np.int64(0)}
+    cache = tmp_path
+    (cache / "round0").mkdir()
+    np.savez(cache / "round0" / "lift_00000.npz", **rec)
+    out = cache / "ship"
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--memory", "liftoff_ship",
+                 "--residual-of", str(student), "--epochs", "30", "--save", str(out)]) == 0
+    res = DistilledPolicy.load(out)
+    assert isinstance(res.memory, ShipLookahead) and res.model["n_in"] == 40 + mem.DIM
+    res.set_observation_spec(spec)
+    xin = inputs(seen[:-1], res.memory)
+    lift = inputs(seen[:-1], LiftoffMemory())
+    np.testing.assert_allclose(xin[:, :lift.shape[1]], lift)
+    own = {k: v for k, v in res.model.items() if k != "prior"}
+    np.testing.assert_allclose(predict(res.model, xin),
+                               predict(own, xin) + predict(prior.model, lift), atol=1e-12)
+    res.reset(1)
+    np.testing.assert_allclose(res.correction(xin), predict(res.model, xin), atol=1e-6)
+    # the planner's continuing student computes the look-ahead on each rollout's observation
+    rows = _cont_inputs(seen[5:8], xin[:1, 40:], res.memory)
+    np.testing.assert_allclose(rows[:, 40:40 + LiftoffMemory.DIM],
+                               np.repeat(xin[:1, 40:40 + LiftoffMemory.DIM], 3, axis=0))
+    np.testing.assert_allclose(rows[:, 40 + LiftoffMemory.DIM:], f[5:8])
+    assert main(["fit", "--cache", str(cache), "--rounds", "0", "--memory", "reading",
+                 "--residual-of", str(out), "--epochs", "5", "--save",
+                 str(cache / "bad")]) == 2
+    with pytest.raises(ValueError, match="look-aheads"):
+        memory_from_dict({**res.model["memory"], "taus": [1.0]})

@@ -75,6 +75,36 @@ def test_memoryless_planner_starts_every_plan_afresh():
         Planner(memoryless=1)
 
 
+def test_planner_follows_its_best_plan_or_its_elites_mean():
+    """Both plans' actions are recorded on every observation; the planner flies the one it
+    follows (the best, by default); a one-member elite of a one-iteration plan is its best
+    plan, a larger one's mean is not; the first plan is the same whichever is followed; an
+    unknown choice is refused by name."""
+    import dataclasses
+
+    warm = Planner(horizon=1.0, replan=0.5, knots=2, candidates=4, elite=2, iterations=2,
+                   base="two_phase", sigma=0.15)
+    a = plan_lift(LIGHT, warm)
+    np.testing.assert_array_equal(a["teacher_actions"], a["best_actions"])
+    np.testing.assert_array_equal(a["actions"], a["best_actions"])
+    assert a["elite_actions"].shape == a["actions"].shape
+    assert np.abs(a["elite_actions"] - a["best_actions"]).max() > 1e-3
+    assert (np.abs(a["elite_actions"] - a["base_actions"]) <= warm.delta_max + 1e-12).all()
+    b = plan_lift(LIGHT, dataclasses.replace(warm, follow="elite"))
+    np.testing.assert_array_equal(b["actions"], b["elite_actions"])
+    np.testing.assert_array_equal(b["elite_actions"][:5], a["elite_actions"][:5])
+    assert b["info"]["is_success"]
+    one = plan_lift(LIGHT, dataclasses.replace(warm, elite=1, iterations=1))
+    np.testing.assert_allclose(one["elite_actions"], one["best_actions"], rtol=0, atol=1e-12)
+    # the stakes: the best plan's return over its start's, none with no other candidate
+    st = a["stakes"][np.isfinite(a["stakes"])]
+    assert len(st) > 0.9 * len(a["stakes"]) and (st >= 0).all() and st.max() > 0
+    lone = plan_lift(LIGHT, dataclasses.replace(warm, candidates=1, elite=1))
+    assert np.nanmax(np.abs(lone["stakes"])) == 0.0
+    with pytest.raises(ValueError, match="follow must be one of best, elite, got 'mean'"):
+        Planner(follow="mean")
+
+
 def test_distilled_planner_round_trips(tmp_path):
     """Behaviour cloning of the planner: pairs collected, a network fitted, the policy acts
     as its base plus a bounded correction, and saves / loads to the same actions."""
@@ -349,6 +379,10 @@ def test_planner_ablation_script_checks_its_arguments_and_keeps_earlier_output(t
     (tmp_path / "b" / "ablation.md").write_text("an earlier run")
     assert mod.main(["--n", "4", "--out", str(tmp_path / "b")]) == 2
     assert (tmp_path / "b" / "ablation.md").read_text() == "an earlier run"
+    # each variant that follows its elite is another variant but for the plan it applies
+    elite = [n for n, v in mod.GROUPS.items() if v.follow == "elite"]
+    assert elite and all(mod.GROUPS[n]._replace(follow="best") in mod.GROUPS.values()
+                         for n in elite)
     continued = [n for n, v in mod.GROUPS.items() if v.continued]
     assert continued and all(mod.GROUPS[n].extra for n in continued)
     assert mod.main(["--n", "4", "--variants", continued[0], "--out",
