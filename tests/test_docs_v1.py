@@ -53,16 +53,18 @@ def test_agents_v1_results_table_is_the_reports():
             source = [r["fc_difference"], r["ci95_low"], r["ci95_high"],
                       repr(100 * float(r["fc_relative"]))]
         else:
-            own = {"DAgger student": ("dagger_liftoff", "student", ""),
+            own = {"DAgger student": ("dagger_liftoff", "student", "heldout"),
                    "PPO fine-tuning that student": ("dagger_liftoff_more", "ppo_on_student_s1",
-                                                    ""),
+                                                    "heldout"),
                    "residual student on it, taught by": ("improvement", "r5_res_silu",
-                                                         "r5_res_silu"),
+                                                         "heldout/r5_res_silu"),
                    "residual student on it, taught on its own flights": (
-                       "own_flights", "r7all_res_silu_m3", "")}
+                       "own_flights", "r7all_res_silu_m3", "heldout"),
+                   "residual student on it, its teacher's elite labels": (
+                       "own_flights", "r10_elite_stake", "heldout_elite")}
             mine = next((v for k, v in own.items() if label.startswith(k)), None)
             if mine is not None:  # its own table, on the same 256 lifts
-                rep = rep / mine[0] / "heldout" / mine[2]
+                rep = rep / mine[0] / mine[2]
                 policy = mine[1]
                 assert next(csv.DictReader(open(rep / "evaluation.csv")))["cost"] == ev[
                     "tuned_v1_friction"]["cost"]  # the same lifts: the reference's cost
@@ -82,7 +84,7 @@ def test_agents_v1_results_table_is_the_reports():
         diff = numbers(said["difference against the best fixed profile"])
         assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 16
+    assert checked >= 17
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
@@ -606,7 +608,8 @@ def test_improvement_copies_fly_as_their_held_out_tables_say():
     own = rep.parent / "own_flights"
     for name, where, table in (("r5_res_silu", rep, rep / "heldout" / "r5_res_silu"),
                                ("r5all_res_silu", rep, rep / "heldout" / "r5all_res_silu"),
-                               ("r7all_res_silu_m3", own, own / "heldout")):
+                               ("r7all_res_silu_m3", own, own / "heldout"),
+                               ("r10_elite_stake", own, own / "heldout_elite")):
         want = [r for r in csv.DictReader(open(table / "episodes.csv"))
                 if r["policy"] == name and int(r["episode"]) < 2]
         got = evaluate(str(where / name), scen, env_id="CraneLift-v1",
@@ -721,3 +724,178 @@ def test_own_flights_readme_quotes_its_tables():
     assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
     missing = [q for q in short if q not in agents]
     assert not missing, f"docs/agents.md does not quote the own_flights tables: {missing}"
+
+
+def _candidate_rows(d, full: float, skip: tuple[str, ...] = ("tuned_v1_friction",),
+                    versus: str = "r7_res_silu"):
+    """An own_flights candidates table (``d``: evaluation, paired and per-lift tables of the
+    1024 selection lifts, no lift lost) as its README rows: F+C against the fixed profile,
+    lift time over ``full``, the 1 ms peak power, and the paired F+C difference against
+    ``versus`` recomputed from the per-lift table; and those differences by policy."""
+    import csv
+
+    from baselines.evaluate import paired
+
+    ev = {r["policy"]: r for r in csv.DictReader(open(d / "evaluation.csv"))}
+    pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(d / "paired.csv"))}
+    assert all(float(r["success_rate"]) == 1.0 for r in ev.values()) and len(ev) == 8
+    assert int(pr[(versus, "fc_energy")]["lifts"]) == 1024
+    vs = {p["policy"]: p for p in paired(_own_flights_rows(d / "episodes.csv.gz"), versus,
+                                         ("fc_energy",))}
+    rows = []
+    for p in ev:
+        if p in skip:
+            continue
+        fc, pk = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
+        row = (f"| `{p}` | {_fmt(float(fc['relative']), float(fc['ci95_low']), float(fc['ci95_high']))} "
+               f"| {float(ev[p]['lift_time']) / full:.3f} "
+               f"| {100 * float(pk['relative']):+.1f} % |").replace("+-", "-")
+        if p != versus:
+            v = vs[p]
+            row += (f" {v['difference']:+.3f} [{v['ci95_low']:+.3f}, "
+                    f"{v['ci95_high']:+.3f}] |").replace("+-", "-")
+        rows.append(row)
+    return ev, pr, rows, vs
+
+
+def test_own_flights_labels_and_groups_quote_their_tables():
+    """own_flights/README.md's labels table (each candidate against the fixed profile and,
+    recomputed from the per-lift table, against `r7_res_silu`), the residuals' share of what
+    their prior leaves on held-back lifts (from fit.log), and the held-out lifts grouped by
+    the fixed profile's F+C (recomputed from the per-lift tables) are quoted as they are."""
+    import csv
+    import re
+
+    import numpy as np
+    from test_docs import ROOT
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    text = " ".join((rep / "README.md").read_text().split())
+    full = float({r["policy"]: r for r in csv.DictReader(open(rep / "selection" / "evaluation.csv"))}
+                 ["full_speed"]["lift_time"])
+    ev, pr, quotes, _ = _candidate_rows(rep / "labels", full, skip=("tuned_v1_friction", "student"))
+    # the residual's share of what the prior leaves on held-back lifts, from fit.log
+    share = {}
+    for name, line in re.findall(r"# runs/\S+/(\S+) \(its command in README.md\)\n(.*)",
+                                 (rep / "fit.log").read_text()):
+        e = float(re.search(r"explained ([\d.]+)%", line).group(1))
+        p = float(re.search(r"prior alone explains ([\d.]+)%", line).group(1))
+        share[name] = f"{100 * (e - p) / (100 - p):.0f} %"
+    quotes += [f"explains {share['r9_elite']} of them against {share['r7_res_silu']} of the "
+               f"best plan's",
+               f"explains {share['r9_ship']} of what the prior leaves on held-back lifts with "
+               f"it, {share['r7_res_silu']} without"]
+    speed = float(ev["r7_res_silu"]["lift_time"]) - float(ev["r9_elite_stake"]["lift_time"])
+    quotes.append(f"saving {speed:.2f} s sooner")
+    # the held-out lifts in groups by the fixed profile's F+C
+    held = {}
+    for r in _own_flights_rows(rep / "heldout" / "episodes.csv") + _own_flights_rows(
+            rep / "teacher" / "episodes.csv"):
+        held.setdefault(r["policy"], {})[r["episode"]] = r["fc_energy"]
+    teacher = next(p for p in held if p.endswith("continued by the student"))
+    ref = np.array([held["tuned_v1_friction"][k] for k in range(256)])
+    order = np.argsort(ref, kind="stable")
+    for name, a, b in (("the 128 cheapest", 0, 128), ("the next 64", 128, 192),
+                       ("the next 38", 192, 230), ("the 26 dearest", 230, 256)):
+        idx = order[a:b]
+        cells = [f"{ref[idx].min():.2f}-{ref[idx].max():.2f}",
+                 f"{100 * ref[idx].sum() / ref.sum():.0f} %"]
+        for p in (teacher, "student", "ppo_on_student", "r7all_res_silu_m3"):
+            x = np.array([held[p][k] for k in idx])
+            cells.append(f"{100 * (x.sum() - ref[idx].sum()) / ref[idx].sum():+.1f} %")
+        quotes.append(f"| {name} | " + " | ".join(cells) + " |")
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
+    # docs/agents.md: the candidates' range, the fit without them, and the groups' figures
+    from test_docs import AGENTS
+
+    agents = " ".join(AGENTS.read_text().split())
+    rel = {p: 100 * float(pr[(p, "fc_energy")]["relative"]) for p in ev
+           if p not in ("tuned_v1_friction", "student")}
+    others = [v for p, v in rel.items() if p != "r7_res_silu"]
+    cheap, mid = (quotes[-4].split(" | "), quotes[-2].split(" | "))
+    short = [f"give {max(others):.1f} % to {min(others):.1f} % on the selection set",
+             f"the -{-rel['r7_res_silu']:.1f} % of the same fit",
+             f"(`r7all_res_silu_m3` {cheap[-1].rstrip(' |')}), where the teacher saves "
+             f"{cheap[3].lstrip('-')}",
+             f"on the lifts of 5-7 kJ ({mid[3]} against {mid[-1].rstrip(' |')})"]
+    missing = [q for q in short if q not in agents]
+    assert not missing, f"docs/agents.md does not quote the labels tables: {missing}"
+
+
+def test_own_flights_weights_and_the_chosen_students_held_out_tables_are_quoted():
+    """own_flights/README.md's table of the teachers with a lower progress weight (against the
+    fixed profile and `r7_res_silu`), the choice among them (the largest saving within
+    1.05 x full speed), and the chosen student's held-out table with its paired differences
+    and the first 256 lifts' figures, recomputed from the per-lift table; docs/agents.md and
+    README.md quote the held-out figures."""
+    import csv
+
+    from test_docs import AGENTS, ROOT
+
+    from baselines.evaluate import paired
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    text = " ".join((rep / "README.md").read_text().split())
+    full = float({r["policy"]: r for r in csv.DictReader(open(rep / "selection" / "evaluation.csv"))}
+                 ["full_speed"]["lift_time"])
+    ev, pr, quotes, vs = _candidate_rows(rep / "weights", full)
+    pace = {p: float(r["lift_time"]) / full for p, r in ev.items()}
+    within = [p for p in ev if p.startswith("r1") and pace[p] <= 1.05]
+    chosen = min(within, key=lambda p: float(pr[(p, "fc_energy")]["difference"]))
+    assert chosen == "r10_elite_stake" and pace["r10"] > 1.05
+    assert f"`r10` {pace['r10']:.4f} x" in text
+    v = vs[chosen]
+    quotes.append(f"{v['difference']:+.3f} kJ [{v['ci95_low']:+.3f}, {v['ci95_high']:+.3f}] "
+                  f"below `r7_res_silu`".replace("+-", "-"))
+    # the held-out lifts
+    d = rep / "heldout1024_elite"
+    hev = {r["policy"]: r for r in csv.DictReader(open(d / "evaluation.csv"))}
+    hpr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(d / "paired.csv"))}
+    assert all(float(r["success_rate"]) == 1.0 for r in hev.values())
+    assert int(hpr[(chosen, "fc_energy")]["lifts"]) == 1024
+    hfull = float(hev["full_speed"]["lift_time"])
+    short = []
+    for p in ("student", "r7all_res_silu_m3", chosen):
+        fc, pk = hpr[(p, "fc_energy")], hpr[(p, "peak_power_1ms")]
+        q = _fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+        quotes.append(f"| `{p}` | {q} | {float(hev[p]['lift_time']) / hfull:.3f} "
+                      f"| {100 * float(pk['relative']):+.1f} % |".replace("+-", "-"))
+    fc = hpr[(chosen, "fc_energy")]
+    short.append(_fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+                 + f" at {float(hev[chosen]['lift_time']) / hfull:.3f} x")
+    rows = _own_flights_rows(d / "episodes.csv.gz")
+    for ref, words in (("student", "Against `student`, paired: "),
+                       ("r7all_res_silu_m3", "against `r7all_res_silu_m3` ")):
+        p = paired([r for r in rows if r["policy"] in (ref, chosen)], ref, ("fc_energy",))[0]
+        q = f"{p['difference']:+.3f} kJ [{p['ci95_low']:+.3f}, {p['ci95_high']:+.3f}]"
+        quotes.append(words + q.replace("+-", "-"))
+        short.append(q.replace("+-", "-"))
+    first = {p["policy"]: p for p in paired([r for r in rows if r["episode"] < 256],
+                                            "tuned_v1_friction", ("fc_energy",))}
+    times = {}
+    for r in csv.DictReader(__import__("gzip").open(d / "episodes.csv.gz", "rt")):
+        if int(r["episode"]) < 256:
+            times.setdefault(r["policy"], []).append(float(r["lift_time"]))
+    f256 = first[chosen]
+    pace256 = sum(times[chosen]) / sum(times["full_speed"])
+    quotes += [_fmt(f256["relative"], f256["ci95_low"], f256["ci95_high"])
+               + f" kJ at {pace256:.3f} x",
+               f"`r7all_res_silu_m3` saves {100 * first['r7all_res_silu_m3']['relative']:+.1f} %"
+               .replace("+-", "-")]
+    teacher = list(csv.DictReader(open(rep / "teacher" / "ablation.csv")))[1]
+    planner = list(csv.DictReader(open(rep.parent / "dagger_liftoff_more" / "teacher_memoryless"
+                                       / "ablation.csv")))[1]
+    quotes += [f"{100 * f256['difference'] / float(teacher['fc_difference']):.0f} % of the "
+               f"teacher's saving on those lifts and "
+               f"{100 * f256['difference'] / float(planner['fc_difference']):.0f} % of the "
+               f"memoryless observing planner's",
+               f"missed by {10 + 100 * float(fc['relative']):.1f} points on the 1024"]
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
+    agents = " ".join(AGENTS.read_text().split())
+    missing = [q for q in short if q not in agents]
+    assert not missing, f"docs/agents.md does not quote the chosen student's tables: {missing}"
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"best agent measured on 1024 held-out lifts: {-100 * float(fc['relative']):.1f} %"
+            in readme)
