@@ -769,6 +769,8 @@ def test_own_flights_labels_and_groups_quote_their_tables():
     import numpy as np
     from test_docs import ROOT
 
+    from baselines.evaluate import paired
+
     rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
     text = " ".join((rep / "README.md").read_text().split())
     full = float({r["policy"]: r for r in csv.DictReader(open(rep / "selection" / "evaluation.csv"))}
@@ -804,6 +806,25 @@ def test_own_flights_labels_and_groups_quote_their_tables():
             x = np.array([held[p][k] for k in idx])
             cells.append(f"{100 * (x.sum() - ref[idx].sum()) / ref[idx].sum():+.1f} %")
         quotes.append(f"| {name} | " + " | ".join(cells) + " |")
+    # the teacher following its elite against following its best plan, the same 256 lifts
+    el = list(csv.DictReader(open(rep / "teacher_elite" / "ablation.csv")))[1]
+    assert el["variant"].endswith("following its elite") and el["lifts"] == "256"
+    flown = {}
+    for d in ("teacher", "teacher_elite"):
+        for r in csv.DictReader(open(rep / d / "episodes.csv")):
+            if r["policy"] != "tuned_v1_friction":
+                assert r["success"] == "True"
+                flown.setdefault(d, []).append({"policy": d, "episode": int(r["episode"]),
+                                                "fc_energy": float(r["fc_energy"]),
+                                                "lift_time": float(r["lift_time"])})
+    p = paired(flown["teacher"] + flown["teacher_elite"], "teacher", ("fc_energy",))[0]
+    pace = np.mean([r["lift_time"] for r in flown["teacher_elite"]]) / np.mean(
+        [float(r["lift_time"]) for r in csv.DictReader(open(rep / "heldout" / "episodes.csv"))
+         if r["policy"] == "full_speed"])
+    quotes.insert(0, _fmt(float(el["fc_relative"]), float(el["ci95_low"]),
+                          float(el["ci95_high"]))
+                  + f" kJ at {pace:.3f} x, {p['difference']:+.3f} kJ [{p['ci95_low']:+.3f}, "
+                  f"{p['ci95_high']:+.3f}] more")
     missing = [q for q in quotes if q not in text]
     assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
     # docs/agents.md: the candidates' range, the fit without them, and the groups' figures
