@@ -364,6 +364,15 @@ def _sequences(levels: np.ndarray, steps: int) -> np.ndarray:
     return levels[:, i] * (1.0 - frac) + levels[:, i + 1] * frac
 
 
+def _window_sequences(levels: np.ndarray, w_steps: int, h_steps: int) -> np.ndarray:
+    """:func:`_sequences` over the first ``w_steps`` and no change over the rest of the
+    ``h_steps`` horizon (where a continuing student's corrections alone act)."""
+    seqs = _sequences(levels, w_steps)
+    if w_steps < h_steps:
+        seqs = np.concatenate([seqs, np.zeros((len(seqs), h_steps - w_steps))], axis=1)
+    return seqs
+
+
 def _tile(policy, k: int):
     """A copy of a (one-env) profile with its per-env state repeated for ``k`` rows."""
     sim = copy.deepcopy(policy)
@@ -533,9 +542,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             levels = np.clip(mean + sd * rng.standard_normal((planner.candidates,
                                                               planner.knots)), lo, hi)
             levels[0] = np.clip(mean, lo, hi)  # keep the current plan
-            seqs = _sequences(levels, w_steps)
-            if w_steps < h_steps:  # (the student's corrections after the window)
-                seqs = np.concatenate([seqs, np.zeros((len(seqs), h_steps - w_steps))], axis=1)
+            seqs = _window_sequences(levels, w_steps, h_steps)
             for m, st in enumerate([state] if twin is None else members):
                 sim.set_state(range(m * c, (m + 1) * c), st)  # row m c + j: candidate j
             rows = np.tile(seqs, (planner.ensemble, 1))
@@ -564,9 +571,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             mean, sd = elite.mean(axis=0), elite.std(axis=0) + 0.02
         plan = {"best": best_seq, "elite": best_seq}
         if state is not None:  # (the last elite's mean, as the candidates are sequenced)
-            plan["elite"] = _sequences(np.clip(mean, lo, hi)[None], w_steps)[0]
-            if w_steps < h_steps:
-                plan["elite"] = np.concatenate([plan["elite"], np.zeros(h_steps - w_steps)])
+            plan["elite"] = _window_sequences(np.clip(mean, lo, hi)[None], w_steps, h_steps)[0]
         own = student is None or mix.random() < beta  # the planner flies this period
         r = f_steps if len(actions) * period < planner.fine_until - 1e-9 else r_steps
         for k in range(r):

@@ -139,6 +139,17 @@ def _save_taken(args) -> bool:
     return False
 
 
+def _lacking(recs: list[dict], key: str, option: str, what: str) -> bool:
+    """Whether some lift records lack ``key`` (kept only by later collections), said with the
+    option that needs it."""
+    lacking = [r["path"] for r in recs if key not in r]
+    if lacking:
+        print(f"dagger_planner: {option}: {len(lacking)} of {len(recs)} lift records were "
+              f"collected before {what} were kept (e.g. {lacking[0]}); collect them again",
+              file=sys.stderr)
+    return bool(lacking)
+
+
 def reference_results(recs: list[dict], preset: str) -> list[dict]:
     """The best fixed profile's evaluation rows on the train lifts of ``recs``, in their
     order (episode k: ``recs[k]``'s lift)."""
@@ -258,15 +269,10 @@ def fit_cmd(args) -> int:
         xs = [inputs(r["observations"], memory) for r in recs]
     # (records collected before the planner could follow its elite hold its best plan's
     # corrections alone, as "corrections")
-    key = f"{args.labels}_corrections"
     for r in recs:
-        if "best_corrections" not in r and "elite_corrections" not in r:
-            r["best_corrections"] = r["corrections"]
-    lacking = [r["path"] for r in recs if key not in r]
-    if lacking:
-        print(f"dagger_planner: --labels {args.labels}: {len(lacking)} of {len(recs)} lift "
-              f"records were collected before their elite's labels were kept (e.g. "
-              f"{lacking[0]}); collect them again", file=sys.stderr)
+        r.setdefault("best_corrections", r["corrections"])
+    key = f"{args.labels}_corrections"
+    if _lacking(recs, key, f"--labels {args.labels}", "their elite's labels"):
         return 2
     ys = [r[key] for r in recs]
     prior = None
@@ -285,8 +291,9 @@ def fit_cmd(args) -> int:
                   f"({(prior.get('memory') or {}).get('kind', 'reading')!r}) than --memory "
                   f"{args.memory!r}", file=sys.stderr)
             return 2
-        n_prior = int(prior["n_in"])  # (it reads the leading inputs)
-        ys = [y - predict(prior, x[:, :n_prior]) for x, y in zip(xs, ys, strict=True)]
+        # (on the leading inputs; kept for the held-back lifts' score)
+        prior_ys = [predict(prior, x[:, :int(prior["n_in"])]) for x in xs]
+        ys = [y - p for y, p in zip(ys, prior_ys, strict=True)]
     if args.weight == "reference":
         # a lift's samples weigh by what is at stake on it: half a share each, half in
         # proportion to the fixed profile's F+C on that lift
@@ -299,11 +306,7 @@ def fit_cmd(args) -> int:
         # a sample weighs by what following the teacher there gains in its model: half a
         # share each, half in proportion to that stake (none where no plan was made); where
         # little is at stake the teacher's choice among near-equal plans is mostly noise
-        lacking = [r["path"] for r in recs if "stakes" not in r]
-        if lacking:
-            print(f"dagger_planner: --weight stake: {len(lacking)} of {len(recs)} lift records "
-                  f"were collected before their stakes were kept (e.g. {lacking[0]}); collect "
-                  f"them again", file=sys.stderr)
+        if _lacking(recs, "stakes", "--weight stake", "their stakes"):
             return 2
         st = [np.nan_to_num(np.maximum(r["stakes"], 0.0), nan=0.0) for r in recs]
         scale = float(np.concatenate(st).mean())
@@ -334,8 +337,8 @@ def fit_cmd(args) -> int:
         xv = np.concatenate([xs[k] for k in np.flatnonzero(held)])
         yv = np.concatenate([ys[k] for k in np.flatnonzero(held)])
         if prior is not None:
-            yv = yv + predict(prior, np.concatenate([xs[k] for k in np.flatnonzero(held)])
-                              [:, :n_prior])
+            pv = np.concatenate([prior_ys[k] for k in np.flatnonzero(held)])
+            yv = yv + pv
         else:
             yv = np.clip(yv, -part["limit"], part["limit"])
         wv = np.concatenate([ws[k] for k in np.flatnonzero(held)])
@@ -347,7 +350,7 @@ def fit_cmd(args) -> int:
                f"{1.0 - part['loss'] / part['target_var']:.1%}"
                + ("" if prior is None else ", of the residual") + ")")
         if prior is not None:
-            alone = float(np.average((predict(prior, xv[:, :n_prior]) - yv) ** 2, weights=wv))
+            alone = float(np.average((pv - yv) ** 2, weights=wv))
             val += f"; the prior alone explains {1.0 - alone / var:.1%} there"
     model = fit_all(np.concatenate(xs), np.concatenate(ys), np.concatenate(ws))
     if prior is not None:

@@ -851,6 +851,7 @@ def test_own_flights_weights_and_the_chosen_students_held_out_tables_are_quoted(
     and the first 256 lifts' figures, recomputed from the per-lift table; docs/agents.md and
     README.md quote the held-out figures."""
     import csv
+    import gzip
 
     from test_docs import AGENTS, ROOT
 
@@ -895,7 +896,7 @@ def test_own_flights_weights_and_the_chosen_students_held_out_tables_are_quoted(
     first = {p["policy"]: p for p in paired([r for r in rows if r["episode"] < 256],
                                             "tuned_v1_friction", ("fc_energy",))}
     times = {}
-    for r in csv.DictReader(__import__("gzip").open(d / "episodes.csv.gz", "rt")):
+    for r in csv.DictReader(gzip.open(d / "episodes.csv.gz", "rt")):
         if int(r["episode"]) < 256:
             times.setdefault(r["policy"], []).append(float(r["lift_time"]))
     f256 = first[chosen]
