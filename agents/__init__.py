@@ -21,10 +21,13 @@ ALGOS = ("ppo", "sac", "td3")
 
 def _load_saved_agent(path, **options):
     """baselines' policy loader for saved SB3 agents (imports SB3 only when it is one) and
-    distilled planners (:mod:`agents.distill`)."""
+    distilled planners (:mod:`agents.distill`), gated or not (:mod:`agents.gate`)."""
     from agents.distill import DistilledPolicy
+    from agents.gate import GatedStudent
     from agents.policy import load_saved_agent, looks_like_agent
 
+    if GatedStudent.looks_like(path):  # (before DistilledPolicy: it holds a student's files)
+        return GatedStudent.load(path)
     if DistilledPolicy.looks_like(path):
         return DistilledPolicy.load(path)
     if not looks_like_agent(path):

@@ -245,8 +245,13 @@ def student_path(name: str) -> Path | None:
     """The directory of the distilled student ``name`` names (as given, or relative to the
     repository), or None when it names none."""
     from agents.distill import DistilledPolicy
+    from agents.gate import GatedStudent
 
     for path in (Path(name), Path(__file__).resolve().parent.parent / name):
+        if GatedStudent.looks_like(path):
+            raise ValueError(f"{path} is a gated student (agents.gate); a base or a "
+                             "continuing student must be a plain one (its directory without "
+                             "gate.pt)")
         if DistilledPolicy.looks_like(path):
             return path
     return None

@@ -921,3 +921,66 @@ def test_own_flights_weights_and_the_chosen_students_held_out_tables_are_quoted(
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert (f"best agent measured on 1024 held-out lifts: {-100 * float(fc['relative']):.1f} %"
             in readme)
+
+
+def test_own_flights_gate_table_is_its_flights_and_the_readme_quotes_it_and_the_fits():
+    """own_flights/gate: scales.csv is scripts/gate_student.py's table of the committed
+    per-lift flights (recomputed), scales.md and the README quote it, and the README's gate
+    figures are those of fit.log."""
+    import csv
+    import gzip
+    import re
+
+    import numpy as np
+    from test_docs import ROOT
+
+    from scripts.gate_student import scale_rows
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    d = rep / "gate"
+    with gzip.open(d / "flights.csv.gz", "rt") as fh:
+        rows = list(csv.DictReader(fh))
+    flights: dict[float, dict] = {}
+    for r in rows:
+        f = flights.setdefault(float(r["scale"]), {"fc": [], "lift_time": [], "success": []})
+        f["fc"].append(float(r["fc_energy"]))
+        f["lift_time"].append(float(r["lift_time"]))
+        f["success"].append(r["success"] == "True")
+    assert sorted(flights) == [0.0, 0.5, 1.0, 1.25, 1.5, 2.0]
+    assert {int(r["seed"]) - int(r["lift"]) for r in rows} == {30_000}
+    assert all(len(f["fc"]) == 4096 for f in flights.values())
+    got = scale_rows({s: {k: np.array(v) for k, v in f.items()} for s, f in flights.items()})
+    kept = list(csv.DictReader(open(d / "scales.csv")))
+    assert len(kept) == len(got)
+    for g, k in zip(got, kept, strict=True):
+        for key, v in g.items():
+            assert np.isclose(float(k[key]), v, rtol=1e-9, atol=1e-12), (g["scale"], key)
+    md = (d / "scales.md").read_text().splitlines()
+    text = " ".join((rep / "README.md").read_text().split())
+    for g in got:
+        line = (f"| {g['scale']:g} | {g['succeeded']} / {g['lifts']} | {g['fc_mean']:.4f} | "
+                f"{g['fc_difference']:+.4f} [{g['fc_ci95_low']:+.4f}, {g['fc_ci95_high']:+.4f}], "
+                f"{100 * g['fc_relative']:+.1f} % | {g['lift_time_mean']:.3f} | "
+                f"{g['lift_time_difference']:+.3f} [{g['lift_time_ci95_low']:+.3f}, "
+                f"{g['lift_time_ci95_high']:+.3f}] |")
+        assert line in md
+        if g["scale"] != 1.0:
+            assert line in text, line
+    by = {g["scale"]: g for g in got}
+    assert 4096 - by[2.0]["succeeded"] == 81 and "twice it loses 81 lifts" in text
+    assert (f"1.25 times it buys {-100 * by[1.25]['fc_relative']:.1f} % for "
+            f"{by[1.25]['lift_time_difference']:.2f} s") in text
+    # the fits' figures
+    log = (d / "fit.log").read_text()
+    two, six = log.split("\n\n")
+    r2 = [float(v) for v in re.findall(r"explains (-?[\d.]+) % of its variance", log)]
+    assert len(r2) == 6 and 10.0 <= min(r2[0], r2[1]) and max(r2[0], r2[1]) < 11.0
+    assert max(r2[2:]) < 0 and "explains 10-11 % of the variance" in text
+    gate2 = re.search(r"\(([+-][\d.]+) %; the best scale per lift ([+-][\d.]+) %\)", two)
+    gate6 = re.search(r"\(([+-][\d.]+) %; the best scale per lift ([+-][\d.]+) %\), lift time "
+                      r"([\d.]+) s against ([\d.]+)", six)
+    assert f"The gate it gives costs {gate2.group(1).lstrip('+')} % more than the student" in text
+    assert f"or {gate2.group(2).lstrip('-')} % less with the choice between the profile" in text
+    assert f"its best scale would cost {gate6.group(2).lstrip('-')} % less than" in text
+    assert (f"with all six scales it saves {gate6.group(1).lstrip('-')} % but at "
+            f"{float(gate6.group(3)) - float(gate6.group(4)):.2f} s longer lifts") in text
