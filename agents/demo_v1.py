@@ -1,5 +1,5 @@
 """The ``crane-env demo`` section of CraneLift-v1: the best fixed profile, the committed v1
-agent and the oracle planner on one held-out lift, side by side in one rerun recording."""
+agents and the oracle planner on one held-out lift, side by side in one rerun recording."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-#: the committed v1 agents (run directories under agents/trained/)
-V1_AGENTS = ("ppo_v1_friction", "ppo_v1_smooth")
+#: the committed v1 agents (run directories under agents/trained/: SB3 runs and, for the
+#: friction preset, the distilled residual student of the planner, the best agent there)
+V1_AGENTS = ("ppo_v1_friction", "dagger_v1_friction", "ppo_v1_smooth")
 TRAINED = Path(__file__).with_name("trained")
 
 
@@ -51,9 +52,13 @@ def comparison(out: Path, preset: str = "friction", lift: int = 0) -> tuple[list
     sc = heldout_scenarios(lift + 1)[lift]
     kw = {"reward_preset": preset}
     entries = [(f"tuned_v1_{preset}", as_policy(f"tuned_v1_{preset}"))]
+    from agents.distill import DistilledPolicy
+
     for name in V1_AGENTS:
-        if name.endswith(preset) and (TRAINED / name / "model.zip").exists():
-            entries.append((name, as_policy(str(TRAINED / name))))
+        run = TRAINED / name
+        if name.endswith(preset) and ((run / "model.zip").exists()
+                                      or DistilledPolicy.looks_like(run)):
+            entries.append((name, as_policy(str(run))))
     episodes, rows = {}, []
     for name, pol in entries:
         env = make_env("CraneLift-v1", **kw)
@@ -89,7 +94,7 @@ def demo_section(out: Path) -> None:
     if not TUNED_V1_PATH.exists():
         return
     print("CraneLift-v1 (friction preset), held-out lift 0: the best fixed profile, the "
-          "committed v1 agent and the oracle planner")
+          "committed v1 agents and the oracle planner")
     rows, path = comparison(Path(out))
     print(f"  {'policy':<22} {'lift time (s)':>13} {'F+C (kJ)':>9} {'peak 1 ms (kW)':>15}")
     for name, ok, t, fc, pk in rows:
@@ -97,7 +102,7 @@ def demo_section(out: Path) -> None:
     print("  one lift is anecdote: the paired comparison on 256 held-out lifts is in "
           "docs/agents.md")
     if path is not None:
-        print(f"  rerun recording of the three: {path}\n  open it with: crane-env view {path}\n")
+        print(f"  rerun recording of them all: {path}\n  open it with: crane-env view {path}\n")
 
 
 __all__ = ["V1_AGENTS", "comparison", "demo_section"]

@@ -61,7 +61,9 @@ def test_agents_v1_results_table_is_the_reports():
                    "residual student on it, taught on its own flights": (
                        "own_flights", "r7all_res_silu_m3", "heldout"),
                    "residual student on it, its teacher's elite labels": (
-                       "own_flights", "r10_elite_stake", "heldout_elite")}
+                       "own_flights", "r10_elite_stake", "heldout_elite"),
+                   "residual student on it, the same with the teacher's `progress` weight 1.25": (
+                       "own_flights", "r12_elite_stake", "heldout_w125")}
             mine = next((v for k, v in own.items() if label.startswith(k)), None)
             if mine is not None:  # its own table, on the same 256 lifts
                 rep = rep / mine[0] / mine[2]
@@ -84,7 +86,7 @@ def test_agents_v1_results_table_is_the_reports():
         diff = numbers(said["difference against the best fixed profile"])
         assert len(diff) == len(source) and all(map(agrees, diff, source)), (label, diff, source)
         checked += 1
-    assert checked >= 17
+    assert checked >= 18
 
 
 def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
@@ -609,9 +611,13 @@ def test_improvement_copies_fly_as_their_held_out_tables_say():
     for name, where, table in (("r5_res_silu", rep, rep / "heldout" / "r5_res_silu"),
                                ("r5all_res_silu", rep, rep / "heldout" / "r5all_res_silu"),
                                ("r7all_res_silu_m3", own, own / "heldout"),
-                               ("r10_elite_stake", own, own / "heldout_elite")):
+                               ("r10_elite_stake", own, own / "heldout_elite"),
+                               ("r12_elite_stake", own, own / "heldout_w125"),
+                               ("dagger_v1_friction", ROOT / "agents" / "trained",
+                                own / "heldout_w125")):
+        policy = "r12_elite_stake" if name == "dagger_v1_friction" else name
         want = [r for r in csv.DictReader(open(table / "episodes.csv"))
-                if r["policy"] == name and int(r["episode"]) < 2]
+                if r["policy"] == policy and int(r["episode"]) < 2]
         got = evaluate(str(where / name), scen, env_id="CraneLift-v1",
                        env_kwargs={"reward_preset": "friction"}, progress=False)
         assert len(want) == 2
@@ -727,9 +733,9 @@ def test_own_flights_readme_quotes_its_tables():
 
 
 def _candidate_rows(d, full: float, skip: tuple[str, ...] = ("tuned_v1_friction",),
-                    versus: str = "r7_res_silu"):
+                    versus: str = "r7_res_silu", count: int = 8):
     """An own_flights candidates table (``d``: evaluation, paired and per-lift tables of the
-    1024 selection lifts, no lift lost) as its README rows: F+C against the fixed profile,
+    1024 selection lifts, no lift lost, ``count`` policies) as its README rows: F+C against the fixed profile,
     lift time over ``full``, the 1 ms peak power, and the paired F+C difference against
     ``versus`` recomputed from the per-lift table; and those differences by policy."""
     import csv
@@ -738,7 +744,7 @@ def _candidate_rows(d, full: float, skip: tuple[str, ...] = ("tuned_v1_friction"
 
     ev = {r["policy"]: r for r in csv.DictReader(open(d / "evaluation.csv"))}
     pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(d / "paired.csv"))}
-    assert all(float(r["success_rate"]) == 1.0 for r in ev.values()) and len(ev) == 8
+    assert all(float(r["success_rate"]) == 1.0 for r in ev.values()) and len(ev) == count
     assert int(pr[(versus, "fc_energy")]["lifts"]) == 1024
     vs = {p["policy"]: p for p in paired(_own_flights_rows(d / "episodes.csv.gz"), versus,
                                          ("fc_energy",))}
@@ -918,9 +924,6 @@ def test_own_flights_weights_and_the_chosen_students_held_out_tables_are_quoted(
     agents = " ".join(AGENTS.read_text().split())
     missing = [q for q in short if q not in agents]
     assert not missing, f"docs/agents.md does not quote the chosen student's tables: {missing}"
-    readme = " ".join((ROOT / "README.md").read_text().split())
-    assert (f"best agent measured on 1024 held-out lifts: {-100 * float(fc['relative']):.1f} %"
-            in readme)
 
 
 def test_own_flights_gate_table_is_its_flights_and_the_readme_quotes_it_and_the_fits():
@@ -984,3 +987,109 @@ def test_own_flights_gate_table_is_its_flights_and_the_readme_quotes_it_and_the_
     assert f"its best scale would cost {gate6.group(2).lstrip('-')} % less than" in text
     assert (f"with all six scales it saves {gate6.group(1).lstrip('-')} % but at "
             f"{float(gate6.group(3)) - float(gate6.group(4)):.2f} s longer lifts") in text
+
+
+def test_own_flights_weight_125_and_the_committed_agent_are_quoted():
+    """own_flights/README.md's table of the teacher weight 1.25 (against the fixed profile and
+    `r10_elite_stake`), the choice by the rule of the earlier ones, the chosen student's
+    held-out figures (1024 and the first 256, its share of the teachers' savings), and the
+    committed agent: the same files, its record's figures those of the table, quoted by
+    docs/agents.md and README.md."""
+    import csv
+    import json
+
+    import numpy as np
+    from test_docs import AGENTS, ROOT
+
+    from baselines.evaluate import paired
+    from crane_env.io import file_sha256
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    text = " ".join((rep / "README.md").read_text().split())
+    sel = {r["policy"]: r for r in csv.DictReader(open(rep / "weights125" / "evaluation.csv"))}
+    full = float(sel["full_speed"]["lift_time"])
+    ev, pr, quotes, vs = _candidate_rows(rep / "weights125", full,
+                                         skip=("tuned_v1_friction", "full_speed"),
+                                         versus="r10_elite_stake", count=6)
+    pace = {p: float(r["lift_time"]) / full for p, r in ev.items()}
+    within = [p for p in ev if p.startswith("r1") and pace[p] <= 1.05]
+    chosen = min(within, key=lambda p: float(pr[(p, "fc_energy")]["difference"]))
+    assert chosen == "r12_elite_stake" and pace["r12"] > 1.05
+    v = vs[chosen]
+    assert v["ci95_low"] < 0 < v["ci95_high"]  # "not measurably better" than r10_elite_stake
+    # the held-out lifts, 1024 and the first 256
+    d = rep / "heldout1024_w125"
+    hev = {r["policy"]: r for r in csv.DictReader(open(d / "evaluation.csv"))}
+    hpr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(d / "paired.csv"))}
+    assert all(float(r["success_rate"]) == 1.0 for r in hev.values())
+    fc, pk = hpr[(chosen, "fc_energy")], hpr[(chosen, "peak_power_1ms")]
+    assert int(fc["lifts"]) == 1024
+    pace1024 = float(hev[chosen]["lift_time"]) / float(hev["full_speed"]["lift_time"])
+    q1024 = _fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+    quotes.append(f"{q1024} kJ at {pace1024:.3f} x on the 1024, no lift lost, peak 1 ms power "
+                  f"{100 * float(pk['relative']):+.1f} %")
+    rows = _own_flights_rows(d / "episodes.csv.gz")
+    p = paired([r for r in rows if r["policy"] in ("r10_elite_stake", chosen)],
+               "r10_elite_stake", ("fc_energy",))[0]
+    vs_r10 = f"{p['difference']:+.3f} kJ [{p['ci95_low']:+.3f}, {p['ci95_high']:+.3f}]"
+    quotes.append(f"against `r10_elite_stake`, paired, {vs_r10}".replace("+-", "-"))
+    h = rep / "heldout_w125"
+    e256 = {r["policy"]: r for r in csv.DictReader(open(h / "evaluation.csv"))}
+    f256 = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(h / "paired.csv"))}[
+        (chosen, "fc_energy")]
+    first = {q["policy"]: q for q in paired([r for r in rows if r["episode"] < 256],
+                                            "tuned_v1_friction", ("fc_energy",))}[chosen]
+    assert np.isclose(first["difference"], float(f256["difference"]), atol=1e-5)
+    pace256 = float(e256[chosen]["lift_time"]) / float(e256["full_speed"]["lift_time"])
+    q256 = _fmt(float(f256["relative"]), float(f256["ci95_low"]), float(f256["ci95_high"]))
+    teacher = list(csv.DictReader(open(rep / "teacher" / "ablation.csv")))[1]
+    planner = list(csv.DictReader(open(rep.parent / "dagger_liftoff_more" / "teacher_memoryless"
+                                       / "ablation.csv")))[1]
+    share_t = 100 * float(f256["difference"]) / float(teacher["fc_difference"])
+    share_p = 100 * float(f256["difference"]) / float(planner["fc_difference"])
+    missed = 10 + 100 * float(fc["relative"])
+    quotes += [f"{q256} kJ at {pace256:.3f} x, {share_t:.0f} % of the teacher's saving on those "
+               f"lifts and {share_p:.0f} % of the memoryless observing planner's",
+               f"missed by {missed:.1f} points on the 1024"]
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
+    # docs/agents.md and README.md
+    agents = " ".join(AGENTS.read_text().split())
+    sel_rel = float(pr[(chosen, "fc_energy")]["relative"])
+    short = [f"{100 * sel_rel:.1f} % at {pace[chosen]:.3f} x on the selection set",
+             f"{q1024} at {pace1024:.3f} x, no lift lost, {vs_r10} below `r10_elite_stake`"
+             .replace("+-", "-"),
+             f"{100 * float(f256['relative']):.1f} % on the first 256, {share_t:.0f} % of the "
+             f"teacher's saving there",
+             f"saves {q1024} at {pace1024:.3f} x there ({100 * float(f256['relative']):.1f} % on "
+             f"the 256), {missed:.1f} points short of the target"]
+    missing = [q for q in short if q not in agents]
+    assert not missing, f"docs/agents.md does not quote the chosen student's tables: {missing}"
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"best agent measured on 1024 held-out lifts: {-100 * float(fc['relative']):.1f} % "
+            f"at {pace1024:.3f} x the full-speed time" in readme)
+    assert f"{missed:.1f} points short of the 10 % (`agents/trained/dagger_v1_friction`)" in readme
+    # the committed agent: the chosen student's files, its record's figures the table's
+    agent = ROOT / "agents" / "trained" / "dagger_v1_friction"
+    for f in ("distilled.pt", "base.json"):
+        assert (agent / f).read_bytes() == (rep / chosen / f).read_bytes(), f
+    rec = json.loads((agent / "record.json").read_text())
+    assert rec["distilled_sha256"] == file_sha256(agent / "distilled.pt")
+    assert (ROOT / rec["copy_of"]).resolve() == (rep / chosen).resolve()
+    assert rec["prior"]["distilled_sha256"] == file_sha256(ROOT / rec["prior"]["directory"]
+                                                           / "distilled.pt")
+    assert rec["heldout"]["fc_relative"] == float(fc["relative"])
+    assert rec["heldout"]["fc_ci95_kJ"] == [float(fc["ci95_low"]), float(fc["ci95_high"])]
+    assert rec["heldout"]["lift_time_over_full_speed"] == pace1024
+    assert rec["heldout"]["success_rate"] == 1.0
+    assert (ROOT / rec["heldout"]["table"]).parent == d and (ROOT / rec["selection"]["table"]).is_file()
+    import torch
+
+    model = torch.load(agent / "distilled.pt", weights_only=False)
+    assert model["training"]["rounds"] == [12] and model["training"]["labels"] == "elite"
+    assert model["training"]["weight"] == "stake" and "--weight stake" in rec["training"]["fit"]
+    card = " ".join((agent / "README.md").read_text().split())
+    assert f"{-100 * float(fc['relative']):.1f} % [{float(fc['ci95_low']):.3f}, " in card
+    assert f"at {pace1024:.3f} x the full-speed lift time" in card
+    assert f"{100 * float(f256['relative']):.1f} % on the first 256" in card
+    assert f"missed by {missed:.1f} points" in card
