@@ -32,7 +32,7 @@ import numpy as np
 
 from agents.distill import DistilledPolicy, LiftoffMemory, predict
 from baselines.base import HoistPolicy
-from crane_env.io import atomic_path, file_sha256
+from crane_env.io import atomic_dir, file_sha256
 
 GATE_FILE = "gate.pt"
 
@@ -149,14 +149,16 @@ class GatedStudent(HoistPolicy):
 
     # --- files -----------------------------------------------------------------------
     def save(self, directory: str | Path) -> Path:
-        """The student's files and ``gate.pt`` in ``directory`` (written atomically)."""
+        """The student's files and ``gate.pt`` in ``directory`` (each written to a temporary
+        directory there, then renamed into it)."""
         import torch
 
-        directory = self.student.save(directory)
-        gate = dict(self.gate if self.gate is not None else {"fixed": self.fixed},
-                    student_sha256=file_sha256(directory / "distilled.pt"))
-        with atomic_path(directory / GATE_FILE) as tmp:
-            torch.save(gate, tmp)
+        directory = Path(directory)
+        with atomic_dir(directory) as tmp:  # (the files land together, each renamed in)
+            self.student.save(tmp)
+            gate = dict(self.gate if self.gate is not None else {"fixed": self.fixed},
+                        student_sha256=file_sha256(tmp / "distilled.pt"))
+            torch.save(gate, tmp / GATE_FILE)
         return directory
 
     @classmethod
