@@ -1093,3 +1093,37 @@ def test_own_flights_weight_125_and_the_committed_agent_are_quoted():
     assert f"at {pace1024:.3f} x the full-speed lift time" in card
     assert f"{100 * float(f256['relative']):.1f} % on the first 256" in card
     assert f"missed by {missed:.1f} points" in card
+
+
+def test_the_friction_pareto_of_every_policy_is_its_tables_means():
+    """docs/agents_v1/friction/pareto_all: points.csv holds the means that
+    scripts/pareto_v1_friction.py computes from the committed per-lift tables (every source
+    there, every lift a success), points.md shows them, docs/agents.md shows the figure; the
+    script refuses to overwrite it."""
+    import csv
+
+    import pytest
+    from test_docs import AGENTS, ROOT
+
+    from scripts.pareto_v1_friction import SOURCES, main, points
+
+    d = ROOT / "docs" / "agents_v1" / "friction" / "pareto_all"
+    kept = list(csv.DictReader(open(d / "points.csv")))
+    got = points()
+    assert len(got) == len(kept) == len(SOURCES)
+    md = (d / "points.md").read_text()
+    for g, k in zip(got, kept, strict=True):
+        assert k["label"] == g["label"] and int(k["lifts"]) == g["lifts"]
+        for key in ("lift_time", "fc_energy", "peak_power_1ms"):
+            assert float(k[key]) == pytest.approx(g[key], rel=1e-12)
+        assert (f"| {g['label']} | {g['lifts']} | {g['lift_time']:.2f} | {g['fc_energy']:.3f} | "
+                f"{g['peak_power_1ms']:.1f} |") in md
+    by = {g["label"]: g for g in got}
+    # the committed agent is the agent of least F+C, every 256-lift planner below it
+    agents = [g for g in got if g["kind"] == "agent"]
+    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "r12_elite_stake"
+    best = by["DAgger residual agent (dagger_v1_friction)"]["fc_energy"]
+    assert all(g["fc_energy"] < best for g in got if g["kind"] == "planner")
+    assert (d / "pareto.png").stat().st_size > 20_000
+    assert "agents_v1/friction/pareto_all/pareto.png" in AGENTS.read_text()
+    assert main(["--out", str(d)]) == 2  # not overwritten
