@@ -10,6 +10,8 @@ fixed profile.
     # probability --beta and labels every observation
     python scripts/dagger_planner.py collect --cache runs/dagger --round 1 --first 96 \\
         --count 96 --student runs/dagger/bc --beta 0.5
+    # how far two teachers' labels of the same flights agree (e.g. two planner seeds)
+    python scripts/dagger_planner.py agree runs/dagger_a:2 runs/dagger_b:2
 
 Each lift is one file ``<cache>/round<r>/lift_<i>.npz`` (train lift ``i``, seed 20 000 + i),
 written atomically; ``collect`` skips the lifts already there, so a stopped call resumes and
@@ -513,6 +515,60 @@ def rounds_cmd(args) -> int:
     return 0
 
 
+def _round_spec(spec: str) -> tuple[Path, int]:
+    cache, sep, rnd = spec.rpartition(":")
+    try:
+        if not sep or not cache:
+            raise ValueError
+        return Path(cache), int(rnd)
+    except ValueError:
+        raise ValueError(f"a round is CACHE:ROUND (e.g. runs/dagger_pi12:12), got "
+                         f"{spec!r}") from None
+
+
+def agree_cmd(args) -> int:
+    """How far two rounds' labels of the same flights agree (the same train lifts flown the
+    same way, labelled by two teachers, e.g. of two seeds): for the best plan's and the
+    elite's labels, the correlation over every state of the change each teacher makes to
+    the flown correction (its label minus what was flown), and their spreads. A change both
+    teachers make is what a student can learn from the state; the rest is the teacher's own
+    draw."""
+    try:
+        (ca, ra), (cb, rb) = _round_spec(args.a), _round_spec(args.b)
+        recs = [{int(r["train_index"]): r for r in load_rounds(c, [n])}
+                for c, n in ((ca, ra), (cb, rb))]
+    except (ValueError, FileNotFoundError) as e:
+        print(f"dagger_planner: {e}", file=sys.stderr)
+        return 2
+    if set(recs[0]) != set(recs[1]):
+        print(f"dagger_planner: {args.a} and {args.b} hold other lifts", file=sys.stderr)
+        return 2
+    lifts = sorted(recs[0])
+    for i in lifts:
+        a, b = recs[0][i], recs[1][i]
+        if not (np.array_equal(a["observations"], b["observations"])
+                and np.array_equal(a["actions"], b["actions"])):
+            print(f"dagger_planner: lift {i} was not flown the same way in {args.a} and "
+                  f"{args.b}: their labels are of other states", file=sys.stderr)
+            return 2
+    print(f"{len(lifts)} lifts ({lifts[0]}-{lifts[-1]}), "
+          f"{sum(len(recs[0][i]['observations']) for i in lifts)} states, flown the same way")
+    for key, name in (("best_corrections", "best plan"), ("elite_corrections", "elite")):
+        missing = [s for s, r in zip((args.a, args.b), recs, strict=True)
+                   if key not in r[lifts[0]]]
+        if missing:
+            print(f"  {name}: not kept in {', '.join(missing)} (collected before it was)")
+            continue
+        ch = [np.concatenate([np.ravel(r[i][key]) - (np.ravel(r[i]["actions"])
+                                                     - np.ravel(r[i]["base_actions"]))
+                              for i in lifts]) for r in recs]
+        corr = float(np.corrcoef(ch[0], ch[1])[0, 1])
+        print(f"  {name} labels: the teachers' changes to the flown correction correlate "
+              f"{corr:.3f} (spread {ch[0].std():.4f} and {ch[1].std():.4f} of full speed; "
+              f"their mean's {(0.5 * (ch[0] + ch[1])).std():.4f})")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -597,9 +653,12 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--preset", default="friction", choices=("friction", "smooth"))
     r.add_argument("--out", type=Path, required=True)
     r.add_argument("--force", action="store_true")
+    g = sub.add_parser("agree", help="how far two rounds' labels of the same flights agree")
+    g.add_argument("a", help="CACHE:ROUND")
+    g.add_argument("b", help="CACHE:ROUND, the same lifts flown the same way")
     args = ap.parse_args(argv)
     return {"collect": collect, "fit": fit_cmd, "combine": combine, "select": select,
-            "rounds": rounds_cmd}[args.cmd](args)
+            "rounds": rounds_cmd, "agree": agree_cmd}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -693,3 +693,48 @@ def test_ship_lookahead_foretells_the_cells_motion_and_a_residual_reads_its_prio
                  str(cache / "bad")]) == 2
     with pytest.raises(ValueError, match="look-aheads"):
         memory_from_dict({**res.model["memory"], "taus": [1.0]})
+
+
+def test_agree_correlates_two_teachers_changes_on_the_same_flights(tmp_path, capsys):
+    """dagger_planner.py agree: the correlation of the two rounds' label minus the flown
+    correction, per label kind, against numpy on hand-made records; other flights refused."""
+    from scripts.dagger_planner import main
+
+    rng = np.random.default_rng(3)
+    obs = [rng.normal(size=(n, 40)) for n in (30, 50)]
+    act = [rng.uniform(-1, 1, size=(n, 1)).astype(np.float32) for n in (30, 50)]
+    base = [a[:, 0] - 0.1 for a in act]
+    common = [rng.normal(size=n) for n in (30, 50)]
+    changes = {}
+    for name, rnd in (("a", 2), ("b", 5)):
+        d = tmp_path / name / f"round{rnd}"
+        d.mkdir(parents=True)
+        changes[name] = []
+        for k, (o, a, b, c) in enumerate(zip(obs, act, base, common, strict=True)):
+            best = c + rng.normal(size=len(c))
+            elite = c + 0.3 * rng.normal(size=len(c))
+            changes[name].append((best, elite))
+            flown = a[:, 0] - b
+            np.savez(d / f"lift_{10 + k:05d}.npz", observations=o, actions=a, base_actions=b,
+                     best_corrections=flown + best, elite_corrections=flown + elite,
+                     train_index=10 + k)
+    a, b = f"{tmp_path / 'a'}:2", f"{tmp_path / 'b'}:5"
+    assert main(["agree", a, b]) == 0
+    out = capsys.readouterr().out
+    assert "2 lifts (10-11), 80 states, flown the same way" in out
+    for j, name in ((0, "best plan"), (1, "elite")):
+        x, y = (np.concatenate([c[j] for c in changes[s]]) for s in ("a", "b"))
+        r = np.corrcoef(x, y)[0, 1]
+        assert f"{name} labels: the teachers' changes to the flown correction correlate {r:.3f}" in out
+    assert 0.4 < np.corrcoef(*(np.concatenate([c[1] for c in changes[s]]) for s in "ab"))[0, 1]
+    # refusals: not CACHE:ROUND, another round number, other flights
+    assert main(["agree", str(tmp_path / "a"), b]) == 2
+    assert "CACHE:ROUND" in capsys.readouterr().err
+    assert main(["agree", f"{tmp_path / 'a'}:3", b]) == 2
+    assert "holds no lift records" in capsys.readouterr().err
+    f = tmp_path / "b" / "round5" / "lift_00011.npz"
+    z = dict(np.load(f))
+    z["actions"] = z["actions"] + np.float32(0.01)
+    np.savez(f, **z)
+    assert main(["agree", a, b]) == 2
+    assert "lift 11 was not flown the same way" in capsys.readouterr().err

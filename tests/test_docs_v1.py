@@ -1127,3 +1127,53 @@ def test_the_friction_pareto_of_every_policy_is_its_tables_means():
     assert (d / "pareto.png").stat().st_size > 20_000
     assert "agents_v1/friction/pareto_all/pareto.png" in AGENTS.read_text()
     assert main(["--out", str(d)]) == 2  # not overwritten
+
+
+def test_own_flights_seeds_table_labels_agreement_and_fits_are_quoted():
+    """own_flights/README.md's table of more lifts and the teacher's other seed (against the
+    fixed profile and `r12_elite_stake`), that none within 1.05 x saves more than it (so
+    nothing new was flown on the held-out lifts), the seed's effect, the labels' agreement
+    (labels.log) and the held-back figures of the fits (fit.log)."""
+    import csv
+    import re
+
+    from test_docs import ROOT
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    text = " ".join((rep / "README.md").read_text().split())
+    sel = {r["policy"]: r for r in csv.DictReader(open(rep / "seeds" / "evaluation.csv"))}
+    full = float(sel["full_speed"]["lift_time"])
+    ev, pr, quotes, vs = _candidate_rows(rep / "seeds", full,
+                                         skip=("tuned_v1_friction", "full_speed"),
+                                         versus="r12_elite_stake", count=6)
+    pace = {p: float(r["lift_time"]) / full for p, r in ev.items()}
+    rel = {p: float(pr[(p, "fc_energy")]["relative"]) for p in ev if p != "tuned_v1_friction"}
+    within = [p for p in rel if p.startswith("r1") and pace[p] <= 1.05]
+    assert within == ["r12_elite_stake"]  # the new ones all take longer than 1.05 x
+    quotes.append(f"moves the student by {100 * (rel['r12_elite_stake'] - rel['r14_elite_stake']):.1f}"
+                  f" points and {pace['r14_elite_stake'] - pace['r12_elite_stake']:.3f} x in pace")
+    log = (rep / "seeds" / "labels.log").read_text()
+    seeds, weights = log.split("\n\n")[:2]
+    assert "runs/dagger_pi12:12 runs/dagger_pi14:14" in seeds
+    assert "runs/dagger_pi10:10 runs/dagger_pi12:12" in weights
+
+    def corr(block, name):
+        return re.search(rf"{name} labels: the teachers' changes to the flown correction "
+                         rf"correlate ([\d.]+)", block).group(1)
+
+    quotes += [f"the two seeds' changes to the flown correction correlate {corr(seeds, 'elite')} "
+               f"for the elite's labels and {corr(seeds, 'best plan')} for the best plan's, and "
+               f"two weights' (1.5 and 1.25, one seed) {corr(weights, 'elite')} and "
+               f"{corr(weights, 'best plan')}"]
+    states = int(re.search(r"(\d+) states", seeds).group(1))
+    quotes.append(f"over the {states // 1000} {states % 1000:03d} states")
+    # the held-back figures of the section's fits
+    fits = dict(re.findall(r"# runs/\S+/(\S+) \(its command in README.md\)\n(.*)",
+                           (rep / "fit.log").read_text()))
+    names = ("r12_elite_stake", "r1213_elite_stake", "r14_elite_stake", "r1214_elite_stake")
+    e = [float(re.search(r"explained ([\d.]+)%", fits[n]).group(1)) for n in names]
+    p = [float(re.search(r"prior alone explains ([\d.]+)%", fits[n]).group(1)) for n in names]
+    assert all(a < b for a, b in zip(e, p, strict=True))
+    quotes.append(f"explained {min(e):.1f}-{max(e):.1f} % against {min(p):.1f}-{max(p):.1f} %")
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
