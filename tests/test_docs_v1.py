@@ -989,6 +989,27 @@ def test_own_flights_gate_table_is_its_flights_and_the_readme_quotes_it_and_the_
             f"{float(gate6.group(3)) - float(gate6.group(4)):.2f} s longer lifts") in text
 
 
+def _own_selection(table: str, versus: str):
+    """The own_flights README (one line) and a 1024-lift selection table with its own
+    full-speed row (``table``, six policies), as :func:`_candidate_rows` gives it against
+    ``versus``, with each policy's pace (lift time over full speed) and the candidates
+    (``r1...``) within 1.05 x."""
+    import csv
+
+    from test_docs import ROOT
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    text = " ".join((rep / "README.md").read_text().split())
+    sel = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
+    full = float(sel["full_speed"]["lift_time"])
+    ev, pr, quotes, vs = _candidate_rows(rep / table, full,
+                                         skip=("tuned_v1_friction", "full_speed"),
+                                         versus=versus, count=6)
+    pace = {p: float(r["lift_time"]) / full for p, r in ev.items()}
+    within = [p for p in ev if p.startswith("r1") and pace[p] <= 1.05]
+    return rep, text, ev, pr, quotes, vs, pace, within
+
+
 def test_own_flights_weight_125_and_the_committed_agent_are_quoted():
     """own_flights/README.md's table of the teacher weight 1.25 (against the fixed profile and
     `r10_elite_stake`), the choice by the rule of the earlier ones, the chosen student's
@@ -1004,15 +1025,8 @@ def test_own_flights_weight_125_and_the_committed_agent_are_quoted():
     from baselines.evaluate import paired
     from crane_env.io import file_sha256
 
-    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
-    text = " ".join((rep / "README.md").read_text().split())
-    sel = {r["policy"]: r for r in csv.DictReader(open(rep / "weights125" / "evaluation.csv"))}
-    full = float(sel["full_speed"]["lift_time"])
-    ev, pr, quotes, vs = _candidate_rows(rep / "weights125", full,
-                                         skip=("tuned_v1_friction", "full_speed"),
-                                         versus="r10_elite_stake", count=6)
-    pace = {p: float(r["lift_time"]) / full for p, r in ev.items()}
-    within = [p for p in ev if p.startswith("r1") and pace[p] <= 1.05]
+    rep, text, ev, pr, quotes, vs, pace, within = _own_selection("weights125",
+                                                                 "r10_elite_stake")
     chosen = min(within, key=lambda p: float(pr[(p, "fc_energy")]["difference"]))
     assert chosen == "r12_elite_stake" and pace["r12"] > 1.05
     v = vs[chosen]
@@ -1134,21 +1148,10 @@ def test_own_flights_seeds_table_labels_agreement_and_fits_are_quoted():
     fixed profile and `r12_elite_stake`), that none within 1.05 x saves more than it (so
     nothing new was flown on the held-out lifts), the seed's effect, the labels' agreement
     (labels.log) and the held-back figures of the fits (fit.log)."""
-    import csv
     import re
 
-    from test_docs import ROOT
-
-    rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
-    text = " ".join((rep / "README.md").read_text().split())
-    sel = {r["policy"]: r for r in csv.DictReader(open(rep / "seeds" / "evaluation.csv"))}
-    full = float(sel["full_speed"]["lift_time"])
-    ev, pr, quotes, vs = _candidate_rows(rep / "seeds", full,
-                                         skip=("tuned_v1_friction", "full_speed"),
-                                         versus="r12_elite_stake", count=6)
-    pace = {p: float(r["lift_time"]) / full for p, r in ev.items()}
-    rel = {p: float(pr[(p, "fc_energy")]["relative"]) for p in ev if p != "tuned_v1_friction"}
-    within = [p for p in rel if p.startswith("r1") and pace[p] <= 1.05]
+    rep, text, ev, pr, quotes, vs, pace, within = _own_selection("seeds", "r12_elite_stake")
+    rel = {p: float(pr[(p, "fc_energy")]["relative"]) for p in ev if p.startswith("r1")}
     assert within == ["r12_elite_stake"]  # the new ones all take longer than 1.05 x
     quotes.append(f"moves the student by {100 * (rel['r12_elite_stake'] - rel['r14_elite_stake']):.1f}"
                   f" points and {pace['r14_elite_stake'] - pace['r12_elite_stake']:.3f} x in pace")
