@@ -1180,3 +1180,28 @@ def test_own_flights_seeds_table_labels_agreement_and_fits_are_quoted():
     quotes.append(f"explained {min(e):.1f}-{max(e):.1f} % against {min(p):.1f}-{max(p):.1f} %")
     missing = [q for q in quotes if q not in text]
     assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
+
+
+def test_own_flights_regularised_residuals_are_quoted():
+    """own_flights/README.md's table of the regularised residuals (against the fixed profile
+    and `r12_elite_stake`), none saving more than it, and their held-back figures (fit.log):
+    each explains more of the held-back labels than its prior, `r12_elite_stake` less."""
+    import re
+
+    rep, text, ev, pr, quotes, vs, pace, within = _own_selection("regularised",
+                                                                 "r12_elite_stake")
+    new = ("r12_e20", "r12_h64", "r12_wd")
+    assert all(vs[p]["difference"] > 0 and pace[p] < pace["r12_elite_stake"] for p in new)
+    fits = dict(re.findall(r"# runs/\S+/(\S+) \(its command in README.md\)\n(.*)",
+                           (rep / "fit.log").read_text()))
+    e = {n: float(re.search(r"explained ([\d.]+)%", fits[n]).group(1))
+         for n in (*new, "r12_elite_stake")}
+    prior = {float(re.search(r"prior alone explains ([\d.]+)%", fits[n]).group(1))
+             for n in (*new, "r12_elite_stake")}
+    assert len(prior) == 1  # one prior, the same held-back lifts
+    (p,) = prior
+    assert all(e[n] > p for n in new) and e["r12_elite_stake"] < p
+    quotes.append(f"{min(e[n] for n in new):.1f}-{max(e[n] for n in new):.1f} % explained "
+                  f"against {p:.1f} %, where `r12_elite_stake` explains {e['r12_elite_stake']:.1f} %")
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
