@@ -519,7 +519,9 @@ class DistilledPolicy(HoistPolicy):
             return out
         return out + self.prior.correction(x[:, :int(self.prior.model["n_in"])])
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def parts(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The base profile's actions ``(n,)`` and the network's inputs ``(n, n_in)`` on a
+        batch of observations (the memory advances by one step)."""
         obs = np.asarray(obs, dtype=np.float64)
         b = np.asarray(self.base.act(obs), dtype=np.float64)[:, 0]
         x = obs if self.memory is None else np.concatenate([obs, self.memory.features(obs)],
@@ -528,6 +530,10 @@ class DistilledPolicy(HoistPolicy):
             raise ValueError(f"{self.name}: the network takes {self.model['n_in']} inputs, "
                              f"got {x.shape[1]} (a CraneLift-v1 observation of "
                              f"{obs.shape[1]} elements; is this the env it was trained on?)")
+        return b, x
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        b, x = self.parts(obs)
         corr = self.correction(x)
         out = np.clip(b + corr, -1.0, 1.0).astype(np.float32)[:, None]
         if hasattr(self.memory, "record"):  # (a model forecast runs on the applied actions)

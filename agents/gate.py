@@ -127,16 +127,11 @@ class GatedStudent(HoistPolicy):
         return np.asarray(self.scales)[np.where(take, best, ref)]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        st = self.student
-        obs = np.asarray(obs, dtype=np.float64)
+        n_obs = np.shape(obs)[1]
         if self._scale is None or len(self._scale) != len(obs):
             self._scale = np.full(len(obs), np.nan)
-        b = np.asarray(st.base.act(obs), dtype=np.float64)[:, 0]
-        x = np.concatenate([obs, st.memory.features(obs)], axis=1)
-        if x.shape[1] != st.model["n_in"]:
-            raise ValueError(f"{self.name}: the student takes {st.model['n_in']} inputs, got "
-                             f"{x.shape[1]}")
-        read = x[:, obs.shape[1]] > 0.5
+        b, x = self.student.parts(obs)
+        read = x[:, n_obs] > 0.5  # (the reading's first element: whether there is one)
         self._scale[~read] = np.nan  # (a new lift: no reading yet)
         new = read & np.isnan(self._scale)
         if new.any():
@@ -145,7 +140,8 @@ class GatedStudent(HoistPolicy):
                 for i in np.flatnonzero(new):
                     self.decisions.setdefault(self._offset + int(i), x[i].copy())
         scale = np.where(np.isnan(self._scale), 1.0, self._scale)
-        return np.clip(b + scale * st.correction(x), -1.0, 1.0).astype(np.float32)[:, None]
+        return np.clip(b + scale * self.student.correction(x),
+                       -1.0, 1.0).astype(np.float32)[:, None]
 
     # --- files -----------------------------------------------------------------------
     def save(self, directory: str | Path) -> Path:

@@ -241,8 +241,8 @@ def table(args) -> int:
         check_scales(sorted(flights))
     except ValueError as e:
         raise SystemExit(f"error: --flights: {e}") from None
-    if len({len(d["fc"]) for d in flights.values()} | {1}) != 2 or len(
-            {int(d["seed"]) for d in flights.values()}) != 1:
+    if (len({len(d["fc"]) for d in flights.values()}) != 1
+            or len({int(d["seed"]) for d in flights.values()}) != 1):
         raise SystemExit("error: --flights: the flights are of different lifts")
     rows = scale_rows(flights)
     seed = int(flights[1.0]["seed"])

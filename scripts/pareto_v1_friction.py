@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from crane_env.io import atomic_path, atomic_write_text  # noqa: E402
+from crane_env.io import atomic_write_text  # noqa: E402
 
 F = "docs/agents_v1/friction"
 PLANNER = "observing with the lift-off estimator replanning every 0.5 s and 0.1 s until 1.5 s"
@@ -76,30 +76,19 @@ def points(root: Path = ROOT) -> list[dict]:
 
 
 def figure(rows: list[dict], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """:func:`scripts.v1_report.pareto` of ``rows``, coloured by kind, hollow for 64 lifts."""
+    from scripts.v1_report import pareto
 
     colours = {"profile": "tab:gray", "agent": "tab:blue", "planner": "tab:red"}
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
-    for ax, key, ylabel in ((axes[0], "fc_energy", "friction + contact energy (kJ)"),
-                            (axes[1], "peak_power_1ms", "peak motor power at 1 ms (kW)")):
-        for r in rows:
-            full = r["lifts"] == 256
-            ax.scatter(r["lift_time"], r[key], s=30, color=colours[r["kind"]],
-                       facecolors=colours[r["kind"]] if full else "none")
-            ax.annotate(r["label"], (r["lift_time"], r[key]), fontsize=6.5, xytext=(3, 3),
-                        textcoords="offset points")
-        ax.set_xlabel("mean lift time (s)")
-        ax.set_ylabel(ylabel)
-        ax.grid(alpha=0.3)
-    fig.suptitle("CraneLift-v1, friction preset: means over 256 held-out lifts (hollow: the "
-                 "first 64); grey profiles, blue agents, red planners", fontsize=10)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+
+    def style(r):
+        c = colours[r["kind"]]
+        return {"color": c, "facecolors": c if r["lifts"] == 256 else "none"}
+
+    pareto(rows, path, "friction", label=lambda r: r["label"], style=style, figsize=(13, 5),
+           fontsize=6.5,
+           title="CraneLift-v1, friction preset: means over 256 held-out lifts (hollow: the "
+                 "first 64); grey profiles, blue agents, red planners")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -35,24 +35,34 @@ METRICS = ("fc_energy", "lift_time", "peak_power_1ms", "peak_tension_factor", "p
            "exit_sway_speed", "cost")
 
 
-def pareto(rows: list[dict], path: Path, preset: str) -> None:
+def pareto(rows: list[dict], path: Path, preset: str, *, title: str | None = None,
+           label=None, style=None, figsize: tuple[float, float] = (11, 4.2),
+           fontsize: float = 7) -> None:
+    """Mean lift time against F+C and against the 1 ms peak power, one point per row.
+    ``label(row)``: its annotation (default the policy, ``tuned_v1_`` as ``v1:``);
+    ``style(row)``: its ``scatter`` keywords (default matplotlib's colour cycle)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, key, label in ((axes[0], "fc_energy", "friction + contact energy (kJ)"),
-                           (axes[1], "peak_power_1ms", "peak motor power at 1 ms (kW)")):
+    label = label or (lambda r: r["policy"].replace("tuned_v1_", "v1:"))
+    style = style or (lambda r: {})
+    fig, axes = plt.subplots(1, 2, figsize=figsize)
+    for ax, key, ylabel in ((axes[0], "fc_energy", "friction + contact energy (kJ)"),
+                            (axes[1], "peak_power_1ms", "peak motor power at 1 ms (kW)")):
         for r in rows:
-            ax.scatter(r["lift_time"], r[key], s=28)
-            ax.annotate(r["policy"].replace("tuned_v1_", "v1:"), (r["lift_time"], r[key]),
-                        fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.scatter(r["lift_time"], r[key], s=28, **style(r))
+            ax.annotate(label(r), (r["lift_time"], r[key]), fontsize=fontsize, xytext=(3, 3),
+                        textcoords="offset points")
         ax.set_xlabel("mean lift time (s)")
-        ax.set_ylabel(label)
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"CraneLift-v1, {preset} preset: means over the held-out lifts "
-                 "(the planner on its subset)")
+    if title is None:
+        fig.suptitle(f"CraneLift-v1, {preset} preset: means over the held-out lifts "
+                     "(the planner on its subset)")
+    else:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
