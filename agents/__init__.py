@@ -21,13 +21,18 @@ ALGOS = ("ppo", "sac", "td3")
 
 def _load_saved_agent(path, **options):
     """baselines' policy loader for saved SB3 agents (imports SB3 only when it is one) and
-    distilled planners (:mod:`agents.distill`), gated or not (:mod:`agents.gate`)."""
+    distilled planners (:mod:`agents.distill`), gated (:mod:`agents.gate`) or with a fitted
+    advantage (:mod:`agents.advantage`)."""
+    from agents.advantage import AdvantageStudent
     from agents.distill import DistilledPolicy
     from agents.gate import GatedStudent
     from agents.policy import load_saved_agent, looks_like_agent
 
-    if GatedStudent.looks_like(path):  # (before DistilledPolicy: it holds a student's files)
+    # (before DistilledPolicy: each holds a student's files)
+    if GatedStudent.looks_like(path):
         return GatedStudent.load(path)
+    if AdvantageStudent.looks_like(path):
+        return AdvantageStudent.load(path)
     if DistilledPolicy.looks_like(path):
         return DistilledPolicy.load(path)
     if not looks_like_agent(path):

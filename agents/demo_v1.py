@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 
 #: the committed v1 agents (run directories under agents/trained/: SB3 runs and, for the
-#: friction preset, the distilled residual student of the planner, the best agent there)
-V1_AGENTS = ("ppo_v1_friction", "dagger_v1_friction", "ppo_v1_smooth")
+#: friction preset, the distilled residual student of the planner and the advantage student
+#: on it, the best agent there)
+V1_AGENTS = ("ppo_v1_friction", "dagger_v1_friction", "advantage_v1_friction", "ppo_v1_smooth")
 TRAINED = Path(__file__).with_name("trained")
 
 

@@ -275,6 +275,7 @@ def lift_record(scenario: Scenario, planner, env_kwargs: dict | None = None,
             **{f"{f}_corrections": out[f"{f}_actions"] - out["base_actions"]
                for f in FOLLOW},
             "stakes": out["stakes"],
+            **{k: out[k] for k in ("plan_at", "plan_levels", "plan_returns")},
             "actions": out["actions"], "base_actions": out["base_actions"],
             "fc_energy": np.float64(info["ep_fc_energy"] / 1e3),
             "lift_time": np.float64(info["ep_lift_time"]),
@@ -385,17 +386,8 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
             loss.backward()
             opt.step()
     else:
-        per_epoch = max(1, len(x) // batch_size)
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs * per_epoch)
-        gen = torch.Generator().manual_seed(seed)
-        for _ in range(epochs):
-            perm = torch.randperm(len(x), generator=gen)
-            for b in range(per_epoch):
-                idx = perm[b * batch_size:(b + 1) * batch_size]
-                opt.zero_grad()
-                torch.mean(wt[idx] * (net(xt[idx]) - yt[idx]) ** 2).backward()
-                opt.step()
-                sched.step()
+        minibatch_steps(opt, len(x), epochs, batch_size, seed,
+                        lambda idx: torch.mean(wt[idx] * (net(xt[idx]) - yt[idx]) ** 2))
         with torch.no_grad():
             loss = torch.mean(wt * (net(xt) - yt) ** 2)
     return {"state": {k: v.detach().clone() for k, v in net.state_dict().items()},
@@ -403,6 +395,60 @@ def fit(x: np.ndarray, y: np.ndarray, *, limit: float = 0.3, hidden: int = 64,
             "activation": activation,
             "n_in": int(x.shape[1]), "loss": float(loss.detach()), "samples": int(len(x)),
             "target_var": _wvar(np.clip(y, -limit, limit), wt.numpy().astype(np.float64))}
+
+
+def minibatch_steps(opt, n: int, epochs: int, batch_size: int, seed: int, loss_of) -> None:
+    """``epochs`` passes over ``n`` samples in seeded random minibatches of ``batch_size``
+    (the last partial one dropped), one step of ``opt`` on ``loss_of(indices)`` each, the
+    rate falling from its start to 0 on a cosine over all the steps."""
+    import torch
+
+    per_epoch = max(1, n // batch_size)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs * per_epoch)
+    gen = torch.Generator().manual_seed(seed)
+    for _ in range(epochs):
+        perm = torch.randperm(n, generator=gen)
+        for b in range(per_epoch):
+            opt.zero_grad()
+            loss_of(perm[b * batch_size:(b + 1) * batch_size]).backward()
+            opt.step()
+            sched.step()
+
+
+def save_beside_student(student: DistilledPolicy, directory: str | Path, filename: str,
+                        payload: dict[str, Any]) -> Path:
+    """``student``'s files and ``filename`` (``payload`` with the digest of the student's
+    ``distilled.pt`` as ``student_sha256``) in ``directory``, each written to a temporary
+    directory there and then renamed into it: a policy built on a saved student."""
+    import torch
+
+    from crane_env.io import atomic_dir, file_sha256
+
+    directory = Path(directory)
+    with atomic_dir(directory) as tmp:  # (the files land together, each renamed in)
+        student.save(tmp)
+        torch.save(dict(payload, student_sha256=file_sha256(tmp / "distilled.pt")),
+                   tmp / filename)
+    return directory
+
+
+def load_beside_student(directory: str | Path, filename: str,
+                        name: str) -> tuple[dict[str, Any], DistilledPolicy]:
+    """What :func:`save_beside_student` wrote: the payload and the student (named
+    ``"<name> student"``); ValueError when the student is not the one the payload was
+    made on (its digest)."""
+    import torch
+
+    from crane_env.io import file_sha256
+
+    directory = Path(directory)
+    saved = torch.load(directory / filename, weights_only=False)
+    digest = file_sha256(directory / "distilled.pt")
+    if saved.get("student_sha256") != digest:
+        raise ValueError(f"{directory / filename} was fitted on the student of digest "
+                         f"{str(saved.get('student_sha256'))[:12]}..., but "
+                         f"{directory / 'distilled.pt'} is {digest[:12]}...")
+    return saved, DistilledPolicy.load(directory, name=f"{name} student")
 
 
 def _wvar(y: np.ndarray, w: np.ndarray) -> float:
@@ -568,5 +614,6 @@ class DistilledPolicy(HoistPolicy):
 
 
 __all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "ensemble", "fit", "inputs",
+           "load_beside_student", "minibatch_steps", "save_beside_student",
            "check_fit_settings", "lift_record", "memory_key", "planner_round", "predict",
            "same_memory"]

@@ -244,14 +244,17 @@ def student_base(name: str, sha256: str | None = None):
 def student_path(name: str) -> Path | None:
     """The directory of the distilled student ``name`` names (as given, or relative to the
     repository), or None when it names none."""
+    from agents.advantage import AdvantageStudent
     from agents.distill import DistilledPolicy
     from agents.gate import GatedStudent
 
     for path in (Path(name), Path(__file__).resolve().parent.parent / name):
-        if GatedStudent.looks_like(path):
-            raise ValueError(f"{path} is a gated student (agents.gate); a base or a "
-                             "continuing student must be a plain one (its directory without "
-                             "gate.pt)")
+        for kind, what, file in ((GatedStudent, "a gated student (agents.gate)", "gate.pt"),
+                                 (AdvantageStudent, "an advantage student (agents.advantage)",
+                                  "advantage.pt")):
+            if kind.looks_like(path):
+                raise ValueError(f"{path} is {what}; a base or a continuing student must be "
+                                 f"a plain one (its directory without {file})")
         if DistilledPolicy.looks_like(path):
             return path
     return None

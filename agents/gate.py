@@ -30,9 +30,14 @@ from typing import Any
 
 import numpy as np
 
-from agents.distill import DistilledPolicy, LiftoffMemory, predict
+from agents.distill import (
+    DistilledPolicy,
+    LiftoffMemory,
+    load_beside_student,
+    predict,
+    save_beside_student,
+)
 from baselines.base import HoistPolicy
-from crane_env.io import atomic_dir, file_sha256
 
 GATE_FILE = "gate.pt"
 
@@ -145,33 +150,18 @@ class GatedStudent(HoistPolicy):
 
     # --- files -----------------------------------------------------------------------
     def save(self, directory: str | Path) -> Path:
-        """The student's files and ``gate.pt`` in ``directory`` (each written to a temporary
-        directory there, then renamed into it)."""
-        import torch
-
-        directory = Path(directory)
-        with atomic_dir(directory) as tmp:  # (the files land together, each renamed in)
-            self.student.save(tmp)
-            gate = dict(self.gate if self.gate is not None else {"fixed": self.fixed},
-                        student_sha256=file_sha256(tmp / "distilled.pt"))
-            torch.save(gate, tmp / GATE_FILE)
-        return directory
+        """The student's files and ``gate.pt`` in ``directory``
+        (:func:`~agents.distill.save_beside_student`)."""
+        return save_beside_student(self.student, directory, GATE_FILE,
+                                   self.gate if self.gate is not None else {"fixed": self.fixed})
 
     @classmethod
     def load(cls, directory: str | Path, name: str | None = None) -> GatedStudent:
-        import torch
-
-        directory = Path(directory)
-        gate = torch.load(directory / GATE_FILE, weights_only=False)
-        digest = file_sha256(directory / "distilled.pt")
-        if gate.get("student_sha256") != digest:
-            raise ValueError(f"{directory / GATE_FILE} was fitted on the student of digest "
-                             f"{str(gate.get('student_sha256'))[:12]}..., but "
-                             f"{directory / 'distilled.pt'} is {digest[:12]}...")
-        student = DistilledPolicy.load(directory, name=f"{name or directory.name} student")
+        name = name or Path(directory).name
+        gate, student = load_beside_student(directory, GATE_FILE, name)
         if "fixed" in gate:
-            return cls(student, fixed=gate["fixed"], name=name or directory.name)
-        return cls(student, gate, name=name or directory.name)
+            return cls(student, fixed=gate["fixed"], name=name)
+        return cls(student, gate, name=name)
 
     @staticmethod
     def looks_like(path: str | Path) -> bool:

@@ -500,6 +500,12 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     teacher: list[float] = []  # the planner's action on each observation
     labels: dict[str, list[float]] = {f: [] for f in FOLLOW}  # (each plan's, followed or not)
     stakes: list[float] = []  # on each observation: its plan's best return less its start's
+    # every plan's candidates (levels and model returns over the horizon) and the index of
+    # the observation it was made on: the data of an advantage fit (agents.advantage)
+    n_cand = planner.iterations * planner.candidates
+    plan_at: list[int] = []
+    plan_levels: list[np.ndarray] = []
+    plan_returns: list[np.ndarray] = []
     observations: list[np.ndarray] = []  # the observation each action was taken on
     base_actions: list[float] = []  # the base profile's action there (with a base)
     rollout_steps = 0
@@ -535,10 +541,13 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             mean = first_mean.copy()
             rng = np.random.default_rng(planner.seed)
         best_seq, best_ret, own_ret = None, -math.inf, math.nan
+        plan_at.append(len(actions))
+        plan_levels.append(np.full((n_cand, planner.knots), np.nan))
+        plan_returns.append(np.full(n_cand, np.nan))
         if state is None:  # keep the current plan
             twin_stopped += 1
             best_seq = _sequences(np.clip(mean, lo, hi)[None], h_steps)[0]
-        for _ in range(planner.iterations if state is not None else 0):
+        for it in range(planner.iterations if state is not None else 0):
             levels = np.clip(mean + sd * rng.standard_normal((planner.candidates,
                                                               planner.knots)), lo, hi)
             levels[0] = np.clip(mean, lo, hi)  # keep the current plan
@@ -562,6 +571,8 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
                 if not alive.any():
                     break
             ret = ret_rows.reshape(planner.ensemble, c).mean(axis=0)  # over the models
+            plan_levels[-1][it * c:(it + 1) * c] = levels
+            plan_returns[-1][it * c:(it + 1) * c] = ret
             order = np.argsort(-ret)
             if math.isnan(own_ret):  # (candidate 0 of the first iteration: the plan it starts
                 own_ret = float(ret[0])  # from, for a memoryless one no change at all)
@@ -612,6 +623,9 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             "teacher_actions": np.array(teacher),
             **{f"{f}_actions": np.array(v) for f, v in labels.items()},
             "stakes": np.array(stakes),
+            "plan_at": np.array(plan_at, dtype=np.int64),
+            "plan_levels": np.array(plan_levels).reshape(len(plan_at), n_cand, planner.knots),
+            "plan_returns": np.array(plan_returns).reshape(len(plan_at), n_cand),
             "base_actions": np.array(base_actions), "wall_time": wall,
             "rollout_steps": rollout_steps, "steps": len(actions),
             "estimate": None if estimator is None else estimator.scenario(

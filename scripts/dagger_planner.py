@@ -281,8 +281,14 @@ def fit_cmd(args) -> int:
     if args.residual_of is not None:
         # the network learns the labels' departure from a student's corrections (its prior)
         from agents.distill import reads_prefix
+        from agents.envs import student_path
 
-        if not DistilledPolicy.looks_like(args.residual_of):
+        try:  # (refuses a gated or advantage student by name)
+            found = student_path(str(args.residual_of))
+        except ValueError as e:
+            print(f"dagger_planner: --residual-of: {e}", file=sys.stderr)
+            return 2
+        if found is None:
             print(f"dagger_planner: --residual-of {args.residual_of} is not a saved student "
                   f"(a directory with distilled.pt and base.json)", file=sys.stderr)
             return 2

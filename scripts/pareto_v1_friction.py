@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gzip
 import io
 import sys
 from pathlib import Path
@@ -43,6 +44,8 @@ SOURCES: tuple[tuple[str, str, str, str, int], ...] = (
     ("DAgger student", "agent", f"{F}/dagger_liftoff/heldout/episodes.csv", "student", 256),
     ("DAgger residual agent (dagger_v1_friction)", "agent",
      f"{F}/own_flights/heldout_w125/episodes.csv", "r12_elite_stake", 256),
+    ("advantage agent (advantage_v1_friction)", "agent",
+     f"{F}/advantage/heldout1024/episodes.csv.gz", "adv16_small_x025", 256),
     ("observing planner, lift-off estimator", "planner",
      f"{F}/dagger_liftoff_more/teacher/episodes.csv", PLANNER, 256),
     ("the same, memoryless", "planner", f"{F}/dagger_liftoff_more/teacher_memoryless/episodes.csv",
@@ -61,8 +64,10 @@ def points(root: Path = ROOT) -> list[dict]:
     """One row per source: the means over its first ``lifts`` episodes (all successes)."""
     rows = []
     for label, kind, table, policy, lifts in SOURCES:
-        eps = sorted((r for r in csv.DictReader(open(root / table)) if r["policy"] == policy),
-                     key=lambda r: int(r["episode"]))
+        opener = gzip.open if table.endswith(".gz") else open
+        with opener(root / table, "rt") as f:
+            eps = sorted((r for r in csv.DictReader(f) if r["policy"] == policy),
+                         key=lambda r: int(r["episode"]))
         eps = [r for r in eps if int(r["episode"]) < lifts]
         if [int(r["episode"]) for r in eps] != list(range(lifts)):
             raise ValueError(f"{table}: {policy!r} lacks some of the first {lifts} lifts")

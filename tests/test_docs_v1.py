@@ -63,7 +63,9 @@ def test_agents_v1_results_table_is_the_reports():
                    "residual student on it, its teacher's elite labels": (
                        "own_flights", "r10_elite_stake", "heldout_elite"),
                    "residual student on it, the same with the teacher's `progress` weight 1.25": (
-                       "own_flights", "r12_elite_stake", "heldout_w125")}
+                       "own_flights", "r12_elite_stake", "heldout_w125"),
+                   "the same agent and a fitted advantage": (
+                       "advantage", "advantage_v1_friction", "heldout")}
             mine = next((v for k, v in own.items() if label.startswith(k)), None)
             if mine is not None:  # its own table, on the same 256 lifts
                 rep = rep / mine[0] / mine[2]
@@ -1080,7 +1082,8 @@ def test_own_flights_weight_125_and_the_committed_agent_are_quoted():
     missing = [q for q in short if q not in agents]
     assert not missing, f"docs/agents.md does not quote the chosen student's tables: {missing}"
     readme = " ".join((ROOT / "README.md").read_text().split())
-    assert (f"best agent measured on 1024 held-out lifts: {-100 * float(fc['relative']):.1f} % "
+    assert (f"best residual student measured on 1024 held-out lifts: "
+            f"{-100 * float(fc['relative']):.1f} % "
             f"at {pace1024:.3f} x the full-speed time" in readme)
     assert f"{missed:.1f} points short of the 10 % (`agents/trained/dagger_v1_friction`)" in readme
     # the committed agent: the chosen student's files, its record's figures the table's
@@ -1133,10 +1136,10 @@ def test_the_friction_pareto_of_every_policy_is_its_tables_means():
         assert (f"| {g['label']} | {g['lifts']} | {g['lift_time']:.2f} | {g['fc_energy']:.3f} | "
                 f"{g['peak_power_1ms']:.1f} |") in md
     by = {g["label"]: g for g in got}
-    # the committed agent is the agent of least F+C, every 256-lift planner below it
+    # the best committed agent is the agent of least F+C, every 256-lift planner below it
     agents = [g for g in got if g["kind"] == "agent"]
-    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "r12_elite_stake"
-    best = by["DAgger residual agent (dagger_v1_friction)"]["fc_energy"]
+    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16_small_x025"
+    best = by["advantage agent (advantage_v1_friction)"]["fc_energy"]
     assert all(g["fc_energy"] < best for g in got if g["kind"] == "planner")
     assert (d / "pareto.png").stat().st_size > 20_000
     assert "agents_v1/friction/pareto_all/pareto.png" in AGENTS.read_text()
@@ -1205,3 +1208,156 @@ def test_own_flights_regularised_residuals_are_quoted():
                   f"against {p:.1f} %, where `r12_elite_stake` explains {e['r12_elite_stake']:.1f} %")
     missing = [q for q in quotes if q not in text]
     assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
+
+
+def _adv_rows(path) -> list[dict]:
+    """The per-lift rows of an advantage table, episode as int, F+C and lift time as float."""
+    import csv
+    import gzip
+
+    with gzip.open(path, "rt") as f:
+        return [{"policy": r["policy"], "episode": int(r["episode"]),
+                 "fc_energy": float(r["fc_energy"]), "lift_time": float(r["lift_time"])}
+                for r in csv.DictReader(f)]
+
+
+def test_advantage_report_quotes_its_tables_and_the_committed_agent():
+    """docs/agents_v1/friction/advantage/README.md: the fits' table is fit.log's, the
+    selection tables are recomputed from their CSVs, the rule chooses the committed candidate,
+    the paired and held-out figures (and the first 256) come from the per-lift tables, and
+    docs/agents.md, README.md and the committed agent's record quote the same."""
+    import csv
+    import json
+    import re
+
+    import numpy as np
+    import pytest
+    from test_docs import ROOT
+
+    from agents.advantage import AdvantageStudent
+    from agents.distill import DistilledPolicy
+    from baselines.evaluate import paired
+    from crane_env.io import file_sha256
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
+    text = " ".join((rep / "README.md").read_text().split())
+    quotes = []
+    for cmd, line in re.findall(r"\$ (.*)\n(advantage fit .*)", (rep / "fit.log").read_text()):
+        save = cmd.split("--save runs/")[1]
+        m = re.search(r"explained ([-\d.]+)% \(fitted ([-\d.]+)%\), stake kept by its best "
+                      r"candidate ([-\d.]+)% \(fitted ([-\d.]+)%\)", line)
+        quotes.append(f"| `{save}` |")
+        quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
+    assert len(quotes) == 16
+
+    full = None
+    best = {}
+    for table in ("selection", "selection_more"):
+        ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
+        pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
+        full = full or float(ev["full_speed"]["lift_time"])
+        for p, r in ev.items():
+            if p == "tuned_v1_friction":
+                continue
+            f, k = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
+            lost = round(1024 * (1 - float(r["success_rate"])))
+            pace = float(r["lift_time"]) / full
+            quotes.append(f"| `{p}` | {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
+                          f" | {pace:.3f} | {lost} | {100 * float(k['relative']):+.1f} % |")
+            if p.startswith("adv") and pace <= 1.05 and lost == 0:
+                best[p] = float(f["difference"])
+    chosen = min(best, key=best.get)
+    assert chosen == "adv16_small_x025"
+    rows = _adv_rows(rep / "selection" / "episodes.csv.gz")
+    vs = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in
+                                          ("dagger_v1_friction", chosen)],
+                                         "dagger_v1_friction", ("fc_energy", "lift_time"))}
+    quotes.append(f"-{-vs['fc_energy']['difference']:.3f} kJ [{vs['fc_energy']['ci95_low']:+.3f}, "
+                  f"{vs['fc_energy']['ci95_high']:+.3f}] at {-vs['lift_time']['difference']:.3f} s "
+                  f"shorter lifts [{vs['lift_time']['ci95_low']:+.3f}, "
+                  f"{vs['lift_time']['ci95_high']:+.3f}]")
+    # the held-out lifts
+    d = rep / "heldout1024"
+    hev = {r["policy"]: r for r in csv.DictReader(open(d / "evaluation.csv"))}
+    hpr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(d / "paired.csv"))}
+    fc, pk = hpr[(chosen, "fc_energy")], hpr[(chosen, "peak_power_1ms")]
+    assert int(fc["lifts"]) == 1024 and float(hev[chosen]["success_rate"]) == 1.0
+    pace = float(hev[chosen]["lift_time"]) / float(hev["full_speed"]["lift_time"])
+    q1024 = _fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
+    quotes.append(f"| `{chosen}` | {q1024} | {pace:.3f} | 0 | {100 * float(pk['relative']):+.1f} % |")
+    hrows = _adv_rows(d / "episodes.csv.gz")
+    hv = {q["metric"]: q for q in paired([r for r in hrows if r["policy"] in
+                                          ("dagger_v1_friction", chosen)],
+                                         "dagger_v1_friction", ("fc_energy", "lift_time"))}
+    hvs = (f"{hv['fc_energy']['difference']:+.3f} kJ [{hv['fc_energy']['ci95_low']:+.3f}, "
+           f"{hv['fc_energy']['ci95_high']:+.3f}] (not measurable), at "
+           f"{hv['lift_time']['difference']:+.3f} s [{hv['lift_time']['ci95_low']:+.3f}, "
+           f"{hv['lift_time']['ci95_high']:+.3f}] in lift time").replace("+-", "-")
+    assert hv["fc_energy"]["ci95_low"] < 0 < hv["fc_energy"]["ci95_high"]
+    first = [r for r in hrows if r["episode"] < 256]
+    f1 = {q["policy"]: q for q in paired(first, "tuned_v1_friction", ("fc_energy",))}[chosen]
+    p256 = (np.mean([r["lift_time"] for r in first if r["policy"] == chosen])
+            / np.mean([r["lift_time"] for r in first if r["policy"] == "full_speed"]))
+    q256 = f"{100 * f1['relative']:.1f} % [{f1['ci95_low']:+.3f}, {f1['ci95_high']:+.3f}] kJ"
+    missed = 10 + 100 * float(fc["relative"])
+    share = 100 * -f1["difference"] / 0.551
+    quotes += [hvs, f"saves {q256.replace('+-', '-')} at {p256:.3f} x",
+               f"that is {share:.0f} % of the improvement teacher's saving there",
+               f"{100 * -f1['difference'] / 0.486:.0f} % of the memoryless observing planner's",
+               f"missed by {missed:.1f} points"]
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"advantage/README.md does not quote its tables: {missing}"
+    # the earlier reports' figures it divides by
+    own = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
+    teacher = list(csv.DictReader(open(own / "teacher" / "ablation.csv")))
+    assert f"{float(teacher[-1]['fc_difference']):.3f}" == "-0.551"
+    assert "saves -14.0 % (-0.486 kJ) on the 256 held-out lifts" in " ".join(
+        (own / "README.md").read_text().split())
+
+    agents = " ".join((ROOT / "docs" / "agents.md").read_text().split())
+    for want in (f"{q1024} at {pace:.3f} x, no lift lost (-6.7 % on the 256, {share:.0f} % of the",
+                 f"{missed:.1f} points short of the target",
+                 f"{_fmt(float(fc['relative']), float(fc['ci95_low']), float(fc['ci95_high']))} "
+                 f"at {pace:.3f} x, no lift lost, peak 1 ms power "
+                 f"{100 * float(pk['relative']):+.1f} %"):
+        assert want in agents, want
+    assert f"{100 * f1['relative']:.1f} % | {p256:.3f} |" in agents
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"best agent measured on 1024 held-out lifts: {-100 * float(fc['relative']):.1f} % at "
+            f"{pace:.3f} x the full-speed time, no lift lost, {missed:.1f} points short of the 10 % "
+            f"(`agents/trained/advantage_v1_friction`)" in readme)
+    # the committed agent
+    agent = ROOT / "agents" / "trained" / "advantage_v1_friction"
+    rec = json.loads((agent / "record.json").read_text())
+    assert rec["advantage_sha256"] == file_sha256(agent / "advantage.pt")
+    assert rec["distilled_sha256"] == file_sha256(agent / "distilled.pt")
+    assert rec["heldout"]["fc_relative"] == float(fc["relative"])
+    assert rec["heldout"]["fc_ci95_kJ"] == [float(fc["ci95_low"]), float(fc["ci95_high"])]
+    assert rec["heldout"]["lift_time_over_full_speed"] == pace
+    assert (ROOT / rec["heldout"]["table"]).parent == d
+    pol = AdvantageStudent.load(agent)
+    assert [st["scale"] for st in pol.stages] == [0.25]
+    training = pol.stages[0]["model"]["training"]
+    assert training["rounds"] == [16] and training["student"] == rec["student"]["directory"]
+    dagger = DistilledPolicy.load(ROOT / rec["student"]["directory"])
+    for a, b in ((pol.student.model, dagger.model), (pol.student.model["prior"],
+                                                     dagger.model["prior"])):
+        assert a["state"].keys() == b["state"].keys()
+        assert all((a["state"][k] == b["state"][k]).all() for k in a["state"])
+    assert (agent / "base.json").read_bytes() == (ROOT / rec["student"]["directory"]
+                                                  / "base.json").read_bytes()
+    # it flies the table's lifts (the first two)
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+
+    got = evaluate(str(agent), get_scenario_set("heldout", 2, seed=10000), env_id="CraneLift-v1",
+                   env_kwargs={"reward_preset": "friction"}, progress=False)
+    want = sorted((r for r in hrows if r["policy"] == chosen and r["episode"] < 2),
+                  key=lambda r: r["episode"])
+    for w, g in zip(want, got, strict=True):
+        assert g["fc_energy"] == pytest.approx(w["fc_energy"], rel=2e-3)  # (the table's digits)
+        assert g["lift_time"] == pytest.approx(w["lift_time"], rel=1e-4)
+    # the committed agent's own 256-lift table is the first 256 of the 1024
+    h256 = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout" / "paired.csv"))
+            if r["metric"] == "fc_energy"}["advantage_v1_friction"]
+    assert float(h256["difference"]) == pytest.approx(f1["difference"], abs=1e-4)

@@ -167,6 +167,6 @@ def test_v1_demo_section_records_the_comparison(tmp_path):
     rows, path = comparison(tmp_path)
     names = [r[0] for r in rows]
     assert names == ["tuned_v1_friction", "ppo_v1_friction", "dagger_v1_friction",
-                     "planner_oracle"]
+                     "advantage_v1_friction", "planner_oracle"]
     assert all(ok for _, ok, *_ in rows)
     assert path is not None and path.stat().st_size > 10_000
