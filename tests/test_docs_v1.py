@@ -1246,13 +1246,24 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         save = cmd.split("--save runs/")[1]
         m = re.search(r"explained ([-\d.]+)% \(fitted ([-\d.]+)%\), stake kept by its best "
                       r"candidate ([-\d.]+)% \(fitted ([-\d.]+)%\)", line)
+        if m is None:  # (the ensemble's members, fitted without held-back lifts)
+            assert "--val-every" not in cmd and "--seed" in cmd, cmd
+            continue
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
     assert len(quotes) == 16
 
     full = None
     best = {}
-    for table in ("selection", "selection_more"):
+    ens = {r["policy"]: r for r in csv.DictReader(open(rep / "selection_ensemble" / "paired.csv"))
+           if r["metric"] == "fc_energy"}
+    ens_ev = {r["policy"]: r for r in csv.DictReader(open(rep / "selection_ensemble"
+                                                           / "evaluation.csv"))}
+    for p, r in ens.items():
+        quotes.append(f"-{-100 * float(r['relative']):.1f} % at")
+        pace_e = float(ens_ev[p]["lift_time"]) / 14.9753
+        quotes.append(f"(`{p}`, {pace_e:.3f} x)")
+    for table in ("selection", "selection_more", "selection_ensemble"):
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
         pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
         full = full or float(ev["full_speed"]["lift_time"])
@@ -1262,8 +1273,9 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             f, k = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
             lost = round(1024 * (1 - float(r["success_rate"])))
             pace = float(r["lift_time"]) / full
-            quotes.append(f"| `{p}` | {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
-                          f" | {pace:.3f} | {lost} | {100 * float(k['relative']):+.1f} % |")
+            if table != "selection_ensemble":  # (quoted in words above)
+                quotes.append(f"| `{p}` | {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
+                              f" | {pace:.3f} | {lost} | {100 * float(k['relative']):+.1f} % |")
             if p.startswith("adv") and pace <= 1.05 and lost == 0:
                 best[p] = float(f["difference"])
     chosen = min(best, key=best.get)
