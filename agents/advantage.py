@@ -12,17 +12,19 @@ and the change's levels ``l``, in the form
 
     A(x, l) = g(x) . l - 1/2 l' H(x) l,    H(x) = M(x) M(x)' (positive definite),
 
-one network giving ``g`` and the lower triangle ``M``, fitted by least squares to each plan's
-advantages in units of their spread over its candidates (:func:`per_plan`). Its maximiser ``l* = H^-1 g`` (clipped
-to the teacher's range of changes) is the best change the fit knows, and the student flies
-``clip(base + c(x) + l*_0(x))`` at every control step: the change's first level, as if the
-teacher re-planned at every step (one step of policy iteration on the student, greedy on a
-fitted advantage instead of on the teacher's rollouts). The quadratic makes the maximiser a
-smooth function of the state, fitted on 48 candidates per state instead of on one label.
+one network giving ``g`` and the lower triangle ``M``, fitted by least squares to each
+plan's advantages in units of their spread over its candidates (:func:`per_plan`). Its
+maximiser ``l* = H^-1 g`` (clipped to the teacher's range of changes) is the best change the
+fit knows, and the student flies ``clip(base + c(x) + s l*_0(x))`` at every control step: a
+share ``s`` of the change's first level, as if the teacher re-planned at every step (one step
+of policy iteration on the student, greedy on a fitted advantage instead of on the teacher's
+rollouts). The quadratic makes the maximiser a smooth function of the state, fitted on 48
+candidates per state instead of on one label. A fit on a teacher improving on an advantage
+student is added to it as its next **stage**; the stages' changes add up.
 
 Saved as a directory: the student's ``distilled.pt`` and ``base.json`` and ``advantage.pt``
-(the network's state, its input statistics, the settings and the student's digest; another
-student is refused). ``scripts/advantage_student.py`` fits it on the rounds of
+(each stage's network state, input statistics, settings and share, and the student's digest;
+another student is refused). ``scripts/advantage_student.py`` fits one on the rounds of
 ``scripts/dagger_planner.py collect`` (records from before the planner kept its candidates
 are refused by name).
 """

@@ -400,7 +400,11 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
     ``stakes``: on every observation, how much its plan's best return (over the horizon, in
     the model) exceeds that of the plan it started from (for a memoryless planner no change:
     the base, or the student it continues), i.e. what following the teacher there is worth;
-    NaN in the periods the model's lift had ended and the plan was kept.
+    NaN in the periods the model's lift had ended and the plan was kept. ``plan_at``,
+    ``plan_levels`` and ``plan_returns``: for every plan, the index of the observation it was
+    made on, and every candidate it scored (``iterations x candidates``, in the order drawn;
+    the first is the plan it started from) with its return over the horizon in the model
+    (NaN where no plan was made): what :mod:`agents.advantage` fits.
 
     ``told``: the scenario the observing planner's ``given`` fields are read from (default
     ``scenario``, the truth); a slightly wrong one (say, the centre of mass 2 mm off) measures
