@@ -18,6 +18,11 @@ of its last stage's change flown::
 
     python scripts/advantage_student.py scale runs/adv15 0.25 runs/adv15_x025
 
+``form`` says how well the quadratic form fits each plan's own candidates alone (least
+squares per plan), the bound on what the form lets a fit of the state reach::
+
+    python scripts/advantage_student.py form --cache runs/dagger_pi16 --rounds 16
+
 Evaluate the saved student with ``crane-env evaluate --policy tuned_v1_friction,<save dir>
 --env CraneLift-v1 --reward-preset friction ...``. An existing ``--save`` (or ``scale``'s
 destination) is refused.
@@ -61,8 +66,11 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("source", type=Path)
     c.add_argument("scale", type=float)
     c.add_argument("dest", type=Path)
+    q = sub.add_parser("form", help="how well a quadratic fits each plan's candidates alone")
+    q.add_argument("--cache", type=Path, required=True)
+    q.add_argument("--rounds", required=True, help="comma-separated round numbers")
     args = ap.parse_args(argv)
-    return fit_cmd(args) if args.cmd == "fit" else scale_cmd(args)
+    return {"fit": fit_cmd, "scale": scale_cmd, "form": form_cmd}[args.cmd](args)
 
 
 def scale_cmd(args) -> int:
@@ -83,6 +91,63 @@ def scale_cmd(args) -> int:
         return 2
     pol.save(args.dest)
     print(f"saved {args.source} with its last stage's scale {args.scale:g} to {args.dest}")
+    return 0
+
+
+def _teacher_range(recs: list[dict], student: Path) -> float:
+    """The teacher's range of changes (``Planner.delta_max``) of the records' rounds, read
+    from each round's ``collect.json``; ValueError when one is missing, when a round's
+    teacher did not continue with ``student``, or when the rounds' ranges differ."""
+    from baselines.planner import Planner
+
+    ranges = set()
+    for directory in sorted({Path(r["path"]).parent for r in recs}):
+        meta = directory / "collect.json"
+        if not meta.is_file():
+            raise ValueError(f"{meta} is missing (written when a collect call ends): is the "
+                             f"round still being collected?")
+        planner = json.loads(json.loads(meta.read_text()).get("planner") or "{}")
+        if Path(str(planner.get("continue_with"))).resolve() != student.resolve():
+            raise ValueError(f"{directory.name}'s teacher continued with "
+                             f"{planner.get('continue_with')!r}, not --student {student}: its "
+                             f"advantages are over another policy")
+        ranges.add(float(planner.get("delta_max", Planner.delta_max)))
+    if len(ranges) != 1:
+        raise ValueError(f"the rounds' teachers change the student's correction over other "
+                         f"ranges ({sorted(ranges)}); fit them apart")
+    return ranges.pop()
+
+
+def form_cmd(args) -> int:
+    """How well a quadratic of the levels (not held concave) fits each plan's own candidates
+    alone (least squares per plan, in units of its spread): what the form could give a fit
+    that knew each state's advantage exactly."""
+    from agents.advantage import per_plan, plan_samples
+    from scripts.dagger_planner import _rounds
+
+    try:
+        rounds, recs = _rounds(args.cache, args.rounds)
+        _, lev, adv, _ = plan_samples(recs, [np.zeros((len(r["observations"]), 0))
+                                             for r in recs])
+    except ValueError as e:
+        print(f"advantage_student: {e}", file=sys.stderr)
+        return 2
+    adv, spread = per_plan(adv)
+    lev, adv = lev[spread], adv[spread]
+    k = lev.shape[2]
+    iu = np.triu_indices(k)
+    feats = np.concatenate([lev, (lev[..., :, None] * lev[..., None, :])[..., iu[0], iu[1]]],
+                           axis=-1)
+    r2, kept, best = np.empty(len(adv)), np.empty(len(adv)), adv.max(axis=1)
+    for p in range(len(adv)):
+        coef, *_ = np.linalg.lstsq(feats[p], adv[p], rcond=None)
+        pred = feats[p] @ coef
+        r2[p] = 1.0 - np.mean((pred - adv[p]) ** 2) / adv[p].var()
+        kept[p] = adv[p][np.argmax(pred)]
+    print(f"{len(recs)} lifts of rounds {rounds}, {len(adv)} plans of {adv.shape[1]} "
+          f"candidates: a quadratic of each plan's own candidates explains "
+          f"{np.median(r2):.1%} of their variance at the median plan ({r2.mean():.1%} on "
+          f"average), and its best candidate keeps {kept.sum() / best.sum():.1%} of the stake")
     return 0
 
 
@@ -112,18 +177,11 @@ def fit_cmd(args) -> int:
     except ValueError as e:
         print(f"advantage_student: {e}", file=sys.stderr)
         return 2
-    for r in recs:
-        meta = Path(r["path"]).parent / "collect.json"
-        if not meta.is_file():
-            print(f"advantage_student: {meta} is missing (written when a collect call "
-                  f"ends): is the round still being collected?", file=sys.stderr)
-            return 2
-        planner = json.loads(json.loads(meta.read_text()).get("planner") or "{}")
-        if Path(str(planner.get("continue_with"))).resolve() != args.student.resolve():
-            print(f"advantage_student: round {r['round']}'s teacher continued with "
-                  f"{planner.get('continue_with')!r}, not --student {args.student}: its "
-                  f"advantages are over another policy", file=sys.stderr)
-            return 2
+    try:
+        limit = _teacher_range(recs, args.student)
+    except ValueError as e:
+        print(f"advantage_student: {e}", file=sys.stderr)
+        return 2
     env = CraneLiftV1Env(reward_preset="friction")
     env.reset(seed=0)
     student.memory.set_observation_spec(env.observation_spec())
@@ -135,7 +193,6 @@ def fit_cmd(args) -> int:
         return 2
     adv, spread = per_plan(adv)
     x, lev, adv, lift = x[spread], lev[spread], adv[spread], lift[spread]
-    limit = float(planner.get("delta_max", 0.3))
     kw = dict(settings, weight_decay=args.weight_decay, seed=args.seed, limit=limit)
     val = ""
     if args.val_every > 1 and len(recs) >= args.val_every:

@@ -292,7 +292,7 @@ def fit_cmd(args) -> int:
             print(f"dagger_planner: --residual-of {args.residual_of} is not a saved student "
                   f"(a directory with distilled.pt and base.json)", file=sys.stderr)
             return 2
-        prior = DistilledPolicy.load(args.residual_of).model
+        prior = DistilledPolicy.load(found).model
         mine = None if memory is None else memory.to_dict()
         if not reads_prefix(prior.get("memory"), mine):
             print(f"dagger_planner: the student of --residual-of reads another memory "

@@ -212,6 +212,12 @@ def test_advantage_script_fits_scores_and_refuses(tmp_path, capsys):
             == loaded.stages[0]["model"]["n_in"])
     assert advantage_student.main(args + ["--save", str(tmp_path / "a")]) == 2
     assert "exists" in capsys.readouterr().err
+    # the records' returns are a quadratic of the levels: the form fits each plan exactly
+    assert advantage_student.main(["form", "--cache", str(cache), "--rounds", "3"]) == 0
+    assert ("4 lifts of rounds [3], 12 plans of 8 candidates: a quadratic of each plan's own "
+            "candidates explains 100.0% of their variance at the median plan (100.0% on "
+            "average), and its best candidate keeps 100.0% of the stake"
+            in capsys.readouterr().out)
     # a teacher improving on the advantage student: the fit is its second stage
     (cache / "round3" / "collect.json").write_text(json.dumps(
         {"planner": json.dumps({"continue_with": str(tmp_path / "a")})}))
@@ -247,8 +253,7 @@ def test_stages_add_their_changes_and_a_planner_flies_an_advantage_student(tmp_p
     from agents.advantage import AdvantageStudent, load_student
     from agents.distill import DistilledPolicy
     from baselines.planner import Planner, plan_lift
-    from crane_env.envs.lift_v1 import CraneLiftV1Env
-    from tests.test_dagger import MEDIUM
+    from tests.test_dagger import MEDIUM, fly_alone
 
     student = DistilledPolicy.load(STUDENT)
     n_in = int(student.model["n_in"])
@@ -271,16 +276,7 @@ def test_stages_add_their_changes_and_a_planner_flies_an_advantage_student(tmp_p
         load_student(tmp_path)
 
     steps = 20
-    env = CraneLiftV1Env(reward_preset="friction")
-    obs, _ = env.reset(seed=0, options={"scenario": MEDIUM})
-    pol = load_student(tmp_path / "two")
-    pol.set_observation_spec(env.observation_spec())
-    pol.reset(1)
-    alone = []
-    for _ in range(steps):
-        a = pol.act(obs[None])
-        alone.append(float(a[0, 0]))
-        obs, *_ = env.step(a[0])
+    alone = fly_alone(load_student(tmp_path / "two"), MEDIUM, steps)
     kw = dict(horizon=1.0, replan=0.5, knots=2, candidates=3, elite=1, iterations=1,
               base="tuned_v1_friction", oracle=False, sigma=0.15, load_estimator="default",
               continue_with=str(tmp_path / "two"), window=0.5, delta_max=1e-9)

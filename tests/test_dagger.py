@@ -547,6 +547,23 @@ def test_saving_timeline_accumulates_to_the_lifts_saving(tmp_path):
     assert main(["--cache", str(cache), "--times", "0,-1", "--out", str(tmp_path / "o")]) == 2
 
 
+def fly_alone(pol, scenario, steps: int) -> list[float]:
+    """The actions of ``pol`` flying the first ``steps`` control steps of ``scenario`` alone
+    (a friction-preset CraneLift-v1 env)."""
+    from crane_env.envs.lift_v1 import CraneLiftV1Env
+
+    env = CraneLiftV1Env(reward_preset="friction")
+    obs, _ = env.reset(seed=0, options={"scenario": scenario})
+    pol.set_observation_spec(env.observation_spec())
+    pol.reset(1)
+    out = []
+    for _ in range(steps):
+        a = pol.act(obs[None])
+        out.append(float(a[0, 0]))
+        obs, *_ = env.step(a[0])
+    return out
+
+
 def test_policy_improvement_teacher_starts_from_the_student():
     """Planner(continue_with=student): the student flies every rollout, the candidates add
     their change over the first `window` s. With no change allowed the teacher's actions are
@@ -555,23 +572,13 @@ def test_policy_improvement_teacher_starts_from_the_student():
     from pathlib import Path
 
     from agents.distill import DistilledPolicy
-    from crane_env.envs.lift_v1 import CraneLiftV1Env
 
     student = str(Path(__file__).parents[1] / "docs/agents_v1/friction/dagger_liftoff/student")
     kw = dict(horizon=1.0, replan=0.5, knots=2, candidates=3, elite=1, iterations=1,
               base="tuned_v1_friction", oracle=False, sigma=0.15, load_estimator="default",
               continue_with=student, window=0.5)
     steps = 25
-    env = CraneLiftV1Env(reward_preset="friction")
-    obs, _ = env.reset(seed=0, options={"scenario": MEDIUM})
-    pol = DistilledPolicy.load(student)
-    pol.set_observation_spec(env.observation_spec())
-    pol.reset(1)
-    alone = []
-    for _ in range(steps):
-        a = pol.act(obs[None])
-        alone.append(float(a[0, 0]))
-        obs, *_ = env.step(a[0])
+    alone = fly_alone(DistilledPolicy.load(student), MEDIUM, steps)
     same = plan_lift(MEDIUM, Planner(**kw, delta_max=1e-9), {"reward_preset": "friction"},
                      max_steps=steps)
     np.testing.assert_allclose(same["actions"], alone, atol=1e-5)

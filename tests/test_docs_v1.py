@@ -1252,6 +1252,14 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
     assert len(quotes) == 16
+    form = {r: (median, kept) for r, median, kept in re.findall(
+        r"rounds \[(\d+)\], \d+ plans of 48 candidates: a quadratic of each plan's own "
+        r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
+        r"average\), and its best candidate keeps ([\d.]+)% of the stake",
+        (rep / "form.log").read_text())}
+    quotes.append(f"explains {form['16'][0]} % of their variance at the median plan of round 16 "
+                  f"({form['15'][0]} % of round 15), and its best candidate keeps {form['16'][1]} % "
+                  f"of the stake ({form['15'][1]} %)")
 
     full = None
     best = {}
