@@ -78,17 +78,20 @@ def plan_samples(recs: Sequence[dict], xs: Sequence[np.ndarray]
             np.concatenate(out_k))
 
 
-def per_plan(adv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each plan's advantages ``(P, C)`` divided by their spread over its candidates, and
+def per_plan(adv: np.ndarray, power: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Each plan's advantages ``(P, C)`` divided by their spread over its candidates (to the
+    ``power``: 1 puts every plan in units of its own spread, 0 leaves the raw values), and
     which plans have a spread (the others, whose candidates all did the same, say nothing
     about which is better). A plan's advantages span orders of magnitude from one state to
     the next (a contact that some candidates make and others avoid); the maximiser does not
     depend on their scale, and fitted on the raw values the few plans of largest spread decide
     the fit."""
+    if not (isinstance(power, (int, float)) and 0.0 <= power <= 1.0):
+        raise ValueError(f"per_plan: power must lie in [0, 1], got {power!r}")
     sd = adv.std(axis=1)
     ok = sd > 1e-12
     out = np.zeros_like(adv)
-    out[ok] = adv[ok] / sd[ok, None]
+    out[ok] = adv[ok] / sd[ok, None] ** power
     return out, ok
 
 

@@ -61,6 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--batch-size", type=int, default=256)
     f.add_argument("--lr", type=float, default=1e-3)
     f.add_argument("--weight-decay", type=float, default=0.0)
+    f.add_argument("--spread-power", type=float, default=1.0,
+                   help="each plan's advantages divided by their spread to this power "
+                        "(default 1: in units of the spread; 0: raw)")
     f.add_argument("--seed", type=int, default=0)
     c = sub.add_parser("scale", help="copy an advantage student with another last-stage scale")
     c.add_argument("source", type=Path)
@@ -191,7 +194,11 @@ def fit_cmd(args) -> int:
     except ValueError as e:
         print(f"advantage_student: {e}", file=sys.stderr)
         return 2
-    adv, spread = per_plan(adv)
+    try:
+        adv, spread = per_plan(adv, args.spread_power)
+    except ValueError as e:
+        print(f"advantage_student: --spread-power: {e}", file=sys.stderr)
+        return 2
     x, lev, adv, lift = x[spread], lev[spread], adv[spread], lift[spread]
     kw = dict(settings, weight_decay=args.weight_decay, seed=args.seed, limit=limit)
     val = ""
@@ -206,7 +213,8 @@ def fit_cmd(args) -> int:
                f"{s_in['stake_kept']:.1%})")
     model = fit_advantage(x, lev, adv, **kw)
     model["training"] = {"rounds": rounds, "lifts": len(recs), "plans": len(x),
-                         "cache": str(args.cache), "student": str(args.student), **kw}
+                         "cache": str(args.cache), "student": str(args.student),
+                         "spread_power": args.spread_power, **kw}
     if isinstance(student, AdvantageStudent):  # (the fit is its next stage)
         pol = student.with_stage(model, args.scale, name=args.save.name)
     else:

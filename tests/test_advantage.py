@@ -52,6 +52,10 @@ def test_plan_samples_and_per_plan_spread():
     norm, ok = per_plan(adv)
     np.testing.assert_array_equal(ok, [True, False])  # (all candidates equal: no spread)
     np.testing.assert_allclose(norm[0], adv[0] / adv[0].std())
+    np.testing.assert_allclose(per_plan(adv, 0.75)[0][0], adv[0] / adv[0].std() ** 0.75)
+    np.testing.assert_array_equal(per_plan(adv, 0)[0], adv)  # (power 0: the raw values)
+    with pytest.raises(ValueError, match=r"power must lie in \[0, 1\], got 2"):
+        per_plan(adv, 2)
     with pytest.raises(ValueError, match="plan_levels.*collect the round again"):
         plan_samples([{"plan_at": np.array([0]), "path": "old.npz"}], [np.zeros((1, 2))])
 
