@@ -139,6 +139,14 @@ def assert_quotes(quoted_cell: str, source_cells: list[str], what: str) -> None:
 README = ROOT / "README.md"
 REPRODUCTION = ROOT / "docs" / "reproduction" / "reproduction.md"
 AGENTS = ROOT / "docs" / "agents.md"
+#: the friction study docs/agents.md summarises and links (the measurements behind its agents)
+STUDY = ROOT / "docs" / "agents_v1" / "friction" / "study.md"
+
+
+def agents_docs_text() -> str:
+    """docs/agents.md and the friction study, whitespace collapsed: where the agents' figures
+    are quoted."""
+    return " ".join((AGENTS.read_text() + "\n" + STUDY.read_text()).split())
 BENCHMARKS = ROOT / "BENCHMARKS.md"
 
 #: README headline row -> the reproduction's headline row

@@ -97,9 +97,9 @@ def test_agents_v1_ablation_and_sensitivity_figures_are_the_reports():
     doc's format: relative difference % [95 % interval, kJ])."""
     import csv
 
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     rep = ROOT / "docs" / "agents_v1" / "friction"
 
     def paired(table: str, variant: str) -> str:
@@ -184,9 +184,9 @@ def test_agents_v1_dagger_figures_are_the_reports():
     """The DAgger figures quoted in docs/agents.md are those of its tables under
     docs/agents_v1/friction/dagger/ (rounds, selection on the evaluation set, held-out)."""
     import numpy as np
-    from test_docs import AGENTS
+    from test_docs import agents_docs_text
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     quotes, eps = _dagger_quotes("dagger", "runs/dagger/sweep2/e400h32", "dagger_student",
                                  "above")
     d, lo, hi = _paired(_first(eps["dagger_student"], 64), _first(eps["tuned_v1_friction"], 64))
@@ -203,9 +203,9 @@ def test_agents_v1_dagger_liftoff_figures_are_the_reports():
     import csv
 
     import numpy as np
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     quotes, eps = _dagger_quotes("dagger_liftoff", "runs/dagger_liftoff/s3/li_h64_e1500",
                                  "student", "against")
     fine = ROOT / "docs" / "agents_v1" / "friction" / "liftoff_estimator" / "fine"
@@ -243,11 +243,11 @@ def test_agents_v1_liftoff_estimator_figures_are_the_reports():
     import csv
 
     import numpy as np
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
     from baselines.load_estimator import LiftoffLoadEstimator
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     rep = ROOT / "docs" / "agents_v1" / "friction"
     # the README's table is the file's validation
     est = LiftoffLoadEstimator()
@@ -297,9 +297,9 @@ def test_agents_v1_after_dagger_figures_are_the_reports():
     import csv
 
     import numpy as np
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more"
     rounds = {r["round"]: r for r in csv.DictReader(open(rep / "rounds" / "rounds.csv"))}
     r4 = rounds["4"]
@@ -371,9 +371,9 @@ def test_agents_v1_how_lift_specific_the_teacher_is_quotes_its_tables():
     import csv
 
     import numpy as np
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more"
     com = {float(r["com_shift_mm"]): r for r in csv.DictReader(open(rep / "replay" /
                                                                     "replay.csv"))}
@@ -413,9 +413,9 @@ def test_agents_v1_deeper_and_memoryless_students_quote_their_tables():
     flew there), and the memoryless teacher's round 0 is quoted beside the usual one's."""
     import csv
 
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     rep = ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more"
     ev = {r["policy"]: r for r in csv.DictReader(open(rep / "evaluation" / "paired.csv"))
           if r["metric"] == "fc_energy"}
@@ -459,9 +459,9 @@ def test_agents_v1_saving_timeline_is_quoted_from_its_table():
     what each has at the end) are those of dagger_liftoff_more/timeline/timeline.csv."""
     import csv
 
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
-    text = " ".join(AGENTS.read_text().split())
+    text = agents_docs_text()
     rows = {float(r["time_s"]): r for r in csv.DictReader(open(
         ROOT / "docs" / "agents_v1" / "friction" / "dagger_liftoff_more" / "timeline" /
         "timeline.csv"))}
@@ -547,9 +547,9 @@ def test_improvement_readme_quotes_its_tables():
     missing = [q for q in quotes if q not in text]
     assert not missing, f"improvement/README.md does not quote its tables: {missing}"
     # docs/agents.md quotes the same figures
-    from test_docs import AGENTS
+    from test_docs import agents_docs_text
 
-    agents = " ".join(AGENTS.read_text().split())
+    agents = agents_docs_text()
     r5, r5p2 = (next(csv.DictReader(open(rep / d / "rounds.csv"))) for d in ("round5",
                                                                                "round5_p2"))
     short = [_fmt(float(r5["relative"]), float(r5["ci95_low"]), float(r5["ci95_high"]))
@@ -647,13 +647,13 @@ def test_own_flights_readme_quotes_its_tables():
     per-lift tables) and its held-out tables as they are; docs/agents.md quotes the same."""
     import csv
 
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
     from baselines.evaluate import paired
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "own_flights"
     text = " ".join((rep / "README.md").read_text().split())
-    agents = " ".join(AGENTS.read_text().split())
+    agents = agents_docs_text()
     readme = " ".join((ROOT / "README.md").read_text().split())
     quotes, short = [], []
     for d, lifts, words in (("round7", 384, " kJ on round 7's 384 train lifts"),
@@ -836,9 +836,9 @@ def test_own_flights_labels_and_groups_quote_their_tables():
     missing = [q for q in quotes if q not in text]
     assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
     # docs/agents.md: the candidates' range, the fit without them, and the groups' figures
-    from test_docs import AGENTS
+    from test_docs import agents_docs_text
 
-    agents = " ".join(AGENTS.read_text().split())
+    agents = agents_docs_text()
     rel = {p: 100 * float(pr[(p, "fc_energy")]["relative"]) for p in ev
            if p not in ("tuned_v1_friction", "student")}
     others = [v for p, v in rel.items() if p != "r7_res_silu"]
@@ -861,7 +861,7 @@ def test_own_flights_weights_and_the_chosen_students_held_out_tables_are_quoted(
     import csv
     import gzip
 
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
     from baselines.evaluate import paired
 
@@ -923,7 +923,7 @@ def test_own_flights_weights_and_the_chosen_students_held_out_tables_are_quoted(
                f"missed by {10 + 100 * float(fc['relative']):.1f} points on the 1024"]
     missing = [q for q in quotes if q not in text]
     assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
-    agents = " ".join(AGENTS.read_text().split())
+    agents = agents_docs_text()
     missing = [q for q in short if q not in agents]
     assert not missing, f"docs/agents.md does not quote the chosen student's tables: {missing}"
 
@@ -1022,7 +1022,7 @@ def test_own_flights_weight_125_and_the_committed_agent_are_quoted():
     import json
 
     import numpy as np
-    from test_docs import AGENTS, ROOT
+    from test_docs import ROOT, agents_docs_text
 
     from baselines.evaluate import paired
     from crane_env.io import file_sha256
@@ -1070,7 +1070,7 @@ def test_own_flights_weight_125_and_the_committed_agent_are_quoted():
     missing = [q for q in quotes if q not in text]
     assert not missing, f"own_flights/README.md does not quote its tables: {missing}"
     # docs/agents.md and README.md
-    agents = " ".join(AGENTS.read_text().split())
+    agents = agents_docs_text()
     sel_rel = float(pr[(chosen, "fc_energy")]["relative"])
     short = [f"{100 * sel_rel:.1f} % at {pace[chosen]:.3f} x on the selection set",
              f"{q1024} at {pace1024:.3f} x, no lift lost, {vs_r10} below `r10_elite_stake`"
@@ -1232,7 +1232,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
 
     import numpy as np
     import pytest
-    from test_docs import ROOT
+    from test_docs import ROOT, agents_docs_text
 
     from agents.advantage import AdvantageStudent
     from agents.distill import DistilledPolicy
@@ -1338,7 +1338,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
     assert "saves -14.0 % (-0.486 kJ) on the 256 held-out lifts" in " ".join(
         (own / "README.md").read_text().split())
 
-    agents = " ".join((ROOT / "docs" / "agents.md").read_text().split())
+    agents = agents_docs_text()
     for want in (f"{q1024} at {pace:.3f} x, no lift lost (-6.7 % on the 256, {share:.0f} % of the",
                  f"{missed:.1f} points short of the target",
                  f"{_fmt(float(fc['relative']), float(fc['ci95_low']), float(fc['ci95_high']))} "
