@@ -137,13 +137,16 @@ def _predict(out, levels, knots: int):
 def fit_advantage(x: np.ndarray, levels: np.ndarray, adv: np.ndarray, *, limit: float = 0.3,
                   hidden: int = 256, layers: int = 3, activation: str = "silu",
                   epochs: int = 100, batch_size: int = 256, lr: float = 1e-3,
-                  weight_decay: float = 0.0, seed: int = 0) -> dict[str, Any]:
+                  weight_decay: float = 0.0, input_noise: float = 0.0,
+                  seed: int = 0) -> dict[str, Any]:
     """Fit :math:`A(x, l)` (module docstring) to the candidates' advantages by least squares
     (every candidate of a plan an equal sample; AdamW, seeded minibatches of ``batch_size``
     plans, the rate falling from ``lr`` to 0 on a cosine). ``limit``: the teacher's range of
-    changes (``Planner.delta_max``), the box the maximiser is clipped to. Returns the model
-    (state, input statistics, advantage scale, settings, final loss and the advantages'
-    variance)."""
+    changes (``Planner.delta_max``), the box the maximiser is clipped to. ``input_noise``:
+    the standard deviation of a seeded Gaussian noise added to the standardised inputs of
+    every minibatch (0: none), a regulariser against fitting each lift's own features. Returns
+    the model (state, input statistics, advantage scale, settings, final loss and the
+    advantages' variance)."""
     import torch
 
     check_fit_settings(hidden=hidden, epochs=epochs, layers=layers, activation=activation,
@@ -159,6 +162,9 @@ def fit_advantage(x: np.ndarray, levels: np.ndarray, adv: np.ndarray, *, limit: 
         raise ValueError("fit_advantage: the samples hold NaN or infinite values")
     if not (isinstance(limit, (int, float)) and 0.0 < limit <= 1.0):
         raise ValueError(f"fit_advantage: limit must lie in (0, 1], got {limit!r}")
+    if not (isinstance(input_noise, (int, float)) and 0.0 <= input_noise <= 10.0):
+        raise ValueError(f"fit_advantage: input_noise must lie in [0, 10] (standard "
+                         f"deviations of the inputs), got {input_noise!r}")
     knots = levels.shape[2]
     torch.manual_seed(seed)
     mean, std = x.mean(axis=0), x.std(axis=0) + 1e-6
@@ -168,9 +174,15 @@ def fit_advantage(x: np.ndarray, levels: np.ndarray, adv: np.ndarray, *, limit: 
     at = torch.as_tensor(adv / scale, dtype=torch.float32)
     net = _net(x.shape[1], knots, hidden, layers, activation)
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay)
-    minibatch_steps(opt, len(x), epochs, batch_size, seed,
-                    lambda idx: torch.mean((_predict(net(xt[idx]), lt[idx], knots)
-                                            - at[idx]) ** 2))
+    noise = torch.Generator().manual_seed(seed + 1)
+
+    def loss_of(idx):
+        xi = xt[idx]
+        if input_noise:
+            xi = xi + input_noise * torch.randn(xi.shape, generator=noise)
+        return torch.mean((_predict(net(xi), lt[idx], knots) - at[idx]) ** 2)
+
+    minibatch_steps(opt, len(x), epochs, batch_size, seed, loss_of)
     with torch.no_grad():
         loss = float(torch.mean((_predict(net(xt), lt, knots) - at) ** 2)) * scale ** 2
     return {"state": {k: v.detach().clone() for k, v in net.state_dict().items()},

@@ -61,6 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--batch-size", type=int, default=256)
     f.add_argument("--lr", type=float, default=1e-3)
     f.add_argument("--weight-decay", type=float, default=0.0)
+    f.add_argument("--input-noise", type=float, default=0.0,
+                   help="Gaussian noise on the standardised inputs in training, in standard "
+                        "deviations (default 0: none)")
     f.add_argument("--spread-power", type=float, default=1.0,
                    help="each plan's advantages divided by their spread to this power "
                         "(default 1: in units of the spread; 0: raw)")
@@ -175,6 +178,9 @@ def fit_cmd(args) -> int:
                 "activation": args.activation, "batch_size": args.batch_size, "lr": args.lr}
     try:
         check_fit_settings(**settings)
+        if not 0.0 <= args.input_noise <= 10.0:
+            raise ValueError(f"--input-noise must lie in [0, 10] (standard deviations of the "
+                             f"inputs), got {args.input_noise}")
         student = load_student(args.student)
         rounds, recs = _rounds(args.cache, args.rounds)
     except ValueError as e:
@@ -200,7 +206,8 @@ def fit_cmd(args) -> int:
         print(f"advantage_student: --spread-power: {e}", file=sys.stderr)
         return 2
     x, lev, adv, lift = x[spread], lev[spread], adv[spread], lift[spread]
-    kw = dict(settings, weight_decay=args.weight_decay, seed=args.seed, limit=limit)
+    kw = dict(settings, weight_decay=args.weight_decay, seed=args.seed, limit=limit,
+              input_noise=args.input_noise)
     val = ""
     if args.val_every > 1 and len(recs) >= args.val_every:
         held = lift % args.val_every == args.val_every - 1

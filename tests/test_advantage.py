@@ -64,6 +64,8 @@ def test_the_fit_recovers_a_known_quadratic_advantage_and_its_maximiser():
     """Advantages drawn from A = g(x).l - l'Hl/2 with g linear in x and H fixed: the fit on
     candidates around no change gives the maximiser H^-1 g on new inputs, and the scores say
     so (nearly all the variance explained, nearly all the stake kept)."""
+    import torch
+
     from agents.advantage import _Fitted, fit_advantage, held_back_scores
 
     rng = np.random.default_rng(0)
@@ -93,6 +95,13 @@ def test_the_fit_recovers_a_known_quadratic_advantage_and_its_maximiser():
         fit_advantage(x, lev[:10], adv, epochs=1)
     with pytest.raises(ValueError, match="NaN or infinite"):
         fit_advantage(x, lev, np.where(adv > 0.1, np.nan, adv), epochs=1)
+    # input noise: seeded (the same fit twice), a different fit from none, and bounded
+    kw = dict(hidden=8, layers=1, epochs=2, batch_size=256)
+    a, b, c = (fit_advantage(x, lev, adv, input_noise=s, **kw) for s in (0.5, 0.5, 0.0))
+    assert all(torch.equal(a["state"][k], b["state"][k]) for k in a["state"])
+    assert not all(torch.equal(a["state"][k], c["state"][k]) for k in a["state"])
+    with pytest.raises(ValueError, match=r"input_noise must lie in \[0, 10\].*got -1"):
+        fit_advantage(x, lev, adv, input_noise=-1, epochs=1)
 
 
 def _fly(policy, n=3, steps=40, seed=30_000):
@@ -216,6 +225,10 @@ def test_advantage_script_fits_scores_and_refuses(tmp_path, capsys):
             == loaded.stages[0]["model"]["n_in"])
     assert advantage_student.main(args + ["--save", str(tmp_path / "a")]) == 2
     assert "exists" in capsys.readouterr().err
+    for bad, says in ((["--input-noise", "11"], "--input-noise must lie in [0, 10]"),
+                      (["--spread-power", "-1"], "--spread-power: per_plan: power must lie")):
+        assert advantage_student.main(args + bad + ["--save", str(tmp_path / "bad")]) == 2
+        assert says in capsys.readouterr().err and not (tmp_path / "bad").exists()
     # the records' returns are a quadratic of the levels: the form fits each plan exactly
     assert advantage_student.main(["form", "--cache", str(cache), "--rounds", "3"]) == 0
     assert ("4 lifts of rounds [3], 12 plans of 8 candidates: a quadratic of each plan's own "
