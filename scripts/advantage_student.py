@@ -18,6 +18,13 @@ of its last stage's change flown::
 
     python scripts/advantage_student.py scale runs/adv15 0.25 runs/adv15_x025
 
+``curve`` scores fits on more and more of the lifts not held back on the same held-back
+lifts (how the fit's reach grows with its lifts)::
+
+    python scripts/advantage_student.py curve --cache runs/dagger_pi16 --rounds 16,18 \
+        --student agents/trained/dagger_v1_friction --hidden 64 --layers 2 --weight-decay 0.1 \
+        --sizes 18,36,72,144,288
+
 ``form`` says how well the quadratic form fits each plan's own candidates alone (least
 squares per plan), the bound on what the form lets a fit of the state reach::
 
@@ -46,14 +53,36 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     f = sub.add_parser("fit", help="fit an advantage on collected rounds")
-    f.add_argument("--cache", type=Path, required=True)
-    f.add_argument("--rounds", required=True, help="comma-separated round numbers")
-    f.add_argument("--student", type=Path, required=True,
-                   help="the student the teacher continued with (its inputs are read)")
+    _fit_options(f)
     f.add_argument("--save", type=Path, required=True)
     f.add_argument("--scale", type=float, default=1.0,
                    help="the share of the fitted change flown (default 1)")
     f.add_argument("--val-every", type=int, default=0)
+    k = sub.add_parser("curve", help="held-back scores of fits on more and more lifts")
+    _fit_options(k)
+    k.add_argument("--sizes", required=True,
+                   help="comma-separated numbers of lifts to fit on, each at most the lifts "
+                        "not held back")
+    k.add_argument("--val-every", type=int, default=4,
+                   help="every k-th lift is held back and scores every fit (default 4)")
+    c = sub.add_parser("scale", help="copy an advantage student with another last-stage scale")
+    c.add_argument("source", type=Path)
+    c.add_argument("scale", type=float)
+    c.add_argument("dest", type=Path)
+    q = sub.add_parser("form", help="how well a quadratic fits each plan's candidates alone")
+    q.add_argument("--cache", type=Path, required=True)
+    q.add_argument("--rounds", required=True, help="comma-separated round numbers")
+    args = ap.parse_args(argv)
+    return {"fit": fit_cmd, "scale": scale_cmd, "form": form_cmd,
+            "curve": curve_cmd}[args.cmd](args)
+
+
+def _fit_options(f) -> None:
+    """The data and network options of ``fit`` and ``curve``."""
+    f.add_argument("--cache", type=Path, required=True)
+    f.add_argument("--rounds", required=True, help="comma-separated round numbers")
+    f.add_argument("--student", type=Path, required=True,
+                   help="the student the teacher continued with (its inputs are read)")
     f.add_argument("--hidden", type=int, default=256)
     f.add_argument("--layers", type=int, default=3)
     f.add_argument("--activation", default="silu")
@@ -68,15 +97,6 @@ def main(argv: list[str] | None = None) -> int:
                    help="each plan's advantages divided by their spread to this power "
                         "(default 1: in units of the spread; 0: raw)")
     f.add_argument("--seed", type=int, default=0)
-    c = sub.add_parser("scale", help="copy an advantage student with another last-stage scale")
-    c.add_argument("source", type=Path)
-    c.add_argument("scale", type=float)
-    c.add_argument("dest", type=Path)
-    q = sub.add_parser("form", help="how well a quadratic fits each plan's candidates alone")
-    q.add_argument("--cache", type=Path, required=True)
-    q.add_argument("--rounds", required=True, help="comma-separated round numbers")
-    args = ap.parse_args(argv)
-    return {"fit": fit_cmd, "scale": scale_cmd, "form": form_cmd}[args.cmd](args)
 
 
 def scale_cmd(args) -> int:
@@ -157,67 +177,94 @@ def form_cmd(args) -> int:
     return 0
 
 
-def fit_cmd(args) -> int:
-    from agents.advantage import (
-        AdvantageStudent,
-        fit_advantage,
-        held_back_scores,
-        load_student,
-        per_plan,
-        plan_samples,
-    )
+def _samples(args):
+    """``(student, rounds, recs, x, levels, advantages, lift, fit keywords)`` of ``fit`` and
+    ``curve``'s options: the plans with a spread, each in the units ``--spread-power`` sets;
+    ValueError with the message for the user."""
+    from agents.advantage import load_student, per_plan, plan_samples
     from agents.distill import check_fit_settings, inputs
     from crane_env.envs.lift_v1 import CraneLiftV1Env
     from scripts.dagger_planner import _rounds
+
+    settings = {"hidden": args.hidden, "epochs": args.epochs, "layers": args.layers,
+                "activation": args.activation, "batch_size": args.batch_size, "lr": args.lr}
+    check_fit_settings(**settings)
+    if not 0.0 <= args.input_noise <= 10.0:
+        raise ValueError(f"--input-noise must lie in [0, 10] (standard deviations of the "
+                         f"inputs), got {args.input_noise}")
+    if not 0.0 <= args.spread_power <= 1.0:
+        raise ValueError(f"--spread-power must lie in [0, 1], got {args.spread_power}")
+    student = load_student(args.student)
+    rounds, recs = _rounds(args.cache, args.rounds)
+    limit = _teacher_range(recs, args.student)
+    env = CraneLiftV1Env(reward_preset="friction")
+    env.reset(seed=0)
+    student.memory.set_observation_spec(env.observation_spec())
+    xs = [inputs(r["observations"], student.memory) for r in recs]
+    x, lev, adv, lift = plan_samples(recs, xs)
+    adv, spread = per_plan(adv, args.spread_power)
+    kw = dict(settings, weight_decay=args.weight_decay, seed=args.seed, limit=limit,
+              input_noise=args.input_noise)
+    return (student, rounds, recs, x[spread], lev[spread], adv[spread], lift[spread], kw)
+
+
+def _scores_line(s_out: dict, s_in: dict) -> str:
+    return (f"explained {s_out['explained']:.1%} (fitted {s_in['explained']:.1%}), stake kept "
+            f"by its best candidate {s_out['stake_kept']:.1%} (fitted {s_in['stake_kept']:.1%})")
+
+
+def curve_cmd(args) -> int:
+    """Fits on the first n of the lifts not held back (in a seeded random order, for each n
+    of ``--sizes``), each scored on the same held-back lifts: how the fit's reach to new
+    lifts grows with the lifts it has."""
+    from agents.advantage import fit_advantage, held_back_scores
+
+    try:
+        sizes = [int(n) for n in args.sizes.split(",")]
+        if args.val_every < 2:
+            raise ValueError(f"--val-every must be at least 2, got {args.val_every}")
+        _, rounds, recs, x, lev, adv, lift, kw = _samples(args)
+    except ValueError as e:
+        print(f"advantage_student: {e}", file=sys.stderr)
+        return 2
+    held = lift % args.val_every == args.val_every - 1
+    pool = np.array([k for k in range(len(recs)) if k % args.val_every != args.val_every - 1])
+    bad = [n for n in sizes if not 1 <= n <= len(pool)]
+    if bad:
+        print(f"advantage_student: --sizes {bad} out of range: {len(pool)} of the "
+              f"{len(recs)} lifts are not held back", file=sys.stderr)
+        return 2
+    order = np.random.default_rng(args.seed).permutation(pool)
+    print(f"{len(recs)} lifts of rounds {rounds}; held back: {len(np.unique(lift[held]))} "
+          f"lifts, {int(held.sum())} plans", flush=True)
+    for n in sizes:
+        use = np.isin(lift, order[:n])
+        part = fit_advantage(x[use], lev[use], adv[use], **kw)
+        print(f"fitted on {n} lifts ({int(use.sum())} plans): held-back "
+              + _scores_line(held_back_scores(part, x[held], lev[held], adv[held]),
+                             held_back_scores(part, x[use], lev[use], adv[use])), flush=True)
+    return 0
+
+
+def fit_cmd(args) -> int:
+    from agents.advantage import AdvantageStudent, fit_advantage, held_back_scores
 
     if args.save.exists():
         print(f"advantage_student: {args.save} exists; choose another --save",
               file=sys.stderr)
         return 2
-    settings = {"hidden": args.hidden, "epochs": args.epochs, "layers": args.layers,
-                "activation": args.activation, "batch_size": args.batch_size, "lr": args.lr}
     try:
-        check_fit_settings(**settings)
-        if not 0.0 <= args.input_noise <= 10.0:
-            raise ValueError(f"--input-noise must lie in [0, 10] (standard deviations of the "
-                             f"inputs), got {args.input_noise}")
-        student = load_student(args.student)
-        rounds, recs = _rounds(args.cache, args.rounds)
+        student, rounds, recs, x, lev, adv, lift, kw = _samples(args)
     except ValueError as e:
         print(f"advantage_student: {e}", file=sys.stderr)
         return 2
-    try:
-        limit = _teacher_range(recs, args.student)
-    except ValueError as e:
-        print(f"advantage_student: {e}", file=sys.stderr)
-        return 2
-    env = CraneLiftV1Env(reward_preset="friction")
-    env.reset(seed=0)
-    student.memory.set_observation_spec(env.observation_spec())
-    xs = [inputs(r["observations"], student.memory) for r in recs]
-    try:
-        x, lev, adv, lift = plan_samples(recs, xs)
-    except ValueError as e:
-        print(f"advantage_student: {e}", file=sys.stderr)
-        return 2
-    try:
-        adv, spread = per_plan(adv, args.spread_power)
-    except ValueError as e:
-        print(f"advantage_student: --spread-power: {e}", file=sys.stderr)
-        return 2
-    x, lev, adv, lift = x[spread], lev[spread], adv[spread], lift[spread]
-    kw = dict(settings, weight_decay=args.weight_decay, seed=args.seed, limit=limit,
-              input_noise=args.input_noise)
     val = ""
     if args.val_every > 1 and len(recs) >= args.val_every:
         held = lift % args.val_every == args.val_every - 1
         part = fit_advantage(x[~held], lev[~held], adv[~held], **kw)
-        s_in = held_back_scores(part, x[~held], lev[~held], adv[~held])
-        s_out = held_back_scores(part, x[held], lev[held], adv[held])
         val = (f"; held-back lifts ({len(np.unique(lift[held]))}, {int(held.sum())} plans): "
-               f"explained {s_out['explained']:.1%} (fitted {s_in['explained']:.1%}), stake "
-               f"kept by its best candidate {s_out['stake_kept']:.1%} (fitted "
-               f"{s_in['stake_kept']:.1%})")
+               + _scores_line(held_back_scores(part, x[held], lev[held], adv[held]),
+                              held_back_scores(part, x[~held], lev[~held], adv[~held])))
     model = fit_advantage(x, lev, adv, **kw)
     model["training"] = {"rounds": rounds, "lifts": len(recs), "plans": len(x),
                          "cache": str(args.cache), "student": str(args.student),
@@ -230,7 +277,8 @@ def fit_cmd(args) -> int:
     pol.save(args.save)
     print(f"advantage fit on {len(recs)} lifts of rounds {rounds} ({len(x)} plans, "
           f"{model['samples']} candidates): MSE {model['loss']:.3e} against a variance "
-          f"{model['target_var']:.3e}{val}; saved to {args.save} (stage {len(pol.stages)})", flush=True)
+          f"{model['target_var']:.3e}{val}; saved to {args.save} (stage {len(pol.stages)})",
+          flush=True)
     return 0
 
 

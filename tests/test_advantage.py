@@ -226,9 +226,19 @@ def test_advantage_script_fits_scores_and_refuses(tmp_path, capsys):
     assert advantage_student.main(args + ["--save", str(tmp_path / "a")]) == 2
     assert "exists" in capsys.readouterr().err
     for bad, says in ((["--input-noise", "11"], "--input-noise must lie in [0, 10]"),
-                      (["--spread-power", "-1"], "--spread-power: per_plan: power must lie")):
+                      (["--spread-power", "-1"], "--spread-power must lie in [0, 1]")):
         assert advantage_student.main(args + bad + ["--save", str(tmp_path / "bad")]) == 2
         assert says in capsys.readouterr().err and not (tmp_path / "bad").exists()
+    # the learning curve: fits on 1 and 2 of the lifts not held back, scored on the others
+    curve = ["curve"] + args[1:args.index("--val-every")] + args[args.index("--hidden"):]
+    assert advantage_student.main(curve + ["--val-every", "2", "--sizes", "1,2"]) == 0
+    out = capsys.readouterr().out
+    assert "4 lifts of rounds [3]; held back: 2 lifts, 6 plans" in out
+    assert "fitted on 1 lifts (3 plans): held-back explained" in out
+    assert "fitted on 2 lifts (6 plans): held-back explained" in out
+    assert advantage_student.main(curve + ["--val-every", "2", "--sizes", "3"]) == 2
+    assert "--sizes [3] out of range: 2 of the 4 lifts are not held back" in (
+        capsys.readouterr().err)
     # the records' returns are a quadratic of the levels: the form fits each plan exactly
     assert advantage_student.main(["form", "--cache", str(cache), "--rounds", "3"]) == 0
     assert ("4 lifts of rounds [3], 12 plans of 8 candidates: a quadratic of each plan's own "

@@ -1257,6 +1257,27 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
         r"average\), and its best candidate keeps ([\d.]+)% of the stake",
         (rep / "form.log").read_text())}
+    # the learning curve: curve.log's two runs (the small network's, then the big one's)
+    runs = (rep / "curve.log").read_text().split("\n\n")
+    point = (r"fitted on (\d+) lifts \(\d+ plans\): held-back explained ([\d.]+)% \(fitted "
+             r"([\d.]+)%\), stake kept by its best candidate ([\d.]+)%")
+    curve = [{n: (e, f, k) for n, e, f, k in re.findall(point, run)}
+             for run in runs if run.strip()]
+    assert len(curve) == 2 and "--hidden 64" in runs[0] and "--hidden" not in runs[1]
+    small, big = curve
+    for n in sorted(small, key=int):
+        e, f, k = small[n]
+        row = f"| {n} | {e} % ({f} %) | {k} % |"
+        if n in big:
+            eb, fb, kb = big[n]
+            row += f" {eb} % ({fb} %) | {kb} % |"
+        quotes.append(row)
+    sizes = ["18", "36", "72", "144", "288"]
+    gains = [float(small[b][0]) - float(small[a][0]) for a, b in
+             zip(sizes[:-1], sizes[1:], strict=True)]
+    quotes.append("doubling of the lifts adds less to the small fit's held-back share ("
+                  + ", ".join(f"{g:.1f}" for g in gains[:-1]) + f" and {gains[-1]:.1f} points)")
+    assert gains == sorted(gains, reverse=True)
     quotes.append(f"explains {form['16'][0]} % of their variance at the median plan of round 16 "
                   f"({form['15'][0]} % of round 15), and its best candidate keeps {form['16'][1]} % "
                   f"of the stake ({form['15'][1]} %)")
