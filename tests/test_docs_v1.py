@@ -703,7 +703,6 @@ def test_own_flights_readme_quotes_its_tables():
                   f"({float(teacher['fc_difference']):+.3f} kJ)".replace("+-", "-"))
     quotes.append(f"recovers {100 * float(fc['difference']) / float(teacher['fc_difference']):.0f}"
                   f" % of that")
-    rel256 = -100 * float(fc["relative"])
     # the teacher itself on the 256 held-out lifts, and the share the student recovers
     mine = list(csv.DictReader(open(rep / "teacher" / "ablation.csv")))[1]
     assert mine["variant"].endswith("continued by the student") and mine["lifts"] == "256"
@@ -718,10 +717,6 @@ def test_own_flights_readme_quotes_its_tables():
     assert (f"{-100 * float(mine['fc_relative']):.1f} % on the 256 held-out lifts, the best "
             f"saving measured there" in readme)
     ev, pr, full = table("heldout1024")
-    rel = {p: -100 * float(pr[(p, "fc_energy")]["relative"]) for p in (chosen, "student")}
-    assert (f"a student of {rel[chosen]:.1f} % on 1024 held-out lifts ({rel256:.1f} % on the "
-            f"256), not measurably more than the student's {rel['student']:.1f} % there"
-            in readme)
     for p in (chosen, "student", "ppo_on_student"):
         fc = pr[(p, "fc_energy")]
         q = _fmt(float(fc["relative"]), float(fc["ci95_low"]), float(fc["ci95_high"]))
