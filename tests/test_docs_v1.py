@@ -1246,7 +1246,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             continue
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
-    assert len(quotes) == 22
+    assert len(quotes) == 24
     form = {r: (median, kept) for r, median, kept in re.findall(
         r"rounds \[(\d+)\], \d+ plans of 48 candidates: a quadratic of each plan's own "
         r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
@@ -1288,7 +1288,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         pace_e = float(ens_ev[p]["lift_time"]) / 14.9753
         quotes.append(f"(`{p}`, {pace_e:.3f} x)")
     for table in ("selection", "selection_more", "selection_ensemble", "selection_spread",
-                  "selection_noise"):
+                  "selection_noise", "selection_pace"):
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
         pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
         full = full or float(ev["full_speed"]["lift_time"])
@@ -1298,7 +1298,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             f, k = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
             lost = round(1024 * (1 - float(r["success_rate"])))
             pace = float(r["lift_time"]) / full
-            if p.startswith(("adv16p075", "adv16n06", "adv1618n06")):  # (in words)
+            if p.startswith(("adv16p075", "adv16n06", "adv1618n06", "adv19")):  # (in words)
                 quotes.append(f"{_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
                               f" at")
                 quotes.append(f"({pace:.3f} x)")
