@@ -78,6 +78,20 @@ def plan_samples(recs: Sequence[dict], xs: Sequence[np.ndarray]
             np.concatenate(out_k))
 
 
+#: the allowed ranges of the fit's two regularisers: :func:`fit_advantage`'s ``input_noise``
+#: (standard deviations of the inputs) and :func:`per_plan`'s ``power``
+INPUT_NOISE_RANGE = (0.0, 10.0)
+SPREAD_POWER_RANGE = (0.0, 1.0)
+INPUT_NOISE_UNIT = " (standard deviations of the inputs)"
+
+
+def check_range(name: str, value: Any, bounds: tuple[float, float], unit: str = "") -> None:
+    """ValueError naming ``name`` when ``value`` is not a number within ``bounds``."""
+    lo, hi = bounds
+    if not (isinstance(value, (int, float)) and lo <= value <= hi):
+        raise ValueError(f"{name} must lie in [{lo:g}, {hi:g}]{unit}, got {value!r}")
+
+
 def per_plan(adv: np.ndarray, power: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Each plan's advantages ``(P, C)`` divided by their spread over its candidates (to the
     ``power``: 1 puts every plan in units of its own spread, 0 leaves the raw values), and
@@ -86,8 +100,7 @@ def per_plan(adv: np.ndarray, power: float = 1.0) -> tuple[np.ndarray, np.ndarra
     the next (a contact that some candidates make and others avoid); the maximiser does not
     depend on their scale, and fitted on the raw values the few plans of largest spread decide
     the fit."""
-    if not (isinstance(power, (int, float)) and 0.0 <= power <= 1.0):
-        raise ValueError(f"per_plan: power must lie in [0, 1], got {power!r}")
+    check_range("per_plan: power", power, SPREAD_POWER_RANGE)
     sd = adv.std(axis=1)
     ok = sd > 1e-12
     out = np.zeros_like(adv)
@@ -162,9 +175,7 @@ def fit_advantage(x: np.ndarray, levels: np.ndarray, adv: np.ndarray, *, limit: 
         raise ValueError("fit_advantage: the samples hold NaN or infinite values")
     if not (isinstance(limit, (int, float)) and 0.0 < limit <= 1.0):
         raise ValueError(f"fit_advantage: limit must lie in (0, 1], got {limit!r}")
-    if not (isinstance(input_noise, (int, float)) and 0.0 <= input_noise <= 10.0):
-        raise ValueError(f"fit_advantage: input_noise must lie in [0, 10] (standard "
-                         f"deviations of the inputs), got {input_noise!r}")
+    check_range("fit_advantage: input_noise", input_noise, INPUT_NOISE_RANGE, INPUT_NOISE_UNIT)
     knots = levels.shape[2]
     torch.manual_seed(seed)
     mean, std = x.mean(axis=0), x.std(axis=0) + 1e-6
@@ -361,5 +372,6 @@ def load_student(path: str | Path) -> DistilledPolicy | AdvantageStudent:
                      f"base.json, and advantage.pt for an advantage student)")
 
 
-__all__ = ["ADVANTAGE_FILE", "AdvantageStudent", "fit_advantage", "held_back_scores",
+__all__ = ["ADVANTAGE_FILE", "INPUT_NOISE_RANGE", "INPUT_NOISE_UNIT", "SPREAD_POWER_RANGE",
+           "AdvantageStudent", "check_range", "fit_advantage", "held_back_scores",
            "load_student", "per_plan", "plan_samples"]

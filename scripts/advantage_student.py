@@ -181,7 +181,15 @@ def _samples(args):
     """``(student, rounds, recs, x, levels, advantages, lift, fit keywords)`` of ``fit`` and
     ``curve``'s options: the plans with a spread, each in the units ``--spread-power`` sets;
     ValueError with the message for the user."""
-    from agents.advantage import load_student, per_plan, plan_samples
+    from agents.advantage import (
+        INPUT_NOISE_RANGE,
+        INPUT_NOISE_UNIT,
+        SPREAD_POWER_RANGE,
+        check_range,
+        load_student,
+        per_plan,
+        plan_samples,
+    )
     from agents.distill import check_fit_settings, inputs
     from crane_env.envs.lift_v1 import CraneLiftV1Env
     from scripts.dagger_planner import _rounds
@@ -189,11 +197,9 @@ def _samples(args):
     settings = {"hidden": args.hidden, "epochs": args.epochs, "layers": args.layers,
                 "activation": args.activation, "batch_size": args.batch_size, "lr": args.lr}
     check_fit_settings(**settings)
-    if not 0.0 <= args.input_noise <= 10.0:
-        raise ValueError(f"--input-noise must lie in [0, 10] (standard deviations of the "
-                         f"inputs), got {args.input_noise}")
-    if not 0.0 <= args.spread_power <= 1.0:
-        raise ValueError(f"--spread-power must lie in [0, 1], got {args.spread_power}")
+    # (before the records are read; the fit checks them again)
+    check_range("--input-noise", args.input_noise, INPUT_NOISE_RANGE, INPUT_NOISE_UNIT)
+    check_range("--spread-power", args.spread_power, SPREAD_POWER_RANGE)
     student = load_student(args.student)
     rounds, recs = _rounds(args.cache, args.rounds)
     limit = _teacher_range(recs, args.student)
