@@ -15,6 +15,10 @@ def _vec(default: tuple[float, float, float], unit: str, doc: str, lo: float, hi
                                                 hi=hi, lo_open=False, hi_open=False, n=3))
 
 
+#: the axes :meth:`Scenario.mirrored` reflects
+MIRROR_AXES = ("x", "y")
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One lift. SI units; the defaults are the paper's reference case (28 t, 10 mm, 0.30 Hz).
@@ -84,6 +88,25 @@ class Scenario:
     def replace(self, **changes) -> Scenario:
         """A copy with some fields changed."""
         return dataclasses.replace(self, **changes)
+
+    def mirrored(self, axis: str) -> Scenario:
+        """This lift reflected in the plane ``axis = 0`` (``"x"`` or ``"y"``): the centre of
+        mass and the initial offset negated along ``axis``, the ship's phase along it moved
+        by pi (``A sin(wt + phase +- pi) = -A sin(wt + phase)``). The crane is symmetric about
+        both planes when its ropes' attachments are (``container.attach_x_left ==
+        attach_x_right``, the default), so the mirrored lift runs as the mirror image of this
+        one, its observations mapped by :func:`crane_env.envs.spec.mirror_observations`
+        (tests/test_mirror_symmetry.py)."""
+        if axis not in MIRROR_AXES:
+            raise ValueError(f"mirror axis must be one of {', '.join(map(repr, MIRROR_AXES))}, "
+                             f"got {axis!r}")
+        k = MIRROR_AXES.index(axis)
+        com, off, phase = list(self.com_offset), list(self.initial_offset), list(self.ship_phase)
+        # (+-pi alike; the side that keeps the phase within its bounds)
+        com[k], off[k] = -com[k], -off[k]
+        phase[k] += math.pi if phase[k] <= 0.0 else -math.pi
+        return dataclasses.replace(self, com_offset=tuple(com), initial_offset=tuple(off),
+                                   ship_phase=tuple(phase))
 
     def to_dict(self) -> dict:
         return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)

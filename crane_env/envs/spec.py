@@ -221,6 +221,50 @@ OBSERVE_SHIP: dict[str, tuple[str, ...]] = {
     "full": ("position", "motion"), "position": ("position",), "none": ()}
 
 
+#: the observation under the reflection in the plane ``axis = 0`` of the world (the crane's
+#: symmetry, :meth:`crane_env.scenario.Scenario.mirrored`): per axis, the elements whose sign
+#: flips and the pairs that swap. A reflection flips the positions and velocities along the
+#: axis and the angles about the two other axes (angles are pseudovectors); along x the two
+#: ropes (falls 0, 1 and 2, 3) and the walls at +-x swap, along y each rope's two falls and
+#: the walls at +-y.
+MIRROR_RULES: dict[str, tuple[tuple[str, ...], tuple[tuple[str, str], ...]]] = {
+    "x": (("offset_x", "vel_x", "tilt_y", "yaw", "tilt_y_rate", "yaw_rate", "ship_x",
+           "ship_vx", "ship_phase_sin_x", "ship_phase_cos_x"),
+          (("fall_tension_0", "fall_tension_2"), ("fall_tension_1", "fall_tension_3"),
+           ("margin_px", "margin_mx"), ("wall_force_px", "wall_force_mx"))),
+    "y": (("offset_y", "vel_y", "tilt_x", "yaw", "tilt_x_rate", "yaw_rate", "ship_y",
+           "ship_vy", "ship_phase_sin_y", "ship_phase_cos_y"),
+          (("fall_tension_0", "fall_tension_1"), ("fall_tension_2", "fall_tension_3"),
+           ("margin_py", "margin_my"), ("wall_force_py", "wall_force_my"))),
+}
+
+
+def mirror_map(axis: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(index, sign)``, each ``(OBS_DIM,)``: element ``j`` of the mirrored observation is
+    ``sign[j] * obs[index[j]]`` (:data:`MIRROR_RULES`)."""
+    if axis not in MIRROR_RULES:
+        raise ValueError(f"mirror axis must be one of {', '.join(map(repr, MIRROR_RULES))}, "
+                         f"got {axis!r}")
+    flips, swaps = MIRROR_RULES[axis]
+    index, sign = np.arange(OBS_DIM), np.ones(OBS_DIM)
+    for a, b in swaps:
+        index[OBS_INDEX[a]], index[OBS_INDEX[b]] = OBS_INDEX[b], OBS_INDEX[a]
+    for name in flips:
+        sign[OBS_INDEX[name]] = -1.0
+    return index, sign
+
+
+def mirror_observations(obs: np.ndarray, axis: str) -> np.ndarray:
+    """Observations ``(..., OBS_DIM)`` of the lift mirrored along ``axis`` (``"x"`` or
+    ``"y"``): what the env shows for the mirrored scenario at the same moment."""
+    obs = np.asarray(obs)
+    if obs.shape[-1] != OBS_DIM:
+        raise ValueError(f"mirror_observations: observations have {obs.shape[-1]} elements; "
+                         f"CraneLift-v1's have {OBS_DIM}")
+    index, sign = mirror_map(axis)
+    return (obs[..., index] * sign).astype(obs.dtype, copy=False)
+
+
 def observation_structure() -> dict[str, int | slice]:
     """Name -> index of every observation element, plus slices of the groups of elements
     (``fall_tension``, ``offset``, ``vel``, ``tilt`` (the three angles), ``tilt_rate``,
@@ -464,9 +508,9 @@ if __name__ == "__main__":
 
 
 __all__ = ["COST_TERMS", "DIVISORS", "EP", "EPISODE", "EPISODE_NAMES", "FAILURES", "INFO_KEYS",
-           "M", "MEASUREMENTS", "MEASUREMENT_NAMES", "N_EP", "N_MEAS", "N_TERMS", "OBSERVATION",
-           "OBSERVE_SHIP", "OBS_DIM", "OBS_HIGH", "OBS_INDEX", "OBS_LOW", "OBS_NAMES",
-           "OBS_SOURCE", "PRESETS", "R", "REWARD", "REWARD_TERMS", "ObsElement",
-           "ObservationSpec", "RewardTerm", "divisor_values", "info_table", "obs_divisors",
-           "markdown_tables", "obs_mask", "observation_structure", "observation_table", "reward_table",
-           "reward_weights"]
+           "M", "MEASUREMENTS", "MEASUREMENT_NAMES", "MIRROR_RULES", "N_EP", "N_MEAS", "N_TERMS",
+           "OBSERVATION", "OBSERVE_SHIP", "OBS_DIM", "OBS_HIGH", "OBS_INDEX", "OBS_LOW",
+           "OBS_NAMES", "OBS_SOURCE", "PRESETS", "R", "REWARD", "REWARD_TERMS", "ObsElement",
+           "ObservationSpec", "RewardTerm", "divisor_values", "info_table", "markdown_tables",
+           "mirror_map", "mirror_observations", "obs_divisors", "obs_mask",
+           "observation_structure", "observation_table", "reward_table", "reward_weights"]
