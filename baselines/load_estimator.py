@@ -118,23 +118,44 @@ class LiftoffLoadEstimator:
                              f"{task.fidelity!r}" + ("" if same_config else " and another config")
                              + " (fit one for it with scripts/fit_load_estimator.py)")
 
-    def estimate_batch(self, obs: np.ndarray) -> np.ndarray | None:
+    def estimate_batch(self, obs: np.ndarray, symmetric: bool = False) -> np.ndarray | None:
         """Loads ``(n, 3)`` (mass kg, com x m, com y m) from ``obs`` ``(n, k + 1, 40)``, the
-        observations from the reset to step ``k``; None before the first fitted step."""
+        observations from the reset to step ``k``; None before the first fitted step.
+
+        ``symmetric``: the mean of the estimates of the lift and of its three mirror images
+        (:func:`crane_env.envs.spec.mirror_observations` along x, y and both, each estimate
+        reflected back). The crane is symmetric about both planes, so the true load's
+        reflection is the mirrored lift's load, but the fitted networks are not: their
+        estimates of a lift and of its image differ by up to a few millimetres. Their mean
+        is exactly equivariant, and closer to the truth at every step
+        (``scripts/load_estimator_mirror.py``); four times the work."""
         obs = np.asarray(obs)
         k = obs.shape[1] - 1
         if k < self.steps[0]:
             return None
         k = max(s for s in self.steps if s <= k)
+        if symmetric:
+            ox = S.mirror_observations(obs, "x")
+            images = (obs, ox, S.mirror_observations(obs, "y"), S.mirror_observations(ox, "y"))
+            out = np.mean([self._net_out(k, o) * (1.0, sx, sy) for o, sx, sy in
+                           zip(images, (1, -1, 1, -1), (1, 1, -1, -1), strict=True)], axis=0)
+        else:
+            out = self._net_out(k, obs)
+        return from_targets(out)
+
+    def _net_out(self, k: int, obs: np.ndarray) -> np.ndarray:
+        """Step ``k``'s network outputs ``(n, 3)`` (:func:`targets`' units) on ``obs``."""
         mu, sd, wl, bl, w1, b1, w2, b2, w3, b3 = self._nets[k]
         x = (step_features(obs[:, :k + 1]).reshape(len(obs), -1) - mu) / sd
         h = np.tanh(np.tanh(x @ w1 + b1) @ w2 + b2)
-        return from_targets(x @ wl + bl + h @ w3 + b3)
+        return x @ wl + bl + h @ w3 + b3
 
-    def estimate(self, history: Sequence[np.ndarray] | np.ndarray) -> np.ndarray | None:
+    def estimate(self, history: Sequence[np.ndarray] | np.ndarray,
+                 symmetric: bool = False) -> np.ndarray | None:
         """The load ``(mass kg, com x m, com y m)`` from one lift's observations since the
-        reset (``(k + 1, 40)``); None before the first fitted step."""
-        out = self.estimate_batch(np.asarray(history)[None])
+        reset (``(k + 1, 40)``); None before the first fitted step. ``symmetric``: see
+        :meth:`estimate_batch`."""
+        out = self.estimate_batch(np.asarray(history)[None], symmetric)
         return None if out is None else out[0]
 
 
@@ -143,13 +164,15 @@ class LoadFeatures:
     :meth:`start` with the reset's observations of some rows, :meth:`push` with every later
     batch, and read :meth:`features`: per row, whether there is an estimate yet (1 or 0) and
     the estimate in the networks' output scales ((mass - 22 t) / 10 t, com x / 5 cm,
-    com y / 5 cm), zeros before the first fitted step."""
+    com y / 5 cm), zeros before the first fitted step. ``symmetric``: the mean over the
+    lift's mirror images (:meth:`LiftoffLoadEstimator.estimate_batch`)."""
 
     #: the number of features per row
     SIZE = 4
 
-    def __init__(self, estimator: LiftoffLoadEstimator, n: int):
+    def __init__(self, estimator: LiftoffLoadEstimator, n: int, symmetric: bool = False):
         self.est = estimator
+        self.symmetric = bool(symmetric)  # (LiftoffLoadEstimator.estimate_batch's)
         self.depth = estimator.steps[-1] + 1  # the observations the last network reads
         self.hist = np.zeros((int(n), self.depth, len(S.OBS_NAMES)), dtype=np.float64)
         self.count = np.zeros(int(n), dtype=np.int64)
@@ -178,7 +201,8 @@ class LoadFeatures:
         """``(n, 4)``: see the class docstring."""
         for c in np.unique(self.count[self._fresh]):
             rows = np.flatnonzero(self._fresh & (self.count == c))
-            out = self.est.estimate_batch(self.hist[rows, :c]) if c > 0 else None
+            out = (self.est.estimate_batch(self.hist[rows, :c], self.symmetric) if c > 0
+                   else None)
             if out is None:
                 self._out[rows] = 0.0
             else:
@@ -193,8 +217,9 @@ class LoadReader:
     starts where its time fraction goes back or is 0 (:func:`baselines.base.lift_starts`), on
     the first batch after :meth:`reset` and when the batch size changes."""
 
-    def __init__(self, estimator: LiftoffLoadEstimator):
+    def __init__(self, estimator: LiftoffLoadEstimator, symmetric: bool = False):
         self.est = estimator
+        self.symmetric = bool(symmetric)
         self.reset()
 
     def reset(self) -> None:
@@ -208,7 +233,7 @@ class LoadReader:
         obs = np.asarray(obs, dtype=np.float64)
         t = obs[:, S.OBS_INDEX["time_fraction"]]
         if self._f is None or len(self._f.count) != len(obs):
-            self._f, self._last = LoadFeatures(self.est, len(obs)), None
+            self._f, self._last = LoadFeatures(self.est, len(obs), self.symmetric), None
         new = lift_starts(t, self._last)
         self._f.push(obs, ~new)
         if new.any():

@@ -41,7 +41,8 @@ planner, which sees only what the observation gives it (:class:`ScenarioEstimato
 lift-off load estimator of :mod:`baselines.load_estimator` (a fitted map from the first
 0.3-1.5 s of observations to the mass and the centre-of-mass offset) whenever it has one, and
 ``fine_replan`` re-plans more often during the lift-off (until ``fine_until`` s), when that
-reading is new.
+reading is new; ``load_symmetric=True`` reads it as the mean over the lift's mirror images
+(``LiftoffLoadEstimator.estimate_batch(..., symmetric=True)``, closer to the true load).
 
 ``memoryless=True`` starts each plan from no correction with the same random draws instead of
 from the rest of the last plan, so that the planner's action depends on the state it plans
@@ -127,6 +128,7 @@ class Planner:
     ensemble_com: float = 0.002
     load_window: int = 20
     load_estimator: str | None = None
+    load_symmetric: bool = False
     fine_replan: float = 0.0
     fine_until: float = 1.5
     memoryless: bool = False
@@ -182,6 +184,12 @@ class Planner:
             if not isinstance(self.load_estimator, str) or not self.load_estimator:
                 raise ValueError(f"Planner.load_estimator must be 'default' or the path of a "
                                  f"fitted estimator (.npz), got {self.load_estimator!r}")
+        if not isinstance(self.load_symmetric, bool):
+            raise ValueError(f"Planner.load_symmetric must be True or False, got "
+                             f"{self.load_symmetric!r}")
+        if self.load_symmetric and self.load_estimator is None:
+            raise ValueError("Planner.load_symmetric is a way of reading the lift-off load "
+                             "estimator; it needs load_estimator")
         for name in ("fine_replan", "fine_until"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
@@ -525,7 +533,7 @@ def plan_lift(scenario: Scenario, planner: Planner | None = None,
             # taken out by reading the nominal model the same way: its load is moved by the
             # difference between the lift's reading and the model's reading of itself
             if learned is not None:
-                learned_load = learned.estimate(history)
+                learned_load = learned.estimate(history, planner.load_symmetric)
             est = estimator.scenario(model_load if learned_load is None else learned_load)
             state = _observed_state(twin, est, actions, obs, spec, probe)
             members = [state] + [_observed_state(

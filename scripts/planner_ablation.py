@@ -22,7 +22,8 @@ afresh from no correction instead of from the rest of the last one
 rollouts the student of ``--continue-with`` flies, its candidates changing the student's
 correction over the first ``--window`` s (``Planner(continue_with=..., window=...)``);
 "following its elite": the planner applies its last elite's mean instead of its best plan
-(``Planner(follow="elite")``).
+(``Planner(follow="elite")``); "the symmetric lift-off estimator": the estimator's reading
+averaged over the lift's mirror images (``Planner(load_symmetric=True)``).
 
     .venv/bin/python scripts/planner_ablation.py --n 16 --out docs/agents_v1/friction/ablation
 
@@ -63,6 +64,7 @@ class Variant(NamedTuple):
     replan: float = 1.0  # the planner's replanning period (s)
     load_window: int = 20  # load samples the observing planner's reading averages
     estimator: bool = False  # the observing planner's load from the lift-off load estimator
+    symmetric: bool = False  # that reading averaged over the lift's mirror images (Planner)
     fine: float = 0.0  # re-planning period (s) until 1.5 s into the lift (0: `replan` always)
     extra: bool = False  # run only when named in --variants
     memoryless: bool = False  # every plan afresh, not from the rest of the last (Planner)
@@ -95,6 +97,8 @@ GROUPS: dict[str, Variant] = {
         (), replan=0.5, estimator=True, extra=True),
     "observing with the lift-off estimator replanning every 0.5 s and 0.1 s until 1.5 s": Variant(
         (), replan=0.5, estimator=True, fine=0.1, extra=True),
+    "observing with the symmetric lift-off estimator replanning every 0.5 s and 0.1 s until "
+    "1.5 s": Variant((), replan=0.5, estimator=True, symmetric=True, fine=0.1, extra=True),
     "observing replanning every 0.5 s and 0.1 s until 1.5 s": Variant(
         (), replan=0.5, fine=0.1, extra=True),
     "oracle replanning every 0.5 s and 0.1 s until 1.5 s": Variant(
@@ -184,6 +188,7 @@ def main(argv: list[str] | None = None) -> int:
                           given_from=v.since, ensemble=v.ensemble, replan=v.replan,
                           load_window=v.load_window,
                           load_estimator=args.estimator if v.estimator else None,
+                          load_symmetric=v.symmetric,
                           fine_replan=v.fine, memoryless=v.memoryless, follow=v.follow,
                           **({"continue_with": args.continue_with, "window": args.window}
                              if v.continued else {}))

@@ -118,6 +118,17 @@ def test_planner_with_the_estimator_and_fine_replanning():
     load = est.estimate(fine["observations"][:16])  # the last plan's: 1.5 s, step 15
     assert fine["estimate"].cargo_mass == pytest.approx(load[0])
     assert fine["estimate"].com_offset[:2] == pytest.approx(tuple(load[1:]))
+    # the symmetric reading: the mean over the lift's mirror images
+    with pytest.raises(ValueError, match="load_symmetric .* needs load_estimator"):
+        Planner(oracle=False, load_symmetric=True)
+    with pytest.raises(ValueError, match="load_symmetric must be True or False"):
+        Planner(oracle=False, load_estimator="default", load_symmetric="yes")
+    sym = plan_lift(sc, Planner(**quick, fine_replan=0.1, fine_until=1.5,
+                                load_estimator="default", load_symmetric=True), kw, max_steps=20)
+    load = est.estimate(sym["observations"][:16], symmetric=True)
+    assert sym["estimate"].com_offset[:2] == pytest.approx(tuple(load[1:]))
+    assert sym["estimate"].com_offset[:2] != pytest.approx(tuple(est.estimate(
+        sym["observations"][:16])[1:]), abs=1e-6)
 
 
 def test_load_features_follow_each_rows_lift():
@@ -240,3 +251,41 @@ def test_distilled_student_with_the_lift_off_reading(tmp_path):
     b = np.concatenate([pol.base.act(o[None])[:, 0] for o in env_obs])
     np.testing.assert_allclose(acts, np.clip(b + predict(model, inputs(env_obs, LiftoffMemory())),
                                              -1, 1), atol=1e-6)
+
+
+def test_symmetric_estimate_is_equivariant_and_closer_to_the_load():
+    """The mean over a lift's mirror images: the mirrored lift's estimate is the estimate
+    reflected (exactly), where the plain networks' estimates of a lift and of its image
+    differ; and on 200 lifts none of the shipped fit's lifts (seeds 3 600 000 on) it is
+    closer to the true centre of mass at 0.5, 0.7 and 1.0 s."""
+    from baselines.load_estimator import LoadFeatures, LoadReader
+    from crane_env.envs.spec import mirror_observations
+
+    est = LiftoffLoadEstimator()
+    obs, truth = lift_traces(200, 3_600_000, 10)
+    for k in (5, 7, 10):
+        o = obs[:, :k + 1]
+        ox = mirror_observations(o, "x")
+        sym, sym_x = est.estimate_batch(o, symmetric=True), est.estimate_batch(ox, symmetric=True)
+        np.testing.assert_allclose(sym_x, sym * (1.0, -1.0, 1.0), rtol=1e-9, atol=1e-12)
+        sym_y = est.estimate_batch(mirror_observations(o, "y"), symmetric=True)
+        np.testing.assert_allclose(sym_y, sym * (1.0, 1.0, -1.0), rtol=1e-9, atol=1e-12)
+        plain, plain_x = est.estimate_batch(o), est.estimate_batch(ox)
+        assert np.max(np.abs(plain_x[:, 1] + plain[:, 1])) > 1e-4  # (0.1 mm apart at least)
+        rms = [np.sqrt(np.mean(np.sum((e[:, 1:] - truth[:, 1:]) ** 2, axis=1)))
+               for e in (plain, sym)]
+        assert rms[1] < rms[0], (k, rms)
+    assert est.estimate(obs[4, :8], symmetric=True) == pytest.approx(
+        est.estimate_batch(obs[4:5, :8], symmetric=True)[0], rel=1e-12)
+    # the policies' readers pass it on; the plain reading is unchanged by the option's default
+    f, g = LoadFeatures(est, 200, symmetric=True), LoadReader(est)
+    f.start(np.arange(200), obs[:, 0])
+    g.read(obs[:, 0])
+    for k in range(1, 8):
+        f.push(obs[:, k])
+        plain_features = g.read(obs[:, k])
+    np.testing.assert_allclose(f.features()[:, 1:],
+                               targets(est.estimate_batch(obs[:, :8], symmetric=True)),
+                               rtol=1e-12)
+    np.testing.assert_allclose(plain_features[:, 1:], targets(est.estimate_batch(obs[:, :8])),
+                               rtol=1e-12)
