@@ -129,6 +129,27 @@ class LiftoffMemory:
         return {"kind": "liftoff", "sha256": self.est.sha256}
 
 
+def mirror_inputs(x: np.ndarray, axis: str) -> np.ndarray:
+    """The inputs ``(n, 44)`` of a student with the lift-off reading (the observation and
+    :class:`LiftoffMemory`'s four features) for the lift mirrored along ``axis`` (``"x"``,
+    ``"y"``; :meth:`crane_env.scenario.Scenario.mirrored`): the observation mirrored
+    (:func:`crane_env.envs.spec.mirror_observations`), the reading's centre of mass negated
+    along the axis, its flag and mass kept. What the student would see on the mirrored lift
+    had the reading been reflected with it (the symmetric reading is,
+    ``LiftoffLoadEstimator.estimate_batch(..., symmetric=True)``)."""
+    from crane_env.envs import spec as S
+
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != S.OBS_DIM + LiftoffMemory.DIM:
+        raise ValueError(f"mirror_inputs: expected inputs (n, {S.OBS_DIM + LiftoffMemory.DIM})"
+                         f" (a CraneLift-v1 observation and the lift-off reading), got "
+                         f"{x.shape}")
+    out = np.concatenate([S.mirror_observations(x[:, :S.OBS_DIM], axis),
+                          x[:, S.OBS_DIM:]], axis=1)
+    out[:, S.OBS_DIM + (2 if axis == "x" else 3)] *= -1.0  # (flag, mass, com x, com y)
+    return out
+
+
 class ShipLookahead:
     """:class:`LiftoffMemory`'s reading and, after it, where the ship (the cell's walls) will
     be: for each axis and look-ahead ``tau`` (the fixed ``TAUS``, and the time the lift would
@@ -614,6 +635,6 @@ class DistilledPolicy(HoistPolicy):
 
 
 __all__ = ["DistilledPolicy", "LiftoffMemory", "LoadMemory", "collect", "ensemble", "fit", "inputs",
-           "load_beside_student", "minibatch_steps", "save_beside_student",
+           "load_beside_student", "minibatch_steps", "mirror_inputs", "save_beside_student",
            "check_fit_settings", "lift_record", "memory_key", "planner_round", "predict",
            "same_memory"]

@@ -96,7 +96,24 @@ def _fit_options(f) -> None:
     f.add_argument("--spread-power", type=float, default=1.0,
                    help="each plan's advantages divided by their spread to this power "
                         "(default 1: in units of the spread; 0: raw)")
+    f.add_argument("--mirror", action="store_true",
+                   help="fit on every plan and its three mirror images (the crane's "
+                        "symmetries: the inputs mirrored along x, y and both, the same "
+                        "candidates and advantages); the held-back scores stay on the plans "
+                        "themselves")
     f.add_argument("--seed", type=int, default=0)
+
+
+def _images(args, x, lev, adv):
+    """The samples, and with ``--mirror`` their mirror images after them
+    (:func:`agents.distill.mirror_inputs`)."""
+    if not args.mirror:
+        return x, lev, adv
+    from agents.distill import mirror_inputs
+
+    xm = mirror_inputs(x, "x")
+    xs = [x, xm, mirror_inputs(x, "y"), mirror_inputs(xm, "y")]
+    return np.concatenate(xs), np.concatenate([lev] * 4), np.concatenate([adv] * 4)
 
 
 def scale_cmd(args) -> int:
@@ -245,7 +262,7 @@ def curve_cmd(args) -> int:
           f"lifts, {int(held.sum())} plans", flush=True)
     for n in sizes:
         use = np.isin(lift, order[:n])
-        part = fit_advantage(x[use], lev[use], adv[use], **kw)
+        part = fit_advantage(*_images(args, x[use], lev[use], adv[use]), **kw)
         print(f"fitted on {n} lifts ({int(use.sum())} plans): held-back "
               + _scores_line(held_back_scores(part, x[held], lev[held], adv[held]),
                              held_back_scores(part, x[use], lev[use], adv[use])), flush=True)
@@ -267,14 +284,14 @@ def fit_cmd(args) -> int:
     val = ""
     if args.val_every > 1 and len(recs) >= args.val_every:
         held = lift % args.val_every == args.val_every - 1
-        part = fit_advantage(x[~held], lev[~held], adv[~held], **kw)
+        part = fit_advantage(*_images(args, x[~held], lev[~held], adv[~held]), **kw)
         val = (f"; held-back lifts ({len(np.unique(lift[held]))}, {int(held.sum())} plans): "
                + _scores_line(held_back_scores(part, x[held], lev[held], adv[held]),
                               held_back_scores(part, x[~held], lev[~held], adv[~held])))
-    model = fit_advantage(x, lev, adv, **kw)
+    model = fit_advantage(*_images(args, x, lev, adv), **kw)
     model["training"] = {"rounds": rounds, "lifts": len(recs), "plans": len(x),
                          "cache": str(args.cache), "student": str(args.student),
-                         "spread_power": args.spread_power, **kw}
+                         "spread_power": args.spread_power, "mirror": bool(args.mirror), **kw}
     if isinstance(student, AdvantageStudent):  # (the fit is its next stage)
         pol = student.with_stage(model, args.scale, name=args.save.name)
     else:

@@ -225,6 +225,17 @@ def test_advantage_script_fits_scores_and_refuses(tmp_path, capsys):
             == loaded.stages[0]["model"]["n_in"])
     assert advantage_student.main(args + ["--save", str(tmp_path / "a")]) == 2
     assert "exists" in capsys.readouterr().err
+    # with the plans' mirror images: four times the candidates fitted, the same held-back
+    # plans scored, another fit
+    assert advantage_student.main(args + ["--mirror", "--save", str(tmp_path / "m")]) == 0
+    out = capsys.readouterr().out
+    assert "(12 plans, 384 candidates)" in out and "held-back lifts (2, 6 plans)" in out
+    mirrored = AdvantageStudent.load(tmp_path / "m").stages[0]["model"]
+    assert mirrored["training"]["mirror"] is True
+    assert loaded.stages[0]["model"]["training"]["mirror"] is False
+    x = inputs(obs[None], student.memory)
+    assert not np.allclose(AdvantageStudent.load(tmp_path / "m").fitted[0].best(x),
+                           loaded.fitted[0].best(x))
     for bad, says in ((["--input-noise", "11"], "--input-noise must lie in [0, 10]"),
                       (["--spread-power", "-1"], "--spread-power must lie in [0, 1]")):
         assert advantage_student.main(args + bad + ["--save", str(tmp_path / "bad")]) == 2
@@ -309,3 +320,20 @@ def test_stages_add_their_changes_and_a_planner_flies_an_advantage_student(tmp_p
               continue_with=str(tmp_path / "two"), window=0.5, delta_max=1e-9)
     same = plan_lift(MEDIUM, Planner(**kw), {"reward_preset": "friction"}, max_steps=steps)
     np.testing.assert_allclose(same["actions"], alone, atol=1e-5)
+
+
+def test_mirror_inputs_reflect_the_observation_and_the_reading():
+    from agents.distill import mirror_inputs
+    from crane_env.envs import spec as S
+
+    x = np.random.default_rng(3).normal(size=(5, S.OBS_DIM + 4))
+    for axis, com in (("x", S.OBS_DIM + 2), ("y", S.OBS_DIM + 3)):
+        m = mirror_inputs(x, axis)
+        np.testing.assert_array_equal(m[:, :S.OBS_DIM], S.mirror_observations(x[:, :S.OBS_DIM],
+                                                                               axis))
+        np.testing.assert_array_equal(m[:, com], -x[:, com])
+        keep = [S.OBS_DIM, S.OBS_DIM + 1, S.OBS_DIM + 5 - (com - S.OBS_DIM)]
+        np.testing.assert_array_equal(m[:, keep], x[:, keep])  # (flag, mass, the other com)
+        np.testing.assert_array_equal(mirror_inputs(m, axis), x)
+    with pytest.raises(ValueError, match=r"expected inputs \(n, 44\)"):
+        mirror_inputs(x[:, :40], "x")

@@ -288,6 +288,65 @@ def test_agents_v1_liftoff_estimator_figures_are_the_reports():
     assert np.isfinite(list(fine.values())).all()
 
 
+def test_liftoff_estimator_mirror_figures_are_its_table():
+    """The estimator README's mirror-image figures are those of mirror.md (written by
+    scripts/load_estimator_mirror.py), whose plain errors are the shipped file's stored
+    validation errors (the same 3000 lifts), and the symmetric mean is the closer at every
+    step's centre of mass."""
+    import numpy as np
+    from test_docs import ROOT
+
+    from baselines.load_estimator import LiftoffLoadEstimator
+
+    d = ROOT / "docs" / "agents_v1" / "friction" / "liftoff_estimator"
+    rows = {}
+    for line in (d / "mirror.md").read_text().splitlines():
+        cells = [c.strip() for c in line.split("|")[1:-1]]
+        if len(cells) == 9 and cells[0][:1].isdigit():
+            rows[cells[0]] = cells
+    m = LiftoffLoadEstimator().meta
+    assert list(rows) == [f"{x:.1f}" for x in np.arange(3, 16) / 10]
+    for i, (t, r) in enumerate(rows.items()):
+        assert r[1] == f"{1e3 * m['val_rmse_com_x'][i]:.2f} / {1e3 * m['val_rmse_com_y'][i]:.2f}"
+        assert r[3] == f"{100 * m['val_within_2mm'][i]:.1f} %", t
+        px, py = (float(v) for v in r[1].split(" / "))
+        sx, sy = (float(v) for v in r[2].split(" / "))
+        assert sx < px and sy < py, t
+        assert float(r[4].rstrip(" %")) > float(r[3].rstrip(" %")), t
+    text = " ".join((d / "README.md").read_text().split("<!-- mirror -->")[1]
+                    .split("<!-- /mirror -->")[0].split())
+    r5, r7, r10 = rows["0.5"], rows["0.7"], rows["1.0"]
+    quotes = [f"{r5[7]} mm apart at the median at 0.5 s ({r5[8]} mm at the 95th percentile), "
+              f"{r10[7]} mm at 1.0 s ({r10[8]} mm)",
+              f"within 2 mm on {r5[4]} of the lifts at 0.5 s ({r5[3]} for the plain estimate), "
+              f"{r7[4]} at 0.7 s ({r7[3]}) and {r10[4]} at 1.0 s ({r10[3]})",
+              f"RMSE at 1.0 s is {r10[2]} mm ({r10[1]} mm), its mass RMSE {r10[6]} ({r10[5]})"]
+    # the planner with it, beside the plain one on the same lifts
+    import csv
+
+    sym = d / "symmetric"
+    rows_a = list(csv.DictReader(open(sym / "ablation.csv")))
+    assert [r["variant"].split(" replanning")[0] for r in rows_a[1:]] == [
+        "observing with the lift-off estimator", "observing with the symmetric lift-off estimator"]
+    plain_fine = list(csv.DictReader(open(d / "fine" / "ablation.csv")))[1]
+    assert rows_a[1]["fc_difference"] == plain_fine["fc_difference"]  # (run again: the same)
+    eps = list(csv.DictReader(open(sym / "episodes.csv")))
+
+    def fc(prefix):
+        return {int(r["episode"]): float(r["fc_energy"]) for r in eps
+                if r["policy"].startswith(prefix)}
+
+    full = " ".join((d / "README.md").read_text().split())
+    for r in rows_a[2:0:-1]:
+        quotes.append(f"{100 * float(r['fc_relative']):.1f} % [{float(r['ci95_low']):.3f}, "
+                      f"{float(r['ci95_high']):.3f}]")
+    dd, lo, hi = _paired(fc("observing with the symmetric"), fc("observing with the lift-off"))
+    quotes.append(f"{dd:+.3f} kJ [{lo:+.3f}, {hi:+.3f}], not measurable")
+    assert lo < 0 < hi
+    missing = [q for q in quotes[:3] if q not in text] + [q for q in quotes[3:] if q not in full]
+    assert not missing, f"the estimator README does not quote mirror.md: {missing}"
+
+
 def test_agents_v1_after_dagger_figures_are_the_reports():
     """The figures of what was tried after the lift-off DAgger, quoted in docs/agents.md, are
     those of docs/agents_v1/friction/dagger_liftoff_more/: the fifth round, every candidate on
@@ -1246,7 +1305,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             continue
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
-    assert len(quotes) == 24
+    assert len(quotes) == 28
     form = {r: (median, kept) for r, median, kept in re.findall(
         r"rounds \[(\d+)\], \d+ plans of 48 candidates: a quadratic of each plan's own "
         r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
@@ -1288,7 +1347,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         pace_e = float(ens_ev[p]["lift_time"]) / 14.9753
         quotes.append(f"(`{p}`, {pace_e:.3f} x)")
     for table in ("selection", "selection_more", "selection_ensemble", "selection_spread",
-                  "selection_noise", "selection_pace"):
+                  "selection_noise", "selection_pace", "selection_mirror"):
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
         pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
         full = full or float(ev["full_speed"]["lift_time"])
@@ -1298,7 +1357,8 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             f, k = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
             lost = round(1024 * (1 - float(r["success_rate"])))
             pace = float(r["lift_time"]) / full
-            if p.startswith(("adv16p075", "adv16n06", "adv1618n06", "adv19")):  # (in words)
+            if p.startswith(("adv16p075", "adv16n06", "adv1618n06", "adv19", "adv16_mirror",
+                             "adv1618_mirror")):  # (in words)
                 quotes.append(f"{_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
                               f" at")
                 quotes.append(f"({pace:.3f} x)")
