@@ -10,13 +10,15 @@ corrections) and writes, per fitted step, the errors of the plain and of the sym
 estimate (centre of mass X / Y RMSE, share within 2 mm, mass RMSE) and how far the plain
 estimates of a lift and of its images are apart (the largest horizontal distance between
 the lift's estimate and an image's estimate reflected back; median and 95th percentile over
-the lifts). The table is written atomically; an existing ``--out`` is kept.
+the lifts). The table is written atomically; an existing ``--out`` is kept. It then prints
+what one call of each costs (on every lift, and on one lift, at the last fitted step).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -92,6 +94,19 @@ def main(argv=None) -> int:
             + table(est, obs, truth, period))
     atomic_write_text(args.out, text)
     print(text, end="")
+    # what the mean costs: one call on every lift, and on one, at the last step (best of 5)
+    k = est.steps[-1]
+    for label, o in (("every lift", obs[:, :k + 1]), ("one lift", obs[:1, :k + 1])):
+        cost = []
+        for symmetric in (False, True):
+            best = np.inf
+            for _ in range(5):
+                t0 = time.perf_counter()
+                est.estimate_batch(o, symmetric)
+                best = min(best, time.perf_counter() - t0)
+            cost.append(best)
+        print(f"estimate at {k * period:.1f} s on {label} ({len(o)}): plain "
+              f"{cost[0] * 1e3:.3f} ms, symmetric {cost[1] * 1e3:.3f} ms")
     return 0
 
 
