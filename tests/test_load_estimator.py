@@ -289,3 +289,22 @@ def test_symmetric_estimate_is_equivariant_and_closer_to_the_load():
                                rtol=1e-12)
     np.testing.assert_allclose(plain_features[:, 1:], targets(est.estimate_batch(obs[:, :8])),
                                rtol=1e-12)
+
+
+def test_mirror_script_writes_its_table_and_keeps_an_existing_one(tmp_path, capsys):
+    from scripts import load_estimator_mirror
+
+    out = tmp_path / "mirror.md"
+    assert load_estimator_mirror.main(["--out", str(out), "--n", "12", "--seed",
+                                       "3800000"]) == 0
+    text = out.read_text()
+    assert text.startswith("12 lifts (seeds 3800000 + i)")
+    rows = [line for line in text.splitlines() if line.startswith("| 0.") or
+            line.startswith("| 1.")]
+    assert [r.split("|")[1].strip() for r in rows] == [f"{k / 10:.1f}" for k in range(3, 16)]
+    assert "symmetric" in capsys.readouterr().out
+    assert load_estimator_mirror.main(["--out", str(out), "--n", "12"]) == 2
+    assert "exists" in capsys.readouterr().err and out.read_text() == text
+    assert load_estimator_mirror.main(["--out", str(tmp_path / "b.md"), "--n", "3"]) == 2
+    assert "--n must be at least 10" in capsys.readouterr().err
+    assert not (tmp_path / "b.md").exists()
