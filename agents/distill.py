@@ -132,7 +132,7 @@ class LiftoffMemory:
 def mirror_inputs(x: np.ndarray, axis: str) -> np.ndarray:
     """The inputs ``(n, 44)`` of a student with the lift-off reading (the observation and
     :class:`LiftoffMemory`'s four features) for the lift mirrored along ``axis`` (``"x"``,
-    ``"y"``; :meth:`crane_env.scenario.Scenario.mirrored`): the observation mirrored
+    ``"y"``, ``"xy"``; :meth:`crane_env.scenario.Scenario.mirrored`): the observation mirrored
     (:func:`crane_env.envs.spec.mirror_observations`), the reading's centre of mass negated
     along the axis, its flag and mass kept. What the student would see on the mirrored lift
     had the reading been reflected with it (the symmetric reading is,
@@ -144,10 +144,11 @@ def mirror_inputs(x: np.ndarray, axis: str) -> np.ndarray:
         raise ValueError(f"mirror_inputs: expected inputs (n, {S.OBS_DIM + LiftoffMemory.DIM})"
                          f" (a CraneLift-v1 observation and the lift-off reading), got "
                          f"{x.shape}")
-    out = np.concatenate([S.mirror_observations(x[:, :S.OBS_DIM], axis),
-                          x[:, S.OBS_DIM:]], axis=1)
-    out[:, S.OBS_DIM + (2 if axis == "x" else 3)] *= -1.0  # (flag, mass, com x, com y)
-    return out
+    from baselines.load_estimator import reflection
+
+    # (the reading: its flag, then the load)
+    return np.concatenate([S.mirror_observations(x[:, :S.OBS_DIM], axis), x[:, S.OBS_DIM:]
+                           * np.concatenate([[1.0], reflection(axis)])], axis=1)
 
 
 class ShipLookahead:

@@ -84,6 +84,12 @@ def from_targets(out: np.ndarray) -> np.ndarray:
                      COM_SCALE * out[:, 1], COM_SCALE * out[:, 2]], axis=1)
 
 
+def reflection(axis: str) -> np.ndarray:
+    """The signs ``(3,)`` that reflect a load (mass, com x, com y; or :func:`targets`' units)
+    along ``axis`` (:data:`crane_env.envs.spec.MIRRORS`)."""
+    return np.array([1.0, -1.0 if "x" in axis else 1.0, -1.0 if "y" in axis else 1.0])
+
+
 class LiftoffLoadEstimator:
     """The fitted estimator in ``path`` (an ``.npz`` written by :func:`save`)."""
 
@@ -127,20 +133,17 @@ class LiftoffLoadEstimator:
         reflected back). The crane is symmetric about both planes, so the true load's
         reflection is the mirrored lift's load, but the fitted networks are not: their
         estimates of a lift and of its image differ by up to a few millimetres. Their mean
-        is exactly equivariant, and closer to the truth at every step
+        is exactly equivariant, and closer to the true centre of mass at every step
         (``scripts/load_estimator_mirror.py``); four times the work."""
         obs = np.asarray(obs)
         k = obs.shape[1] - 1
         if k < self.steps[0]:
             return None
         k = max(s for s in self.steps if s <= k)
+        out = self._net_out(k, obs)
         if symmetric:
-            ox = S.mirror_observations(obs, "x")
-            images = (obs, ox, S.mirror_observations(obs, "y"), S.mirror_observations(ox, "y"))
-            out = np.mean([self._net_out(k, o) * (1.0, sx, sy) for o, sx, sy in
-                           zip(images, (1, -1, 1, -1), (1, 1, -1, -1), strict=True)], axis=0)
-        else:
-            out = self._net_out(k, obs)
+            out = np.mean([out] + [self._net_out(k, S.mirror_observations(obs, m))
+                                   * reflection(m) for m in S.MIRRORS], axis=0)
         return from_targets(out)
 
     def _net_out(self, k: int, obs: np.ndarray) -> np.ndarray:
@@ -349,4 +352,5 @@ def save(path: str | Path, nets: Mapping[int, list[np.ndarray]], meta: Mapping[s
 
 
 __all__ = ["DEFAULT_PATH", "LiftoffLoadEstimator", "LoadFeatures", "LoadReader", "fit_step",
-           "from_targets", "lift_traces", "load", "save", "setting", "step_features", "targets"]
+           "from_targets", "lift_traces", "load", "reflection", "save", "setting", "step_features",
+           "targets"]

@@ -42,7 +42,8 @@ lift-off load estimator of :mod:`baselines.load_estimator` (a fitted map from th
 0.3-1.5 s of observations to the mass and the centre-of-mass offset) whenever it has one, and
 ``fine_replan`` re-plans more often during the lift-off (until ``fine_until`` s), when that
 reading is new; ``load_symmetric=True`` reads it as the mean over the lift's mirror images
-(``LiftoffLoadEstimator.estimate_batch(..., symmetric=True)``, closer to the true load).
+(``LiftoffLoadEstimator.estimate_batch(..., symmetric=True)``, closer to the true centre of
+mass).
 
 ``memoryless=True`` starts each plan from no correction with the same random draws instead of
 from the rest of the last plan, so that the planner's action depends on the state it plans

@@ -110,9 +110,9 @@ def _images(args, x, lev, adv):
     if not args.mirror:
         return x, lev, adv
     from agents.distill import mirror_inputs
+    from crane_env.envs.spec import MIRRORS
 
-    xm = mirror_inputs(x, "x")
-    xs = [x, xm, mirror_inputs(x, "y"), mirror_inputs(xm, "y")]
+    xs = [x] + [mirror_inputs(x, m) for m in MIRRORS]
     return np.concatenate(xs), np.concatenate([lev] * 4), np.concatenate([adv] * 4)
 
 

@@ -33,15 +33,14 @@ from scripts.fit_load_estimator import errors, traces  # noqa: E402
 def apart(est, obs: np.ndarray) -> np.ndarray:
     """Per lift, the largest horizontal distance (m) between the plain estimate and the plain
     estimates of its three mirror images, reflected back."""
+    from baselines.load_estimator import reflection
     from crane_env.envs import spec as S
 
-    ox = S.mirror_observations(obs, "x")
     base = est.estimate_batch(obs)
     out = np.zeros(len(obs))
-    for o, sx, sy in ((ox, -1, 1), (S.mirror_observations(obs, "y"), 1, -1),
-                      (S.mirror_observations(ox, "y"), -1, -1)):
-        im = est.estimate_batch(o)
-        out = np.maximum(out, np.hypot(base[:, 1] - sx * im[:, 1], base[:, 2] - sy * im[:, 2]))
+    for m in S.MIRRORS:
+        back = est.estimate_batch(S.mirror_observations(obs, m)) * reflection(m)
+        out = np.maximum(out, np.hypot(*(base - back)[:, 1:].T))
     return out
 
 

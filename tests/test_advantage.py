@@ -335,5 +335,7 @@ def test_mirror_inputs_reflect_the_observation_and_the_reading():
         keep = [S.OBS_DIM, S.OBS_DIM + 1, S.OBS_DIM + 5 - (com - S.OBS_DIM)]
         np.testing.assert_array_equal(m[:, keep], x[:, keep])  # (flag, mass, the other com)
         np.testing.assert_array_equal(mirror_inputs(m, axis), x)
+    np.testing.assert_array_equal(mirror_inputs(x, "xy"), mirror_inputs(mirror_inputs(x, "x"),
+                                                                        "y"))
     with pytest.raises(ValueError, match=r"expected inputs \(n, 44\)"):
         mirror_inputs(x[:, :40], "x")

@@ -59,6 +59,11 @@ def test_the_mirror_maps_are_commuting_involutions():
         np.testing.assert_array_equal(S.mirror_observations(m, axis), obs)
     np.testing.assert_array_equal(S.mirror_observations(S.mirror_observations(obs, "x"), "y"),
                                   S.mirror_observations(S.mirror_observations(obs, "y"), "x"))
+    # "xy": the two reflections, an involution too
+    both = S.mirror_observations(obs, "xy")
+    np.testing.assert_array_equal(both, S.mirror_observations(S.mirror_observations(obs, "x"),
+                                                              "y"))
+    np.testing.assert_array_equal(S.mirror_observations(both, "xy"), obs)
     # what a reflection leaves alone: the hoist, the motor, the ship's amplitude and frequency
     for axis in MIRROR_AXES:
         index, sign = S.mirror_map(axis)

@@ -239,24 +239,34 @@ MIRROR_RULES: dict[str, tuple[tuple[str, ...], tuple[tuple[str, str], ...]]] = {
 }
 
 
+#: a lift's three mirror images: reflected in x, in y, and in both (a half turn about the
+#: vertical)
+MIRRORS = ("x", "y", "xy")
+
+
 def mirror_map(axis: str) -> tuple[np.ndarray, np.ndarray]:
     """``(index, sign)``, each ``(OBS_DIM,)``: element ``j`` of the mirrored observation is
-    ``sign[j] * obs[index[j]]`` (:data:`MIRROR_RULES`)."""
-    if axis not in MIRROR_RULES:
-        raise ValueError(f"mirror axis must be one of {', '.join(map(repr, MIRROR_RULES))}, "
+    ``sign[j] * obs[index[j]]`` (:data:`MIRROR_RULES`; ``"xy"``: the two reflections one
+    after the other)."""
+    if axis not in MIRRORS:
+        raise ValueError(f"mirror axis must be one of {', '.join(map(repr, MIRRORS))}, "
                          f"got {axis!r}")
-    flips, swaps = MIRROR_RULES[axis]
     index, sign = np.arange(OBS_DIM), np.ones(OBS_DIM)
-    for a, b in swaps:
-        index[OBS_INDEX[a]], index[OBS_INDEX[b]] = OBS_INDEX[b], OBS_INDEX[a]
-    for name in flips:
-        sign[OBS_INDEX[name]] = -1.0
+    for a in axis:
+        flips, swaps = MIRROR_RULES[a]
+        step, flip = np.arange(OBS_DIM), np.ones(OBS_DIM)
+        for u, v in swaps:
+            step[OBS_INDEX[u]], step[OBS_INDEX[v]] = OBS_INDEX[v], OBS_INDEX[u]
+        for name in flips:
+            flip[OBS_INDEX[name]] = -1.0
+        index, sign = index[step], sign[step] * flip
     return index, sign
 
 
 def mirror_observations(obs: np.ndarray, axis: str) -> np.ndarray:
-    """Observations ``(..., OBS_DIM)`` of the lift mirrored along ``axis`` (``"x"`` or
-    ``"y"``): what the env shows for the mirrored scenario at the same moment."""
+    """Observations ``(..., OBS_DIM)`` of the lift mirrored along ``axis`` (``"x"``, ``"y"``
+    or ``"xy"``, :data:`MIRRORS`): what the env shows for the mirrored scenario at the same
+    moment."""
     obs = np.asarray(obs)
     if obs.shape[-1] != OBS_DIM:
         raise ValueError(f"mirror_observations: observations have {obs.shape[-1]} elements; "
@@ -508,7 +518,8 @@ if __name__ == "__main__":
 
 
 __all__ = ["COST_TERMS", "DIVISORS", "EP", "EPISODE", "EPISODE_NAMES", "FAILURES", "INFO_KEYS",
-           "M", "MEASUREMENTS", "MEASUREMENT_NAMES", "MIRROR_RULES", "N_EP", "N_MEAS", "N_TERMS",
+           "M", "MEASUREMENTS", "MEASUREMENT_NAMES", "MIRRORS", "MIRROR_RULES", "N_EP", "N_MEAS",
+           "N_TERMS",
            "OBSERVATION", "OBSERVE_SHIP", "OBS_DIM", "OBS_HIGH", "OBS_INDEX", "OBS_LOW",
            "OBS_NAMES", "OBS_SOURCE", "PRESETS", "R", "REWARD", "REWARD_TERMS", "ObsElement",
            "ObservationSpec", "RewardTerm", "divisor_values", "info_table", "markdown_tables",
