@@ -288,11 +288,13 @@ def load_estimator(spec: str | None, sha256: str | None = None):
     return est
 
 
-def wrap_load_estimate(venv, spec: str | None):
+def wrap_load_estimate(venv, spec: str | None, symmetric: bool = False):
     """``venv`` with the lift-off load estimator's reading appended to every observation
     (:class:`baselines.load_estimator.LoadFeatures`, 4 elements) when ``spec`` names one;
-    else ``venv``. It wraps the residual wrapper (the base profile reads the env's own
-    observation) and is wrapped by the frame stack."""
+    else ``venv``. ``symmetric``: the reading is the mean over the lift's four mirror images
+    (``LiftoffLoadEstimator.estimate_batch(..., symmetric=True)``; config
+    ``load_estimate_symmetric``). It wraps the residual wrapper (the base profile reads the
+    env's own observation) and is wrapped by the frame stack."""
     est = load_estimator(spec)
     if est is None:
         return venv
@@ -315,7 +317,7 @@ def wrap_load_estimate(venv, spec: str | None):
             task = getattr(venv.unwrapped, "task", None)
             if task is not None:
                 est.check(task)
-            self.features = LoadFeatures(est, self.num_envs)
+            self.features = LoadFeatures(est, self.num_envs, symmetric)
 
         def _with(self, obs):
             return np.concatenate([obs, self.features.features()], axis=1).astype(np.float32)

@@ -148,7 +148,9 @@ class SB3Policy(HoistPolicy):
         self.load_estimator = load_estimator((self.record.get("config") or {})
                                              .get("load_estimate"),
                                              self.record.get("load_estimate_sha256"))
-        self._load = None if self.load_estimator is None else LoadReader(self.load_estimator)
+        symmetric = bool((self.record.get("config") or {}).get("load_estimate_symmetric"))
+        self._load = (None if self.load_estimator is None
+                      else LoadReader(self.load_estimator, symmetric))
         # a recurrent agent keeps its LSTM state per env, restarted where a row's time goes
         # back (a new lift), as SB3 restarted it at each episode start in training
         from agents.train import RECURRENT_ALGOS

@@ -260,6 +260,7 @@ SCHEMA: dict[str, Callable] = {
                                   "student_sha256": optional(string())})),
     "frame_stack": optional(integer(1)),
     "load_estimate": optional(string()),
+    "load_estimate_symmetric": boolean,
     "tensorboard": boolean,
     "progress_bar": boolean,
 }

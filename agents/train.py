@@ -82,6 +82,7 @@ DEFAULTS: dict[str, Any] = {
     "residual": None,
     "frame_stack": None,
     "load_estimate": None,
+    "load_estimate_symmetric": False,
     "tensorboard": True,
     "progress_bar": True,
 }
@@ -206,6 +207,11 @@ def load_train_config(path: str | Path | None = None, algo: str | None = None,
         raise ConfigError("policy", f"{cfg.get('policy')!r} with algo {cfg['algo']}: a "
                                     "recurrent algorithm (recurrent_ppo) takes MlpLstmPolicy, "
                                     "the others a policy without memory (MlpPolicy)")
+    if cfg.get("load_estimate_symmetric") and not cfg.get("load_estimate"):
+        raise ConfigError("load_estimate_symmetric", "true needs load_estimate (the "
+                                                     "estimator whose reading it averages over "
+                                                     "the lift's mirror images): set "
+                                                     "load_estimate: default, or drop it")
     env_kwargs(cfg["env"])  # validates
     return cfg
 
@@ -695,7 +701,9 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
     start_steps = 0
     venv = wrap_memory(wrap_load_estimate(wrap_residual(make_vec_env(num_envs, **kwargs),
                                                         cfg.get("residual")),
-                                          cfg.get("load_estimate")), cfg.get("frame_stack"))
+                                          cfg.get("load_estimate"),
+                                          cfg.get("load_estimate_symmetric", False)),
+                        cfg.get("frame_stack"))
     if resume_files is not None:
         model_path, vn_path, rb_path = resume_files
         try:
@@ -754,7 +762,8 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
                              kwargs.get("distribution"))
     eval_venv = VecMonitor(wrap_memory(wrap_load_estimate(
         wrap_residual(make_fixed_vec_env(eval_scen, **kwargs), cfg.get("residual")),
-        cfg.get("load_estimate")), cfg.get("frame_stack")))
+        cfg.get("load_estimate"), cfg.get("load_estimate_symmetric", False)),
+        cfg.get("frame_stack")))
     eval_env = VecNormalize(eval_venv, training=False, norm_obs=train_env.norm_obs,
                             norm_reward=False, clip_obs=train_env.clip_obs, gamma=gamma)
     SaveBest, EnergyEval, CheckpointEvery, StopOnSignal = _callbacks_module()

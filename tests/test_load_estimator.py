@@ -152,22 +152,23 @@ def test_load_features_follow_each_rows_lift():
     np.testing.assert_array_equal(again[[0, 2]], out[[0, 2]])
 
 
-@pytest.fixture(scope="module")
-def load_run(tmp_path_factory):
+@pytest.fixture(scope="module", params=[False, True], ids=["plain", "symmetric"])
+def load_run(request, tmp_path_factory):
     from conftest import tiny_v1_ppo
 
     from agents.train import load_train_config, train
 
     cfg = tiny_v1_ppo(residual={"baseline": "tuned_v1_friction", "scale": 0.3},
-                      load_estimate="default")
+                      load_estimate="default", load_estimate_symmetric=request.param)
     return train(load_train_config(None, "ppo", cfg), seed=0,
                  out=tmp_path_factory.mktemp("load") / "run", verbose=0)
 
 
 def test_agent_with_the_load_estimate_acts_on_what_it_was_trained_on(load_run):
-    """The agent's observation is the env's plus the estimator's reading of the lift so far,
-    in training (the VecEnv wrapper) as in the harness (SB3Policy): the same model inputs
-    step for step."""
+    """The agent's observation is the env's plus the estimator's reading of the lift so far
+    (with ``load_estimate_symmetric``, the mean over the lift's mirror images), in training
+    (the VecEnv wrapper) as in the harness (SB3Policy): the same model inputs step for
+    step."""
     from conftest import normalised_as_in_training
 
     from agents.envs import make_fixed_vec_env, wrap_load_estimate, wrap_residual
@@ -177,12 +178,14 @@ def test_agent_with_the_load_estimate_acts_on_what_it_was_trained_on(load_run):
 
     pol = SB3Policy(load_run)
     assert pol.load_estimator is not None
+    symmetric = pol.record["config"]["load_estimate_symmetric"]
+    assert pol._load.symmetric is symmetric
     assert pol.model.observation_space.shape == (44,)
     assert pol.observation_space.shape == (40,)  # what the harness feeds it
     scen = get_scenario_set("heldout", 2)
     venv = wrap_load_estimate(wrap_residual(make_fixed_vec_env(
         scen, id="CraneLift-v1", reward_preset="friction", max_episode_steps=200),
-        pol.record["config"]["residual"]), "default")
+        pol.record["config"]["residual"]), "default", symmetric)
     vn = normalised_as_in_training(load_run, venv, pol, 2)
     est = LiftoffLoadEstimator()
     history = []
@@ -191,8 +194,10 @@ def test_agent_with_the_load_estimate_acts_on_what_it_was_trained_on(load_run):
         raw = wrapped[:, :40]
         history.append(raw)
         if k >= est.steps[0]:  # the appended reading is the estimator's on the lift so far
-            np.testing.assert_allclose(wrapped[:, 41:], targets(est.estimate_batch(
-                np.stack(history, axis=1))), rtol=1e-5, atol=1e-6)
+            reading = targets(est.estimate_batch(np.stack(history, axis=1), symmetric))
+            np.testing.assert_allclose(wrapped[:, 41:], reading, rtol=1e-5, atol=1e-6)
+            other = targets(est.estimate_batch(np.stack(history, axis=1), not symmetric))
+            assert np.abs(wrapped[:, 41:] - other).max() > 1e-4  # the two readings differ
         model_in = pol.normalize(pol._stacked(pol._with_load(raw)))
         np.testing.assert_allclose(model_in, vn.normalize_obs(wrapped), rtol=1e-5, atol=1e-5)
         action, _ = pol.model.predict(model_in, deterministic=True)
@@ -200,6 +205,19 @@ def test_agent_with_the_load_estimate_acts_on_what_it_was_trained_on(load_run):
     assert np.all(vn.get_original_obs()[:, 40] == 1.0)
     res = evaluate(str(load_run), scen, env_id="CraneLift-v1", progress=False, name="l")
     assert len(res) == 2 and all(np.isfinite(r["fc_energy"]) for r in res)
+
+
+def test_symmetric_reading_needs_an_estimator():
+    from conftest import tiny_v1_ppo
+
+    from agents.train import load_train_config
+    from crane_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="load_estimate_symmetric: true needs load_estimate"):
+        load_train_config(None, "ppo", tiny_v1_ppo(load_estimate_symmetric=True))
+    with pytest.raises(ConfigError, match="load_estimate_symmetric"):
+        load_train_config(None, "ppo", tiny_v1_ppo(load_estimate="default",
+                                                   load_estimate_symmetric="yes"))
 
 
 def test_agent_refuses_another_estimator_than_it_was_trained_with(load_run):
