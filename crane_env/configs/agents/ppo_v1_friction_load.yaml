@@ -45,6 +45,9 @@ hyperparams:
 # residual RL: the applied speed reference is clip(base(obs) + scale * action, -1, 1)
 residual: {baseline: tuned_v1_friction, scale: 0.3}
 initial_action: 0.0
+# the lift-off load estimator's reading appended to the observation (4 elements);
+# load_estimate_symmetric: true would read it as the mean over the lift's four mirror
+# images (closer to the true load, 3x the cost per step; not used by this run)
 load_estimate: default
 tensorboard: false
 progress_bar: false
