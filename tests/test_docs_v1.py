@@ -1192,7 +1192,7 @@ def test_the_friction_pareto_of_every_policy_is_its_tables_means():
     by = {g["label"]: g for g in got}
     # the best committed agent is the agent of least F+C, every 256-lift planner below it
     agents = [g for g in got if g["kind"] == "agent"]
-    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16_small_x025"
+    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16to22_mirror_x025"
     best = by["advantage agent (advantage_v1_friction)"]["fc_energy"]
     assert all(g["fc_energy"] < best for g in got if g["kind"] == "planner")
     assert (d / "pareto.png").stat().st_size > 20_000
@@ -1305,7 +1305,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             continue
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
-    assert len(quotes) == 28
+    assert len(quotes) == 42
     form = {r: (median, kept) for r, median, kept in re.findall(
         r"rounds \[(\d+)\], \d+ plans of 48 candidates: a quadratic of each plan's own "
         r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
@@ -1332,6 +1332,16 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
     quotes.append("doubling of the lifts adds less to the small fit's held-back share ("
                   + ", ".join(f"{g:.1f}" for g in gains[:-1]) + f" and {gains[-1]:.1f} points)")
     assert gains == sorted(gains, reverse=True)
+    # the same curve on five rounds (curve960.log)
+    run960 = (rep / "curve960.log").read_text()
+    assert "--rounds 16,18,20,21,22" in run960 and "held back: 240 lifts" in run960
+    c960 = {n: (e, f, k) for n, e, f, k in re.findall(point, run960)}
+    assert sorted(c960, key=int) == ["45", "90", "180", "360", "720"]
+    for n, (e, f, k) in c960.items():
+        quotes.append(f"| {n} | {e} % ({f} %) | {k} % |")
+    last = [float(c960[n][0]) for n in ("180", "360", "720")]
+    assert round(last[1] - last[0], 1) == round(last[2] - last[1], 1) == 2.5
+    quotes.append("From 180 lifts on each doubling adds 2.5 points")
     quotes.append(f"explains {form['16'][0]} % of their variance at the median plan of round 16 "
                   f"({form['15'][0]} % of round 15), and its best candidate keeps {form['16'][1]} % "
                   f"of the stake ({form['15'][1]} %)")
@@ -1347,7 +1357,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         pace_e = float(ens_ev[p]["lift_time"]) / 14.9753
         quotes.append(f"(`{p}`, {pace_e:.3f} x)")
     for table in ("selection", "selection_more", "selection_ensemble", "selection_spread",
-                  "selection_noise", "selection_pace", "selection_mirror"):
+                  "selection_noise", "selection_pace", "selection_mirror", "selection_data"):
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
         pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
         full = full or float(ev["full_speed"]["lift_time"])
@@ -1358,7 +1368,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             lost = round(1024 * (1 - float(r["success_rate"])))
             pace = float(r["lift_time"]) / full
             if p.startswith(("adv16p075", "adv16n06", "adv1618n06", "adv19", "adv16_mirror",
-                             "adv1618_mirror")):  # (in words)
+                             "adv1618_mirror", "adv16to22")):  # (in words)
                 quotes.append(f"{_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
                               f" at")
                 quotes.append(f"({pace:.3f} x)")
@@ -1368,17 +1378,30 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             if p.startswith("adv") and pace <= 1.05 and lost == 0:
                 best[p] = float(f["difference"])
     chosen = min(best, key=best.get)
-    assert chosen == "adv16_small_x025"
+    assert chosen == "adv16to22_mirror_x025"
+    earlier = "adv16_small_x025"  # the rule's choice before the five rounds
     rows = _adv_rows(rep / "selection" / "episodes.csv.gz")
     vs = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in
-                                          ("dagger_v1_friction", chosen)],
+                                          ("dagger_v1_friction", earlier)],
                                          "dagger_v1_friction", ("fc_energy", "lift_time"))}
     quotes.append(f"-{-vs['fc_energy']['difference']:.3f} kJ [{vs['fc_energy']['ci95_low']:+.3f}, "
                   f"{vs['fc_energy']['ci95_high']:+.3f}] at {-vs['lift_time']['difference']:.3f} s "
                   f"shorter lifts [{vs['lift_time']['ci95_low']:+.3f}, "
                   f"{vs['lift_time']['ci95_high']:+.3f}]")
+    rows = _adv_rows(rep / "selection_data" / "episodes.csv.gz")
+    for ref, words in ((earlier, f" against `{earlier}` (not measurable) at "),
+                       ("dagger_v1_friction", " against `dagger_v1_friction`.")):
+        vs = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in (ref, chosen)],
+                                             ref, ("fc_energy", "lift_time"))}
+        q = (f"{vs['fc_energy']['difference']:+.3f} kJ [{vs['fc_energy']['ci95_low']:+.3f}, "
+             f"{vs['fc_energy']['ci95_high']:+.3f}]{words}").replace("+-", "-")
+        if ref == earlier:
+            assert vs["fc_energy"]["ci95_low"] < 0 < vs["fc_energy"]["ci95_high"]
+            q += (f"{vs['lift_time']['difference']:.3f} s longer lifts "
+                  f"[{vs['lift_time']['ci95_low']:+.3f}, {vs['lift_time']['ci95_high']:+.3f}]")
+        quotes.append(q)
     # the held-out lifts
-    d = rep / "heldout1024"
+    d = rep / "heldout1024_data"
     hev = {r["policy"]: r for r in csv.DictReader(open(d / "evaluation.csv"))}
     hpr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(d / "paired.csv"))}
     fc, pk = hpr[(chosen, "fc_energy")], hpr[(chosen, "peak_power_1ms")]
@@ -1391,10 +1414,23 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
                                           ("dagger_v1_friction", chosen)],
                                          "dagger_v1_friction", ("fc_energy", "lift_time"))}
     hvs = (f"{hv['fc_energy']['difference']:+.3f} kJ [{hv['fc_energy']['ci95_low']:+.3f}, "
-           f"{hv['fc_energy']['ci95_high']:+.3f}] (not measurable), at "
+           f"{hv['fc_energy']['ci95_high']:+.3f}], at "
            f"{hv['lift_time']['difference']:+.3f} s [{hv['lift_time']['ci95_low']:+.3f}, "
            f"{hv['lift_time']['ci95_high']:+.3f}] in lift time").replace("+-", "-")
-    assert hv["fc_energy"]["ci95_low"] < 0 < hv["fc_energy"]["ci95_high"]
+    assert hv["fc_energy"]["ci95_high"] < 0
+    he = {q["metric"]: q for q in paired([r for r in hrows if r["policy"] in (earlier, chosen)],
+                                         earlier, ("fc_energy", "lift_time"))}
+    assert he["fc_energy"]["ci95_high"] < 0  # measurably below the earlier agent
+    quotes.append(f"against `{earlier}`, {he['fc_energy']['difference']:+.3f} kJ "
+                  f"[{he['fc_energy']['ci95_low']:+.3f}, {he['fc_energy']['ci95_high']:+.3f}] "
+                  f"at {he['lift_time']['difference']:.3f} s longer lifts "
+                  f"[{he['lift_time']['ci95_low']:+.3f}, {he['lift_time']['ci95_high']:+.3f}]"
+                  .replace("+-", "-"))
+    # the earlier agent's first flight on these lifts gave the same figures
+    old = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout1024" / "paired.csv"))
+           if r["metric"] == "fc_energy"}
+    assert old[earlier] == {r["policy"]: r for r in csv.DictReader(open(d / "paired.csv"))
+                            if r["metric"] == "fc_energy"}[earlier]
     first = [r for r in hrows if r["episode"] < 256]
     f1 = {q["policy"]: q for q in paired(first, "tuned_v1_friction", ("fc_energy",))}[chosen]
     p256 = (np.mean([r["lift_time"] for r in first if r["policy"] == chosen])
@@ -1416,7 +1452,8 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         (own / "README.md").read_text().split())
 
     agents = agents_docs_text()
-    for want in (f"{q1024} at {pace:.3f} x, no lift lost (-6.7 % on the 256, {share:.0f} % of the",
+    for want in (f"{q1024} at {pace:.3f} x, no lift lost ({100 * f1['relative']:.1f} % on the 256, "
+                 f"{share:.0f} % of the",
                  f"{missed:.1f} points short of the target",
                  f"{_fmt(float(fc['relative']), float(fc['ci95_low']), float(fc['ci95_high']))} "
                  f"at {pace:.3f} x, no lift lost, peak 1 ms power "
@@ -1439,7 +1476,8 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
     pol = AdvantageStudent.load(agent)
     assert [st["scale"] for st in pol.stages] == [0.25]
     training = pol.stages[0]["model"]["training"]
-    assert training["rounds"] == [16] and training["student"] == rec["student"]["directory"]
+    assert training["rounds"] == [16, 18, 20, 21, 22] and training["mirror"] is True
+    assert training["student"] == rec["student"]["directory"]
     dagger = DistilledPolicy.load(ROOT / rec["student"]["directory"])
     for a, b in ((pol.student.model, dagger.model), (pol.student.model["prior"],
                                                      dagger.model["prior"])):
