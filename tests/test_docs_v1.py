@@ -1192,7 +1192,7 @@ def test_the_friction_pareto_of_every_policy_is_its_tables_means():
     by = {g["label"]: g for g in got}
     # the best committed agent is the agent of least F+C, every 256-lift planner below it
     agents = [g for g in got if g["kind"] == "agent"]
-    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16to22_mirror_x025"
+    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16to23_mirror_x025"
     best = by["advantage agent (advantage_v1_friction)"]["fc_energy"]
     assert all(g["fc_energy"] < best for g in got if g["kind"] == "planner")
     assert (d / "pareto.png").stat().st_size > 20_000
@@ -1305,7 +1305,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             continue
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
-    assert len(quotes) == 42
+    assert len(quotes) == 44
     form = {r: (median, kept) for r, median, kept in re.findall(
         r"rounds \[(\d+)\], \d+ plans of 48 candidates: a quadratic of each plan's own "
         r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
@@ -1357,7 +1357,8 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         pace_e = float(ens_ev[p]["lift_time"]) / 14.9753
         quotes.append(f"(`{p}`, {pace_e:.3f} x)")
     for table in ("selection", "selection_more", "selection_ensemble", "selection_spread",
-                  "selection_noise", "selection_pace", "selection_mirror", "selection_data"):
+                  "selection_noise", "selection_pace", "selection_mirror", "selection_data",
+                  "selection_data23"):
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
         pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
         full = full or float(ev["full_speed"]["lift_time"])
@@ -1368,7 +1369,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             lost = round(1024 * (1 - float(r["success_rate"])))
             pace = float(r["lift_time"]) / full
             if p.startswith(("adv16p075", "adv16n06", "adv1618n06", "adv19", "adv16_mirror",
-                             "adv1618_mirror", "adv16to22")):  # (in words)
+                             "adv1618_mirror", "adv16to22", "adv16to23")):  # (in words)
                 quotes.append(f"{_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
                               f" at")
                 quotes.append(f"({pace:.3f} x)")
@@ -1378,7 +1379,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             if p.startswith("adv") and pace <= 1.05 and lost == 0:
                 best[p] = float(f["difference"])
     chosen = min(best, key=best.get)
-    assert chosen == "adv16to22_mirror_x025"
+    assert chosen == "adv16to23_mirror_x025"
     earlier = "adv16_small_x025"  # the rule's choice before the five rounds
     rows = _adv_rows(rep / "selection" / "episodes.csv.gz")
     vs = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in
@@ -1388,10 +1389,11 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
                   f"{vs['fc_energy']['ci95_high']:+.3f}] at {-vs['lift_time']['difference']:.3f} s "
                   f"shorter lifts [{vs['lift_time']['ci95_low']:+.3f}, "
                   f"{vs['lift_time']['ci95_high']:+.3f}]")
+    five = "adv16to22_mirror_x025"  # the rule's choice on five rounds
     rows = _adv_rows(rep / "selection_data" / "episodes.csv.gz")
     for ref, words in ((earlier, f" against `{earlier}` (not measurable) at "),
                        ("dagger_v1_friction", " against `dagger_v1_friction`.")):
-        vs = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in (ref, chosen)],
+        vs = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in (ref, five)],
                                              ref, ("fc_energy", "lift_time"))}
         q = (f"{vs['fc_energy']['difference']:+.3f} kJ [{vs['fc_energy']['ci95_low']:+.3f}, "
              f"{vs['fc_energy']['ci95_high']:+.3f}]{words}").replace("+-", "-")
@@ -1400,6 +1402,15 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             q += (f"{vs['lift_time']['difference']:.3f} s longer lifts "
                   f"[{vs['lift_time']['ci95_low']:+.3f}, {vs['lift_time']['ci95_high']:+.3f}]")
         quotes.append(q)
+    rows = _adv_rows(rep / "selection_data23" / "episodes.csv.gz")
+    vs = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in (five, chosen)],
+                                         five, ("fc_energy", "lift_time"))}
+    assert vs["fc_energy"]["ci95_low"] < 0 < vs["fc_energy"]["ci95_high"]
+    quotes.append(f"paired against `{five}`, {vs['fc_energy']['difference']:+.3f} kJ "
+                  f"[{vs['fc_energy']['ci95_low']:+.3f}, {vs['fc_energy']['ci95_high']:+.3f}] (not "
+                  f"measurable) at {-vs['lift_time']['difference']:.3f} s shorter lifts "
+                  f"[{vs['lift_time']['ci95_low']:+.3f}, {vs['lift_time']['ci95_high']:+.3f}]"
+                  .replace("+-", "-"))
     # the held-out lifts
     d = rep / "heldout1024_data"
     hev = {r["policy"]: r for r in csv.DictReader(open(d / "evaluation.csv"))}
@@ -1476,7 +1487,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
     pol = AdvantageStudent.load(agent)
     assert [st["scale"] for st in pol.stages] == [0.25]
     training = pol.stages[0]["model"]["training"]
-    assert training["rounds"] == [16, 18, 20, 21, 22] and training["mirror"] is True
+    assert training["rounds"] == [16, 18, 20, 21, 22, 23] and training["mirror"] is True
     assert training["student"] == rec["student"]["directory"]
     dagger = DistilledPolicy.load(ROOT / rec["student"]["directory"])
     for a, b in ((pol.student.model, dagger.model), (pol.student.model["prior"],
