@@ -350,6 +350,17 @@ def wrap_load_estimate(venv, spec: str | None, symmetric: bool = False):
     return LoadEstimateVecEnv(venv)
 
 
+def wrap_agent_inputs(venv, cfg: Mapping[str, Any]):
+    """``venv`` as a training config's agent sees and acts on it: the residual action wrapper
+    (``residual``), the lift-off reading appended (``load_estimate``,
+    ``load_estimate_symmetric``), then the frame stack (``frame_stack``), in that order (what
+    :class:`agents.policy.SB3Policy` rebuilds from the run's config)."""
+    return wrap_memory(wrap_load_estimate(wrap_residual(venv, cfg.get("residual")),
+                                          cfg.get("load_estimate"),
+                                          bool(cfg.get("load_estimate_symmetric"))),
+                       cfg.get("frame_stack"))
+
+
 def wrap_residual(venv, spec: Mapping[str, Any] | None):
     """``venv`` with the residual action wrapper when ``spec`` is set (else ``venv``)."""
     if not spec:

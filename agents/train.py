@@ -49,9 +49,7 @@ from agents.envs import (
     make_vec_env,
     scenario_set,
     student_path,
-    wrap_load_estimate,
-    wrap_memory,
-    wrap_residual,
+    wrap_agent_inputs,
 )
 from crane_env.errors import ConfigError
 from crane_env.io import atomic_path, atomic_write_text, check_writable, file_sha256
@@ -699,11 +697,7 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
         else:
             cfg["residual"] = {**dict(cfg["residual"]), "family": base.NAME, "params": params}
     start_steps = 0
-    venv = wrap_memory(wrap_load_estimate(wrap_residual(make_vec_env(num_envs, **kwargs),
-                                                        cfg.get("residual")),
-                                          cfg.get("load_estimate"),
-                                          cfg.get("load_estimate_symmetric", False)),
-                        cfg.get("frame_stack"))
+    venv = wrap_agent_inputs(make_vec_env(num_envs, **kwargs), cfg)
     if resume_files is not None:
         model_path, vn_path, rb_path = resume_files
         try:
@@ -760,10 +754,7 @@ def train(config: Mapping[str, Any], seed: int = 0, out: str | Path = "runs/agen
     ev = dict(cfg["eval"])
     eval_scen = scenario_set(int(ev.get("num_scenarios", 32)), int(ev.get("seed", EVAL_SEED)),
                              kwargs.get("distribution"))
-    eval_venv = VecMonitor(wrap_memory(wrap_load_estimate(
-        wrap_residual(make_fixed_vec_env(eval_scen, **kwargs), cfg.get("residual")),
-        cfg.get("load_estimate"), cfg.get("load_estimate_symmetric", False)),
-        cfg.get("frame_stack")))
+    eval_venv = VecMonitor(wrap_agent_inputs(make_fixed_vec_env(eval_scen, **kwargs), cfg))
     eval_env = VecNormalize(eval_venv, training=False, norm_obs=train_env.norm_obs,
                             norm_reward=False, clip_obs=train_env.clip_obs, gamma=gamma)
     SaveBest, EnergyEval, CheckpointEvery, StopOnSignal = _callbacks_module()

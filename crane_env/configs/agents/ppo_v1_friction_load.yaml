@@ -47,7 +47,8 @@ residual: {baseline: tuned_v1_friction, scale: 0.3}
 initial_action: 0.0
 # the lift-off load estimator's reading appended to the observation (4 elements);
 # load_estimate_symmetric: true would read it as the mean over the lift's four mirror
-# images (closer to the true load, 3x the cost per step; not used by this run)
+# images (closer to the true load on the validation lifts, 0.23 against 0.07 ms per call on
+# one lift, docs/agents_v1/friction/liftoff_estimator/mirror.md; not used by this run)
 load_estimate: default
 tensorboard: false
 progress_bar: false
