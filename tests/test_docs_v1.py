@@ -1192,7 +1192,7 @@ def test_the_friction_pareto_of_every_policy_is_its_tables_means():
     by = {g["label"]: g for g in got}
     # the best committed agent is the agent of least F+C, every 256-lift planner below it
     agents = [g for g in got if g["kind"] == "agent"]
-    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16to23_mirror_x025"
+    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16to28_mirror_h128l3_x0275"
     best = by["advantage agent (advantage_v1_friction)"]["fc_energy"]
     assert all(g["fc_energy"] < best for g in got if g["kind"] == "planner")
     assert (d / "pareto.png").stat().st_size > 20_000
@@ -1275,23 +1275,18 @@ def _adv_rows(path) -> list[dict]:
                 for r in csv.DictReader(f)]
 
 
-def test_advantage_report_quotes_its_tables_and_the_committed_agent():
-    """docs/agents_v1/friction/advantage/README.md: the fits' table is fit.log's, the
-    selection tables are recomputed from their CSVs, the rule chooses the committed candidate,
-    the paired and held-out figures (and the first 256) come from the per-lift tables, and
-    docs/agents.md, README.md and the committed agent's record quote the same."""
+def test_advantage_report_quotes_its_tables_to_six_rounds():
+    """docs/agents_v1/friction/advantage/README.md up to six rounds: the fits' table is
+    fit.log's, the selection tables are recomputed from their CSVs, the rule chooses the
+    six-round candidate, and the paired and held-out figures (and the first 256) come from the
+    per-lift tables."""
     import csv
-    import json
     import re
 
     import numpy as np
-    import pytest
-    from test_docs import ROOT, agents_docs_text
+    from test_docs import ROOT
 
-    from agents.advantage import AdvantageStudent
-    from agents.distill import DistilledPolicy
     from baselines.evaluate import paired
-    from crane_env.io import file_sha256
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
     text = " ".join((rep / "README.md").read_text().split())
@@ -1305,7 +1300,7 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
             continue
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
-    assert len(quotes) == 44
+    assert len(quotes) == 52
     form = {r: (median, kept) for r, median, kept in re.findall(
         r"rounds \[(\d+)\], \d+ plans of 48 candidates: a quadratic of each plan's own "
         r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
@@ -1462,32 +1457,167 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
     assert "saves -14.0 % (-0.486 kJ) on the 256 held-out lifts" in " ".join(
         (own / "README.md").read_text().split())
 
+
+def _pace_bound(rows: list[dict], full: dict, policy: str) -> tuple[float, float]:
+    """A policy's mean lift time over full speed's on the same lifts, and its one-sided 95 %
+    upper bound from each lift's difference to full speed's (the rule's margin on the pace)."""
+    import numpy as np
+
+    mine = {r["episode"]: r["lift_time"] for r in rows if r["policy"] == policy}
+    ft = np.array([full[i] for i in sorted(mine)])
+    d = np.array([mine[i] for i in sorted(mine)]) - ft
+    m = ft.mean()
+    return (m + d.mean()) / m, (m + d.mean() + 1.645 * d.std(ddof=1) / np.sqrt(len(d))) / m
+
+
+def test_advantage_eleven_rounds_and_the_committed_agent():
+    """docs/agents_v1/friction/advantage/README.md from eleven rounds on: the selection rows
+    (with the pace's bound) are recomputed from their CSVs, the rule with the margin on the
+    pace chooses the committed candidate (and the rule without it the ones the report names),
+    the held-out figures on both held-out sets and on all 2048 come from the per-lift tables,
+    and docs/agents.md, README.md and the committed agent's record quote the same."""
+    import csv
+    import json
+
+    import numpy as np
+    import pytest
+    from test_docs import ROOT, agents_docs_text
+
+    from agents.advantage import AdvantageStudent
+    from agents.distill import DistilledPolicy
+    from baselines.evaluate import paired
+    from crane_env.io import file_sha256
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
+    text = " ".join((rep / "README.md").read_text().split())
+    full = {r["episode"]: r["lift_time"] for r in _adv_rows(rep / "selection" / "episodes.csv.gz")
+            if r["policy"] == "full_speed"}
+    quotes, cands = [], {}
+    tables = ("selection_data28", "selection_data28_share", "selection_data28_nets",
+              "selection_data28_margin")
+    for table in tables:
+        ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
+        pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
+        rows = _adv_rows(rep / table / "episodes.csv.gz")
+        for p, r in ev.items():
+            if p == "tuned_v1_friction" or p in cands:  # (flown again beside the next ones)
+                continue
+            f, k = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
+            pace, bound = _pace_bound(rows, full, p)
+            assert pace == pytest.approx(float(r["lift_time"]) / 14.9753, abs=2e-5)
+            lost = round(1024 * (1 - float(r["success_rate"])))
+            quotes.append(f"| `{p}` | {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
+                          f" | {pace:.4f} | {bound:.4f} | {lost} | {100 * float(k['relative']):+.1f} % |")
+            cands[p] = (float(f["difference"]), pace, bound, lost, table)
+    new = {p: c for p, c in cands.items() if p.startswith("adv16to28")}
+    assert len(new) == 15
+
+    def rule(names, key):
+        ok = [p for p in names if new[p][key] <= 1.05 and new[p][3] == 0]
+        return min(ok, key=lambda p: new[p][0])
+
+    first_two = [p for p in new if new[p][4] in tables[:2]]
+    assert rule(first_two, 1) == "adv16to28_mirror_h128_x0375"
+    assert rule([p for p in new if new[p][4] in tables[:3]], 1) == "adv16to28_mirror_h128l3_x0375"
+    chosen = rule(list(new), 2)
+    assert chosen == "adv16to28_mirror_h128l3_x0275"
+    # the two held-out sets
+    sets = {}
+    for d in ("heldout1024_data28", "heldout1024_fresh"):
+        ev = {r["policy"]: r for r in csv.DictReader(open(rep / d / "evaluation.csv"))}
+        pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / d / "paired.csv"))}
+        assert all(float(r["success_rate"]) == 1.0 for r in ev.values())
+        assert {int(r["lifts"]) for r in pr.values()} == {1024}
+        sets[d] = (ev, pr, _adv_rows(rep / d / "episodes.csv.gz"))
+    (e1, p1, r1), (e2, p2, r2) = sets.values()
+    for p in e1:
+        if p == "tuned_v1_friction":
+            continue
+        row = f"| `{p}` | {_fmt(float(p1[(p, 'fc_energy')]['relative']), float(p1[(p, 'fc_energy')]['ci95_low']), float(p1[(p, 'fc_energy')]['ci95_high']))} | {float(e1[p]['lift_time']) / float(e1['full_speed']['lift_time']):.3f} |"
+        if p in e2:
+            f = p2[(p, "fc_energy")]
+            row += (f" {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))} | "
+                    f"{float(e2[p]['lift_time']) / float(e2['full_speed']['lift_time']):.3f} |")
+        quotes.append(row)
+
+    def versus(rows, ref):
+        v = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in (ref, chosen)], ref,
+                                            ("fc_energy", "lift_time"))}
+        f, t = v["fc_energy"], v["lift_time"]
+        assert f["ci95_high"] < 0
+        return (f"{f['difference']:+.3f} kJ [{f['ci95_low']:+.3f}, {f['ci95_high']:+.3f}] at "
+                f"{t['difference']:+.3f} s [{t['ci95_low']:+.3f}, {t['ci95_high']:+.3f}] in lift "
+                f"time").replace("+-", "-")
+    quotes += [versus(r2, "dagger_v1_friction") + " against `dagger_v1_friction`",
+               versus(r2, "adv16to23_mirror_x025") + " against the agent it replaces",
+               "(on the first set " + versus(r1, "dagger_v1_friction") + " and "
+               + versus(r1, "adv16to23_mirror_x025") + ")"]
+    fresh = p2[(chosen, "fc_energy")]
+    assert float(fresh["relative"]) <= -0.10 and float(fresh["ci95_high"]) < 0
+    pace2 = float(e2[chosen]["lift_time"]) / float(e2["full_speed"]["lift_time"])
+    assert pace2 <= 1.05
+    qfresh = (f"{100 * float(fresh['relative']):.1f} % [{float(fresh['ci95_low']):+.3f}, "
+              f"{float(fresh['ci95_high']):+.3f}] kJ").replace("+-", "-")
+    quotes.append(f"On the new lifts it saves {qfresh}, the target's 10 % with the interval below "
+                  f"zero, at {pace2:.3f} x; on the first set "
+                  f"{100 * float(p1[(chosen, 'fc_energy')]['relative']):.1f} %")
+    both = r1 + [dict(r, episode=r["episode"] + 1024) for r in r2]
+    pooled = {q["policy"]: q for q in paired([r for r in both if r["policy"] in
+                                              ("tuned_v1_friction", chosen)],
+                                             "tuned_v1_friction", ("fc_energy",))}[chosen]
+    assert pooled["lifts"] == 2048
+    pace_all = (np.mean([r["lift_time"] for r in both if r["policy"] == chosen])
+                / np.mean([r["lift_time"] for r in both if r["policy"] == "full_speed"]))
+    short = 10 + 100 * pooled["relative"]
+    qpooled = (f"{100 * pooled['relative']:.1f} % [{pooled['ci95_low']:+.3f}, "
+               f"{pooled['ci95_high']:+.3f}] kJ at {pace_all:.3f} x, {short:.1f} points short of "
+               f"10 %").replace("+-", "-")
+    quotes.append(f"on all 2048 held-out lifts together {qpooled}")
+    first = [r for r in r1 if r["episode"] < 256]
+    f1 = {q["policy"]: q for q in paired(first, "tuned_v1_friction", ("fc_energy",))}[chosen]
+    p256 = (np.mean([r["lift_time"] for r in first if r["policy"] == chosen])
+            / np.mean([r["lift_time"] for r in first if r["policy"] == "full_speed"]))
+    q256 = (f"{100 * f1['relative']:.1f} % [{f1['ci95_low']:+.3f}, {f1['ci95_high']:+.3f}] kJ at "
+            f"{p256:.3f} x").replace("+-", "-")
+    share_t, share_p = 100 * -f1["difference"] / 0.551, 100 * -f1["difference"] / 0.486
+    quotes.append(f"{q256}, that is {share_t:.0f} % of the improvement teacher's saving there and "
+                  f"{share_p:.0f} % of the memoryless observing planner's")
+    missing = [q for q in quotes if q not in text]
+    assert not missing, f"advantage/README.md does not quote its tables: {missing}"
+
+    q1024 = _fmt(float(fresh["relative"]), float(fresh["ci95_low"]), float(fresh["ci95_high"]))
     agents = agents_docs_text()
-    for want in (f"{q1024} at {pace:.3f} x, no lift lost ({100 * f1['relative']:.1f} % on the 256, "
-                 f"{share:.0f} % of the",
-                 f"{missed:.1f} points short of the target",
-                 f"{_fmt(float(fc['relative']), float(fc['ci95_low']), float(fc['ci95_high']))} "
-                 f"at {pace:.3f} x, no lift lost, peak 1 ms power "
-                 f"{100 * float(pk['relative']):+.1f} %"):
+    for want in (f"{q1024} kJ on 1024 held-out lifts never flown before (seeds 11 024 + i) at "
+                 f"{pace2:.3f} x, no lift lost",
+                 f"on all 2048 held-out lifts {qpooled}",
+                 f"({100 * f1['relative']:.1f} % on the table's 256, {share_t:.0f} % of the"):
         assert want in agents, want
     assert f"{100 * f1['relative']:.1f} % | {p256:.3f} |" in agents
     readme = " ".join((ROOT / "README.md").read_text().split())
-    assert (f"best agent measured on 1024 held-out lifts: {-100 * float(fc['relative']):.1f} % at "
-            f"{pace:.3f} x the full-speed time, no lift lost, {missed:.1f} points short of the 10 % "
+    assert (f"{-100 * float(fresh['relative']):.1f} % at {pace2:.3f} x the full-speed time on 1024 "
+            f"held-out lifts never flown before, no lift lost; {-100 * pooled['relative']:.1f} % on "
+            f"all 2048 held-out lifts, {short:.1f} points short of the 10 % "
             f"(`agents/trained/advantage_v1_friction`)" in readme)
     # the committed agent
     agent = ROOT / "agents" / "trained" / "advantage_v1_friction"
     rec = json.loads((agent / "record.json").read_text())
+    assert rec["candidate"].startswith(chosen + " ")
     assert rec["advantage_sha256"] == file_sha256(agent / "advantage.pt")
     assert rec["distilled_sha256"] == file_sha256(agent / "distilled.pt")
-    assert rec["heldout"]["fc_relative"] == float(fc["relative"])
-    assert rec["heldout"]["fc_ci95_kJ"] == [float(fc["ci95_low"]), float(fc["ci95_high"])]
-    assert rec["heldout"]["lift_time_over_full_speed"] == pace
-    assert (ROOT / rec["heldout"]["table"]).parent == d
+    for key, (ev, pr, _) in (("heldout", sets["heldout1024_fresh"]),
+                             ("heldout_first", sets["heldout1024_data28"])):
+        fc = pr[(chosen, "fc_energy")]
+        assert rec[key]["fc_relative"] == float(fc["relative"])
+        assert rec[key]["fc_ci95_kJ"] == [float(fc["ci95_low"]), float(fc["ci95_high"])]
+        assert rec[key]["lift_time_over_full_speed"] == (float(ev[chosen]["lift_time"])
+                                                         / float(ev["full_speed"]["lift_time"]))
+    assert (ROOT / rec["heldout"]["table"]).parent == rep / "heldout1024_fresh"
+    assert rec["pooled_2048"]["fc_relative"] == pytest.approx(pooled["relative"], abs=1e-9)
     pol = AdvantageStudent.load(agent)
-    assert [st["scale"] for st in pol.stages] == [0.25]
+    assert [st["scale"] for st in pol.stages] == [0.275]
     training = pol.stages[0]["model"]["training"]
-    assert training["rounds"] == [16, 18, 20, 21, 22, 23] and training["mirror"] is True
+    assert training["rounds"] == [16, 18, 20, 21, 22, 23, 24, 25, 26, 27, 28]
+    assert training["mirror"] is True
     assert training["student"] == rec["student"]["directory"]
     dagger = DistilledPolicy.load(ROOT / rec["student"]["directory"])
     for a, b in ((pol.student.model, dagger.model), (pol.student.model["prior"],
@@ -1496,18 +1626,20 @@ def test_advantage_report_quotes_its_tables_and_the_committed_agent():
         assert all((a["state"][k] == b["state"][k]).all() for k in a["state"])
     assert (agent / "base.json").read_bytes() == (ROOT / rec["student"]["directory"]
                                                   / "base.json").read_bytes()
-    # it flies the table's lifts (the first two)
+    # it flies the tables' lifts (the first two of each held-out set)
     from baselines.evaluate import evaluate
     from baselines.scenario_sets import get_scenario_set
 
-    got = evaluate(str(agent), get_scenario_set("heldout", 2, seed=10000), env_id="CraneLift-v1",
-                   env_kwargs={"reward_preset": "friction"}, progress=False)
-    want = sorted((r for r in hrows if r["policy"] == chosen and r["episode"] < 2),
-                  key=lambda r: r["episode"])
-    for w, g in zip(want, got, strict=True):
-        assert g["fc_energy"] == pytest.approx(w["fc_energy"], rel=2e-3)  # (the table's digits)
-        assert g["lift_time"] == pytest.approx(w["lift_time"], rel=1e-4)
-    # the committed agent's own 256-lift table is the first 256 of the 1024
+    for seed, rows in ((10000, r1), (11024, r2)):
+        got = evaluate(str(agent), get_scenario_set("heldout", 2, seed=seed),
+                       env_id="CraneLift-v1", env_kwargs={"reward_preset": "friction"},
+                       progress=False)
+        want = sorted((r for r in rows if r["policy"] == chosen and r["episode"] < 2),
+                      key=lambda r: r["episode"])
+        for w, g in zip(want, got, strict=True):
+            assert g["fc_energy"] == pytest.approx(w["fc_energy"], rel=2e-3)  # (the digits)
+            assert g["lift_time"] == pytest.approx(w["lift_time"], rel=1e-4)
+    # the committed agent's own 256-lift table is the first 256 of the first set
     h256 = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout" / "paired.csv"))
             if r["metric"] == "fc_energy"}["advantage_v1_friction"]
     assert float(h256["difference"]) == pytest.approx(f1["difference"], abs=1e-4)
