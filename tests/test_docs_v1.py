@@ -1521,6 +1521,12 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
     assert rule([p for p in new if new[p][4] in tables[:3]], 1) == "adv16to28_mirror_h128l3_x0375"
     chosen = rule(list(new), 2)
     assert chosen == "adv16to28_mirror_h128l3_x0275"
+    rows = _adv_rows(rep / "selection_data28" / "episodes.csv.gz")
+    small = {q["metric"]: q for q in paired(
+        [r for r in rows if r["policy"] in ("adv16to23_mirror_x025", "adv16to28_mirror_x025")],
+        "adv16to23_mirror_x025", ("fc_energy",))}["fc_energy"]
+    quotes.append(f"paired, {small['difference']:+.3f} kJ [{small['ci95_low']:+.3f}, "
+                  f"{small['ci95_high']:+.3f}]".replace("+-", "-"))
     # the two held-out sets
     sets = {}
     for d in ("heldout1024_data28", "heldout1024_fresh"):
