@@ -1300,7 +1300,7 @@ def test_advantage_report_quotes_its_tables_to_six_rounds():
             continue
         quotes.append(f"| `{save}` |")
         quotes.append(f"| {m.group(1)} % ({m.group(2)} %) | {m.group(3)} % ({m.group(4)} %) |")
-    assert len(quotes) == 52
+    assert len(quotes) == 56
     form = {r: (median, kept) for r, median, kept in re.findall(
         r"rounds \[(\d+)\], \d+ plans of 48 candidates: a quadratic of each plan's own "
         r"candidates explains ([\d.]+)% of their variance at the median plan \([\d.]+% on "
