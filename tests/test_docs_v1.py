@@ -1458,16 +1458,16 @@ def test_advantage_report_quotes_its_tables_to_six_rounds():
         (own / "README.md").read_text().split())
 
 
-def _pace_bound(rows: list[dict], full: dict, policy: str) -> tuple[float, float]:
-    """A policy's mean lift time over full speed's on the same lifts, and its one-sided 95 %
-    upper bound from each lift's difference to full speed's (the rule's margin on the pace)."""
-    import numpy as np
+def _pace_bound(rows: list[dict], full: list[dict], policy: str) -> tuple[float, float]:
+    """A policy's mean lift time over full speed's on the same lifts (``full``: full speed's
+    rows), and its one-sided 95 % upper bound (1.645 standard errors of the paired
+    difference to full speed's lift time; the rule's margin on the pace)."""
+    from baselines.evaluate import paired
 
-    mine = {r["episode"]: r["lift_time"] for r in rows if r["policy"] == policy}
-    ft = np.array([full[i] for i in sorted(mine)])
-    d = np.array([mine[i] for i in sorted(mine)]) - ft
-    m = ft.mean()
-    return (m + d.mean()) / m, (m + d.mean() + 1.645 * d.std(ddof=1) / np.sqrt(len(d))) / m
+    q = paired([r for r in rows if r["policy"] == policy] + full, "full_speed",
+               ("lift_time",))[0]
+    m = q["reference_mean"]
+    return q["policy_mean"] / m, (m + q["difference"] + 1.645 * q["se"]) / m
 
 
 def test_advantage_eleven_rounds_and_the_committed_agent():
@@ -1490,8 +1490,8 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
     text = " ".join((rep / "README.md").read_text().split())
-    full = {r["episode"]: r["lift_time"] for r in _adv_rows(rep / "selection" / "episodes.csv.gz")
-            if r["policy"] == "full_speed"}
+    full = [r for r in _adv_rows(rep / "selection" / "episodes.csv.gz")
+            if r["policy"] == "full_speed"]
     quotes, cands = [], {}
     tables = ("selection_data28", "selection_data28_share", "selection_data28_nets",
               "selection_data28_margin")
@@ -1536,15 +1536,14 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
         assert {int(r["lifts"]) for r in pr.values()} == {1024}
         sets[d] = (ev, pr, _adv_rows(rep / d / "episodes.csv.gz"))
     (e1, p1, r1), (e2, p2, r2) = sets.values()
+
+    def cells(ev, pr, p):  # a held-out set's F+C and pace columns of the report's table
+        f = pr[(p, "fc_energy")]
+        return (f" {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))} | "
+                f"{float(ev[p]['lift_time']) / float(ev['full_speed']['lift_time']):.3f} |")
     for p in e1:
-        if p == "tuned_v1_friction":
-            continue
-        row = f"| `{p}` | {_fmt(float(p1[(p, 'fc_energy')]['relative']), float(p1[(p, 'fc_energy')]['ci95_low']), float(p1[(p, 'fc_energy')]['ci95_high']))} | {float(e1[p]['lift_time']) / float(e1['full_speed']['lift_time']):.3f} |"
-        if p in e2:
-            f = p2[(p, "fc_energy")]
-            row += (f" {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))} | "
-                    f"{float(e2[p]['lift_time']) / float(e2['full_speed']['lift_time']):.3f} |")
-        quotes.append(row)
+        if p != "tuned_v1_friction":
+            quotes.append(f"| `{p}` |" + cells(e1, p1, p) + (cells(e2, p2, p) if p in e2 else ""))
 
     def versus(rows, ref):
         v = {q["metric"]: q for q in paired([r for r in rows if r["policy"] in (ref, chosen)], ref,
