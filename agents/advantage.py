@@ -20,7 +20,9 @@ share ``s`` of the change's first level, as if the teacher re-planned at every s
 of policy iteration on the student, greedy on a fitted advantage instead of on the teacher's
 rollouts). The quadratic makes the maximiser a smooth function of the state, fitted on 48
 candidates per state instead of on one label. A fit on a teacher improving on an advantage
-student is added to it as its next **stage**; the stages' changes add up.
+student is added to it as its next **stage**; the stages' changes add up. A stage may be an
+:func:`advantage_ensemble` of fits (of several seeds, say): it flies the maximiser of their
+mean advantage.
 
 Saved as a directory: the student's ``distilled.pt`` and ``base.json`` and ``advantage.pt``
 (each stage's network state, input statistics, settings and share, and the student's digest;
@@ -203,43 +205,94 @@ def fit_advantage(x: np.ndarray, levels: np.ndarray, adv: np.ndarray, *, limit: 
             "target_var": float(adv.var())}
 
 
+def advantage_ensemble(models: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One advantage model whose advantage is the mean of ``models``' (each a
+    :func:`fit_advantage` result, ensembles flattened into their members; fits of other seeds
+    on the same plans, say): its maximiser is that of the mean quadratic,
+    ``(mean_k s_k H_k)^-1 (mean_k s_k g_k)`` with ``s_k`` each member's advantage scale, not
+    the mean of the members' maximisers. The members must take the same inputs, levels and
+    range of changes (``n_in``, ``knots``, ``limit``); the first model's ``training`` is
+    kept, every model's under ``members_training``."""
+    flat: list[dict[str, Any]] = []
+    for m in models:
+        flat += list(m["members"]) if "members" in m else [m]
+    if len(flat) < 2:
+        raise ValueError(f"advantage_ensemble: needs at least two member models, got "
+                         f"{len(flat)}")
+    keys = {(int(m["n_in"]), int(m["knots"]), float(m["limit"])) for m in flat}
+    if len(keys) != 1:
+        raise ValueError(f"advantage_ensemble: the members must take the same inputs, levels "
+                         f"and range of changes; got (n_in, knots, limit) {sorted(keys)}")
+    n_in, knots, limit = keys.pop()
+    out: dict[str, Any] = {
+        "members": [{k: v for k, v in m.items() if k not in ("training", "members_training")}
+                    for m in flat],
+        "n_in": n_in, "knots": knots, "limit": limit,
+        "samples": int(flat[0]["samples"]), "target_var": float(flat[0]["target_var"])}
+    if "training" in models[0]:
+        out["training"] = models[0]["training"]
+    out["members_training"] = [m.get("training") for m in models]
+    return out
+
+
 class _Fitted:
-    """A fitted advantage model, evaluated with numpy in and out."""
+    """A fitted advantage model (or an :func:`advantage_ensemble`'s members), evaluated with
+    numpy in and out."""
 
     def __init__(self, model: dict[str, Any]):
-        if model.get("activation") not in ACTIVATIONS:
-            raise ValueError(f"advantage model: unknown activation {model.get('activation')!r}")
         self.model = model
+        self.members = list(model["members"]) if "members" in model else [model]
+        for m in self.members:
+            if m.get("activation") not in ACTIVATIONS:
+                raise ValueError(f"advantage model: unknown activation "
+                                 f"{m.get('activation')!r}")
         self.knots = int(model["knots"])
-        self.net = _net(int(model["n_in"]), self.knots, int(model["hidden"]),
-                        int(model["layers"]), model["activation"])
-        self.net.load_state_dict(model["state"])
-        self.net.eval()
+        self.nets = []
+        for m in self.members:
+            net = _net(int(m["n_in"]), self.knots, int(m["hidden"]), int(m["layers"]),
+                       m["activation"])
+            net.load_state_dict(m["state"])
+            net.eval()
+            self.nets.append(net)
 
-    def _out(self, x: np.ndarray):
+    def _outs(self, x: np.ndarray):
         import torch
 
-        return self.net(torch.as_tensor((np.asarray(x, dtype=np.float64) - self.model["mean"])
-                                        / self.model["std"], dtype=torch.float32))
+        x = np.asarray(x, dtype=np.float64)
+        return [net(torch.as_tensor((x - m["mean"]) / m["std"], dtype=torch.float32))
+                for net, m in zip(self.nets, self.members, strict=True)]
 
     def advantages(self, x: np.ndarray, levels: np.ndarray) -> np.ndarray:
-        """The fitted advantages ``(n, C)`` of candidate levels ``(n, C, K)`` at inputs ``x``."""
+        """The fitted advantages ``(n, C)`` of candidate levels ``(n, C, K)`` at inputs ``x``
+        (the members' mean)."""
         import torch
 
         with torch.no_grad():
             lt = torch.as_tensor(np.asarray(levels) / self.model["limit"], dtype=torch.float32)
-            a = _predict(self._out(x), lt, self.knots)
-        return a.numpy().astype(np.float64) * self.model["scale"]
+            a = [_predict(out, lt, self.knots).numpy().astype(np.float64) * m["scale"]
+                 for out, m in zip(self._outs(x), self.members, strict=True)]
+        return a[0] if len(a) == 1 else np.mean(a, axis=0)
 
     def best(self, x: np.ndarray) -> np.ndarray:
-        """The maximiser ``(n, K)`` of the fitted advantage at inputs ``x``, clipped to the
-        teacher's range."""
+        """The maximiser ``(n, K)`` of the fitted advantage at inputs ``x`` (of the members'
+        mean), clipped to the teacher's range."""
         import torch
 
         with torch.no_grad():
-            g, m = _quadratic(self._out(x), self.knots)
-            # (H l = g by two triangular solves in double precision: M y = g, M' l = y)
-            g, m = g.double().unsqueeze(-1), m.double()
+            outs = self._outs(x)
+            if len(outs) == 1:
+                # (H l = g by two triangular solves in double precision: M y = g, M' l = y)
+                g, m = _quadratic(outs[0], self.knots)
+                g, m = g.double().unsqueeze(-1), m.double()
+            else:  # (the mean quadratic: g and H = M M' of each member in its own scale)
+                g = 0.0
+                h = 0.0
+                for out, mod in zip(outs, self.members, strict=True):
+                    gk, mk = _quadratic(out, self.knots)
+                    mk = mk.double()
+                    g = g + mod["scale"] * gk.double()
+                    h = h + mod["scale"] * (mk @ mk.transpose(1, 2))
+                g, m = g.unsqueeze(-1) / len(outs), torch.linalg.cholesky(h / len(outs))
             y = torch.linalg.solve_triangular(m, g, upper=False)
             lev = torch.linalg.solve_triangular(m.transpose(1, 2), y, upper=True).squeeze(-1)
         return np.clip(lev.numpy().astype(np.float64), -1.0, 1.0) * self.model["limit"]
@@ -373,5 +426,5 @@ def load_student(path: str | Path) -> DistilledPolicy | AdvantageStudent:
 
 
 __all__ = ["ADVANTAGE_FILE", "INPUT_NOISE_RANGE", "INPUT_NOISE_UNIT", "SPREAD_POWER_RANGE",
-           "AdvantageStudent", "check_range", "fit_advantage", "held_back_scores",
-           "load_student", "per_plan", "plan_samples"]
+           "AdvantageStudent", "advantage_ensemble", "check_range", "fit_advantage",
+           "held_back_scores", "load_student", "per_plan", "plan_samples"]

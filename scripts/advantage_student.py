@@ -18,6 +18,13 @@ of its last stage's change flown::
 
     python scripts/advantage_student.py scale runs/adv15 0.25 runs/adv15_x025
 
+``fit --seeds 0,1,2`` fits one advantage per seed and saves their ensemble (the stage flies
+the maximiser of their mean, :func:`agents.advantage.advantage_ensemble`); with
+``--val-every`` each seed's held-back scores are printed and the ensemble's. ``member``
+copies such a student with the ensemble replaced by one member (one seed's fit alone)::
+
+    python scripts/advantage_student.py member runs/adv_e3 0 runs/adv_e3_seed0
+
 ``curve`` scores fits on more and more of the lifts not held back on the same held-back
 lifts (how the fit's reach grows with its lifts)::
 
@@ -58,6 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--scale", type=float, default=1.0,
                    help="the share of the fitted change flown (default 1)")
     f.add_argument("--val-every", type=int, default=0)
+    f.add_argument("--seeds", default=None,
+                   help="comma-separated seeds: fit one advantage per seed and fly the "
+                        "maximiser of their mean (an ensemble); replaces --seed")
     k = sub.add_parser("curve", help="held-back scores of fits on more and more lifts")
     _fit_options(k)
     k.add_argument("--sizes", required=True,
@@ -69,12 +79,17 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("source", type=Path)
     c.add_argument("scale", type=float)
     c.add_argument("dest", type=Path)
+    e = sub.add_parser("member", help="copy an advantage student with its last stage's "
+                       "ensemble replaced by one of its members")
+    e.add_argument("source", type=Path)
+    e.add_argument("index", type=int)
+    e.add_argument("dest", type=Path)
     q = sub.add_parser("form", help="how well a quadratic fits each plan's candidates alone")
     q.add_argument("--cache", type=Path, required=True)
     q.add_argument("--rounds", required=True, help="comma-separated round numbers")
     args = ap.parse_args(argv)
-    return {"fit": fit_cmd, "scale": scale_cmd, "form": form_cmd,
-            "curve": curve_cmd}[args.cmd](args)
+    return {"fit": fit_cmd, "scale": scale_cmd, "form": form_cmd, "curve": curve_cmd,
+            "member": member_cmd}[args.cmd](args)
 
 
 def _fit_options(f) -> None:
@@ -269,14 +284,37 @@ def curve_cmd(args) -> int:
     return 0
 
 
+def _seeds(args) -> list[int]:
+    """``--seeds`` as a list (``[--seed]`` without it); ValueError for the user."""
+    if args.seeds is None:
+        return [args.seed]
+    try:
+        seeds = [int(t) for t in args.seeds.split(",")]
+    except ValueError:
+        raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    if len(seeds) < 2 or len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds needs at least two different seeds, got {args.seeds!r}")
+    return seeds
+
+
+def _fit_members(args, seeds, x, lev, adv, kw):
+    """One fit per seed on the samples (with their mirror images when asked), and their
+    :func:`~agents.advantage.advantage_ensemble` when there are several."""
+    from agents.advantage import advantage_ensemble, fit_advantage
+
+    fits = [fit_advantage(*_images(args, x, lev, adv), **dict(kw, seed=s)) for s in seeds]
+    return fits, (fits[0] if len(fits) == 1 else advantage_ensemble(fits))
+
+
 def fit_cmd(args) -> int:
-    from agents.advantage import AdvantageStudent, fit_advantage, held_back_scores
+    from agents.advantage import AdvantageStudent, held_back_scores
 
     if args.save.exists():
         print(f"advantage_student: {args.save} exists; choose another --save",
               file=sys.stderr)
         return 2
     try:
+        seeds = _seeds(args)
         student, rounds, recs, x, lev, adv, lift, kw = _samples(args)
     except ValueError as e:
         print(f"advantage_student: {e}", file=sys.stderr)
@@ -284,24 +322,72 @@ def fit_cmd(args) -> int:
     val = ""
     if args.val_every > 1 and len(recs) >= args.val_every:
         held = lift % args.val_every == args.val_every - 1
-        part = fit_advantage(*_images(args, x[~held], lev[~held], adv[~held]), **kw)
-        val = (f"; held-back lifts ({len(np.unique(lift[held]))}, {int(held.sum())} plans): "
-               + _scores_line(held_back_scores(part, x[held], lev[held], adv[held]),
-                              held_back_scores(part, x[~held], lev[~held], adv[~held])))
-    model = fit_advantage(*_images(args, x, lev, adv), **kw)
-    model["training"] = {"rounds": rounds, "lifts": len(recs), "plans": len(x),
+        h = (f"{len(np.unique(lift[held]))}, {int(held.sum())} plans")
+        parts, part = _fit_members(args, seeds, x[~held], lev[~held], adv[~held], kw)
+
+        def scores(m):
+            return _scores_line(held_back_scores(m, x[held], lev[held], adv[held]),
+                                held_back_scores(m, x[~held], lev[~held], adv[~held]))
+
+        if len(seeds) > 1:
+            for s, m in zip(seeds, parts, strict=True):
+                print(f"seed {s}: held-back lifts ({h}): {scores(m)}", flush=True)
+        val = (f"; held-back lifts ({h}): "
+               + ("the ensemble's " if len(seeds) > 1 else "") + scores(part))
+    fits, model = _fit_members(args, seeds, x, lev, adv, kw)
+    for m, s in zip(fits, seeds, strict=True):
+        m["training"] = {"rounds": rounds, "lifts": len(recs), "plans": len(x),
                          "cache": str(args.cache), "student": str(args.student),
-                         "spread_power": args.spread_power, "mirror": bool(args.mirror), **kw}
+                         "spread_power": args.spread_power, "mirror": bool(args.mirror),
+                         **dict(kw, seed=s)}
+    if len(fits) > 1:
+        model["training"] = dict(fits[0]["training"], seeds=seeds)
+        model["members_training"] = [m["training"] for m in fits]
     if isinstance(student, AdvantageStudent):  # (the fit is its next stage)
         pol = student.with_stage(model, args.scale, name=args.save.name)
     else:
         pol = AdvantageStudent(student, [{"model": model, "scale": args.scale}],
                                name=args.save.name)
     pol.save(args.save)
-    print(f"advantage fit on {len(recs)} lifts of rounds {rounds} ({len(x)} plans, "
-          f"{model['samples']} candidates): MSE {model['loss']:.3e} against a variance "
+    what = (f"an ensemble of {len(seeds)} fits (seeds {seeds})" if len(seeds) > 1
+            else "advantage fit")
+    mse = ", ".join(f"{m['loss']:.3e}" for m in fits)
+    print(f"{what} on {len(recs)} lifts of rounds {rounds} ({len(x)} plans, "
+          f"{model['samples']} candidates): MSE {mse} against a variance "
           f"{model['target_var']:.3e}{val}; saved to {args.save} (stage {len(pol.stages)})",
           flush=True)
+    return 0
+
+
+def member_cmd(args) -> int:
+    """The advantage student of ``source`` with its last stage's ensemble replaced by its
+    ``index``-th member alone (same share): one seed's fit flown by itself."""
+    from agents.advantage import AdvantageStudent
+
+    if args.dest.exists():
+        print(f"advantage_student: {args.dest} exists; choose another destination",
+              file=sys.stderr)
+        return 2
+    if not AdvantageStudent.looks_like(args.source):
+        print(f"advantage_student: {args.source} is not an advantage student (no "
+              f"advantage.pt)", file=sys.stderr)
+        return 2
+    pol = AdvantageStudent.load(args.source)
+    last = pol.stages[-1]["model"]
+    members = last.get("members", [])
+    if not 0 <= args.index < len(members):
+        print(f"advantage_student: {args.source}'s last stage has {len(members)} ensemble "
+              f"members; --index must lie in [0, {len(members) - 1}], got {args.index}"
+              if members else f"advantage_student: {args.source}'s last stage is a single "
+              f"fit, not an ensemble", file=sys.stderr)
+        return 2
+    model = dict(members[args.index])
+    model["training"] = (last.get("members_training") or [None] * len(members))[args.index]
+    stages = [dict(st) for st in pol.stages]
+    stages[-1]["model"] = model
+    AdvantageStudent(pol.student, stages, name=args.dest.name).save(args.dest)
+    print(f"saved member {args.index} of {args.source}'s last stage (share "
+          f"{stages[-1]['scale']:g}) to {args.dest}")
     return 0
 
 

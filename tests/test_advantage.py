@@ -104,6 +104,52 @@ def test_the_fit_recovers_a_known_quadratic_advantage_and_its_maximiser():
         fit_advantage(x, lev, adv, input_noise=-1, epochs=1)
 
 
+def test_an_ensemble_flies_the_maximiser_of_its_members_mean_advantage():
+    """The ensemble's advantages are its members' mean, its maximiser solves the mean
+    quadratic (where the gradient of the mean vanishes, not the mean of the maximisers), an
+    ensemble of a fit with itself is that fit, and members that disagree are refused."""
+    import torch
+
+    from agents.advantage import _Fitted, _quadratic, advantage_ensemble, fit_advantage
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(256, 3))
+    lev = rng.uniform(-0.3, 0.3, size=(256, 12, 2))
+    adv = lev[..., 0] * x[:, :1] - 2.0 * (lev ** 2).sum(axis=2) + 0.3 * lev[..., 1] * x[:, 1:2]
+    kw = dict(hidden=16, layers=2, epochs=5, batch_size=64)
+    a, b = fit_advantage(x, lev, adv, seed=0, **kw), fit_advantage(x, lev, 2 * adv, seed=1, **kw)
+    ens = _Fitted(advantage_ensemble([a, b]))
+    fa, fb = _Fitted(a), _Fitted(b)
+    xv, lv = x[:40], lev[:40]
+    np.testing.assert_allclose(ens.advantages(xv, lv),
+                               0.5 * (fa.advantages(xv, lv) + fb.advantages(xv, lv)),
+                               rtol=1e-6, atol=1e-9)
+    # the gradient of the mean advantage (in the box's units u = l / limit) at the maximiser
+    best = ens.best(xv)
+    lim = a["limit"]
+    grad = 0.0
+    for f, m in ((fa, a), (fb, b)):
+        with torch.no_grad():
+            g, mm = _quadratic(f._outs(xv)[0], 2)
+        g, mm = g.double().numpy(), mm.double().numpy()
+        h = np.einsum("nij,nkj->nik", mm, mm)
+        grad = grad + 0.5 * m["scale"] * (g - np.einsum("nij,nj->ni", h, best / lim))
+    inside = np.all(np.abs(best) < 0.999 * lim, axis=1)
+    assert inside.sum() > 10
+    assert np.abs(grad[inside]).max() < 1e-6 * max(1.0, np.abs(grad).max())
+    mean_of_best = 0.5 * (fa.best(xv) + fb.best(xv))
+    assert np.abs(best - mean_of_best).max() > 1e-4  # (the members disagree in scale)
+    np.testing.assert_allclose(_Fitted(advantage_ensemble([a, a])).best(xv), fa.best(xv),
+                               rtol=1e-6, atol=1e-9)
+    three = advantage_ensemble([advantage_ensemble([a, b]), a])  # (flattened)
+    assert len(three["members"]) == 3 and len(three["members_training"]) == 2
+    with pytest.raises(ValueError, match="at least two member models, got 1"):
+        advantage_ensemble([a])
+    other = fit_advantage(x, lev, adv, limit=0.2, **kw)
+    with pytest.raises(ValueError, match=r"same inputs, levels and range of changes"):
+        advantage_ensemble([a, other])
+
+
 def _fly(policy, n=3, steps=40, seed=30_000):
     from baselines.scenario_sets import get_scenario_set
     from crane_env.envs.vector import CraneLiftV1VectorEnv
@@ -236,6 +282,40 @@ def test_advantage_script_fits_scores_and_refuses(tmp_path, capsys):
     x = inputs(obs[None], student.memory)
     assert not np.allclose(AdvantageStudent.load(tmp_path / "m").fitted[0].best(x),
                            loaded.fitted[0].best(x))
+    # an ensemble of two seeds: each seed's held-back scores and the ensemble's printed, one
+    # stage of two members; a member alone is the fit of its seed
+    assert advantage_student.main(args + ["--seeds", "0,1", "--save", str(tmp_path / "e")]) == 0
+    out = capsys.readouterr().out
+    assert "seed 0: held-back lifts (2, 6 plans): explained" in out
+    assert "seed 1: held-back lifts (2, 6 plans): explained" in out
+    assert "an ensemble of 2 fits (seeds [0, 1]) on 4 lifts" in out
+    assert "held-back lifts (2, 6 plans): the ensemble's explained" in out
+    ens = AdvantageStudent.load(tmp_path / "e")
+    stage = ens.stages[0]["model"]
+    assert len(stage["members"]) == 2 and stage["training"]["seeds"] == [0, 1]
+    assert [t["seed"] for t in stage["members_training"]] == [0, 1]
+    assert advantage_student.main(["member", str(tmp_path / "e"), "0",
+                                   str(tmp_path / "e0")]) == 0
+    capsys.readouterr()
+    np.testing.assert_array_equal(AdvantageStudent.load(tmp_path / "e0").fitted[0].best(x),
+                                  loaded.fitted[0].best(x))  # (seed 0 is the default)
+    assert AdvantageStudent.load(tmp_path / "e0").stages[0]["model"]["training"]["seed"] == 0
+    assert advantage_student.main(["member", str(tmp_path / "e"), "1",
+                                   str(tmp_path / "e1")]) == 0
+    capsys.readouterr()
+    e1 = AdvantageStudent.load(tmp_path / "e1").fitted[0].best(x)
+    assert not np.allclose(e1, loaded.fitted[0].best(x))
+    for bad_args, says in (
+            (["member", str(tmp_path / "e"), "2", str(tmp_path / "e2")],
+             "2 ensemble members; --index must lie in [0, 1], got 2"),
+            (["member", str(tmp_path / "a"), "0", str(tmp_path / "e2")], "a single fit"),
+            (["member", str(tmp_path / "e"), "0", str(tmp_path / "e1")], "exists"),
+            (args + ["--seeds", "1", "--save", str(tmp_path / "e2")], "at least two different"),
+            (args + ["--seeds", "1,1", "--save", str(tmp_path / "e2")], "at least two"),
+            (args + ["--seeds", "0,b", "--save", str(tmp_path / "e2")],
+             "--seeds must be comma-separated integers, got '0,b'")):
+        assert advantage_student.main(bad_args) == 2
+        assert says in capsys.readouterr().err and not (tmp_path / "e2").exists()
     for bad, says in ((["--input-noise", "11"], "--input-noise must lie in [0, 10]"),
                       (["--spread-power", "-1"], "--spread-power must lie in [0, 1]")):
         assert advantage_student.main(args + bad + ["--save", str(tmp_path / "bad")]) == 2
