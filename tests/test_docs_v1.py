@@ -1590,19 +1590,13 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
     missing = [q for q in quotes if q not in text]
     assert not missing, f"advantage/README.md does not quote its tables: {missing}"
 
+    agents = agents_docs_text()  # (its figures of the three held-out sets: the next test)
     q1024 = _fmt(float(fresh["relative"]), float(fresh["ci95_low"]), float(fresh["ci95_high"]))
-    agents = agents_docs_text()
-    for want in (f"{q1024} kJ on 1024 held-out lifts never flown before (seeds 11 024 + i) at "
-                 f"{pace2:.3f} x, no lift lost",
-                 f"on all 2048 held-out lifts {qpooled}",
-                 f"({100 * f1['relative']:.1f} % on the table's 256, {share_t:.0f} % of the"):
-        assert want in agents, want
+    pace1 = float(e1[chosen]["lift_time"]) / float(e1["full_speed"]["lift_time"])
+    assert (f"{100 * float(p1[(chosen, 'fc_energy')]['relative']):.1f} % (seeds 10 000 + i, "
+            f"{pace1:.3f} x), {q1024.split(' [')[0]} (11 024 + i, {pace2:.3f} x)") in agents
+    assert f"({100 * f1['relative']:.1f} % on the table's 256, {share_t:.0f} % of the" in agents
     assert f"{100 * f1['relative']:.1f} % | {p256:.3f} |" in agents
-    readme = " ".join((ROOT / "README.md").read_text().split())
-    assert (f"{-100 * float(fresh['relative']):.1f} % at {pace2:.3f} x the full-speed time on 1024 "
-            f"held-out lifts never flown before, no lift lost; {-100 * pooled['relative']:.1f} % on "
-            f"all 2048 held-out lifts, {short:.1f} points short of the 10 % "
-            f"(`agents/trained/advantage_v1_friction`)" in readme)
     # the committed agent
     agent = ROOT / "agents" / "trained" / "advantage_v1_friction"
     rec = json.loads((agent / "record.json").read_text())
@@ -1648,3 +1642,178 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
     h256 = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout" / "paired.csv"))
             if r["metric"] == "fc_energy"}["advantage_v1_friction"]
     assert float(h256["difference"]) == pytest.approx(f1["difference"], abs=1e-4)
+
+
+def _thirteen_round_quotes() -> dict[str, str]:
+    """The figures of the advantage report's thirteen-round section, from its per-lift tables
+    (the selection lifts, the three held-out sets): the name of each placeholder it once had,
+    and the text it must hold there."""
+    import numpy as np
+    from test_docs import ROOT
+
+    from baselines.evaluate import paired
+    from scripts.select_candidate import read_episodes
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
+    m = "adv16to30_mirror_h128l3_"
+    agent = "advantage_v1_friction"
+    names = {"adv16to28_mirror_h128l3_x0275": agent}
+
+    def rows(table):
+        out = read_episodes(rep / table)
+        for r in out:
+            r["policy"] = names.get(r["policy"], r["policy"])
+        return out
+
+    def diff(ep, a, b, metric="fc_energy", unit="kJ"):
+        q = {x["metric"]: x for x in paired([r for r in ep if r["policy"] in (a, b)], b,
+                                            (metric,))}[metric]
+        return (f"{q['difference']:+.3f} {unit} [{q['ci95_low']:+.3f}, "
+                f"{q['ci95_high']:+.3f}]").replace("+-", "-"), q
+
+    sel = rows("selection_data30")
+    out = {"SEED1_FC": diff(sel, m + "s1_x0275", m + "s0_x0275")[0],
+           "SEED2_FC": diff(sel, m + "s2_x0275", m + "s0_x0275")[0],
+           "SEED1_T": diff(sel, m + "s1_x0275", m + "s0_x0275", "lift_time", "s")[0],
+           "ENS275": diff(sel, m + "e3_x0275", m + "s0_x0275")[0],
+           "ENS30": diff(sel, m + "e3_x030", m + "s0_x030")[0],
+           "DATA_FC": diff(sel, m + "s0_x0275", agent)[0]}
+    sets = [rows(t) for t in ("heldout1024_data28", "heldout1024_fresh", "heldout1024_third")]
+
+    def cell(ep, p):
+        q = diff(ep, p, "tuned_v1_friction")[1]
+        return f"{100 * q['relative']:+.1f} % [{q['ci95_low']:+.3f}, {q['ci95_high']:+.3f}]" \
+            .replace("+-", "-")
+
+    def pace(ep, p):
+        return (np.mean([r["lift_time"] for r in ep if r["policy"] == p])
+                / np.mean([r["lift_time"] for r in ep if r["policy"] == "full_speed"]))
+    third = sets[2]
+    lines = []
+    for p in ("full_speed", "dagger_v1_friction", agent, m + "s0_x030", m + "e3_x0275"):
+        old = [cell(ep, p) if any(r["policy"] == p for r in ep) else "" for ep in sets[:2]]
+        cells = [f"`{p}`", *old, cell(third, p), f"{pace(third, p):.3f}"]
+        lines.append("|" + "".join(f" {c} |" if c else " |" for c in cells))
+    out["THIRD_ROWS"] = "\n".join(lines)
+    new = diff(third, agent, "tuned_v1_friction")[1]
+    out["AGENT_NEW"] = (cell(third, agent).replace("]", "] kJ")
+                        + f" at {pace(third, agent):.3f} x")
+    out["NEW_PCT"] = f"{100 * new['relative']:.1f} %"
+    both = [dict(r, episode=r["episode"] + 1024 * k) for k, ep in enumerate(sets) for r in ep
+            if r["policy"] in ("tuned_v1_friction", "full_speed", agent)]
+    pooled = diff(both, agent, "tuned_v1_friction")[1]
+    assert pooled["lifts"] == 3072
+    out["POOLED"] = (f"{100 * pooled['relative']:.1f} % [{pooled['ci95_low']:+.3f}, "
+                     f"{pooled['ci95_high']:+.3f}] kJ at {pace(both, agent):.3f} x") \
+        .replace("+-", "-")
+    vd, vt = (diff(third, agent, "dagger_v1_friction")[0],
+              diff(third, agent, "dagger_v1_friction", "lift_time", "s")[0])
+    out["VS_DAGGER"] = f"{vd} at {vt} in lift time"
+    out["ENS_VS"] = diff(third, m + "e3_x0275", agent)[0]
+    out["_pooled"], out["_new"] = pooled, new  # (for the assertions)
+    out["_paces"] = (pace(third, agent), pace(both, agent))
+    out["_lost"] = sum(not r["success"] for ep in sets for r in ep if r["policy"] == agent)
+    out["_ens"] = diff(third, m + "e3_x0275", agent)[1]
+    return out
+
+
+def test_advantage_thirteen_rounds_the_ensemble_and_the_friction_target():
+    """The thirteen-round section of docs/agents_v1/friction/advantage/README.md: the fits'
+    held-back figures are fit.log's, the selection rows and the rule's choice (the committed
+    agent) come from scripts/select_candidate.py on the selection table, the paired and
+    held-out figures (the new set, all 3072 lifts) from the per-lift tables; the friction
+    target holds as the protocol judges it; docs/agents.md, README.md and the agent's record
+    quote the same."""
+    import json
+    import re
+
+    import pytest
+    from test_docs import ROOT, agents_docs_text
+
+    from scripts.select_candidate import candidates, choose, markdown
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
+    text = (rep / "README.md").read_text()
+    flat = " ".join(text.split())
+    sec = text[text.index("## Thirteen rounds"):text.index("## Commands")]
+    # the protocol was committed before the results (its text stands first in the section)
+    assert sec.index("The protocol, fixed and committed before") < sec.index("**The fits.**")
+    # the fits' table rows are fit.log's lines
+    log = (rep / "fit.log").read_text()
+    block = log[log.index("--seeds 0,1,2 --save runs/adv16to30_mirror_h128l3_e3"):]
+    pat = (r"explained ([\d.]+)% \(fitted ([\d.]+)%\), stake kept by its best candidate "
+           r"([\d.]+)% \(fitted ([\d.]+)%\)")
+    for k in range(3):
+        e, ef, s, sf = re.search(rf"seed {k}: held-back lifts \(624, 27279 plans\): " + pat,
+                                 block).groups()
+        assert (f"| `adv16to30_mirror_h128l3_e3`, seed {k} | 16, 18, 20-30 | "
+                f"`dagger_v1_friction` | three of 128, `--mirror` | {e} % ({ef} %) | {s} % "
+                f"({sf} %) |") in text
+    e, ef, s, sf = re.search(r"the ensemble's " + pat, block).groups()
+    assert (f"three of 128, `--mirror`, their mean | {e} % ({ef} %) | {s} % ({sf} %) |" in text)
+    assert "an ensemble of 3 fits (seeds [0, 1, 2]) on 2496 lifts" in block
+    # the selection table and the rule's choice
+    rows = candidates([rep / "selection_data30"])
+    assert len(rows) == 10 and markdown(rows) in text
+    assert choose(rows)["policy"] == "advantage_v1_friction"
+    earlier = {r["policy"]: r for r in candidates([rep / "selection",
+                                                   rep / "selection_data28_margin"])}
+    again = {k: v for k, v in rows[0].items() if k not in ("policy", "table")}
+    assert again == {k: v for k, v in earlier["adv16to28_mirror_h128l3_x0275"].items()
+                     if k not in ("policy", "table")}  # (flown again, the same lifts' figures)
+    new_only = choose([r for r in rows if r["policy"] != "advantage_v1_friction"])
+    assert new_only["policy"] == "adv16to30_mirror_h128l3_s0_x030"
+    q = _thirteen_round_quotes()
+    assert "SEED1_FC" not in text and "THIRD_ROWS" not in text
+    for key in ("SEED1_FC", "SEED2_FC", "SEED1_T", "ENS275", "ENS30", "DATA_FC", "AGENT_NEW", "POOLED",
+                "NEW_PCT", "VS_DAGGER", "ENS_VS"):
+        assert q[key] in flat, (key, q[key])
+    assert f"in lift time seed 1 differs by {q['SEED1_T']}, the one difference" in flat
+    assert q["THIRD_ROWS"] in text
+    # the target, as the protocol judges it: the new set alone and all 3072 lifts
+    pooled, new = q["_pooled"], q["_new"]
+    for r in (pooled, new):
+        assert r["relative"] <= -0.10 and r["ci95_high"] < 0
+    assert max(q["_paces"]) <= 1.05 and q["_lost"] == 0
+    assert q["_ens"]["ci95_high"] < 0  # (the ensemble's saving over the agent, on the new set)
+    # the docs and the record quote the same
+    agents = agents_docs_text()
+    assert (f"{q['AGENT_NEW']}, no lift lost, on 1024 held-out lifts (seeds 12 048 + i) flown "
+            f"first after the protocol was committed, and {q['POOLED']} on all 3072 held-out "
+            f"lifts") in agents
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"{-100 * new['relative']:.1f} % at {q['_paces'][0]:.3f} x the full-speed time on "
+            f"1024 held-out lifts never flown before, {-100 * pooled['relative']:.1f} % on all "
+            f"3072 held-out lifts, no lift lost (`agents/trained/advantage_v1_friction`)"
+            in readme)
+    own = " ".join((ROOT / "agents" / "trained" / "advantage_v1_friction" / "README.md")
+                   .read_text().split())
+    def own_cell(r):
+        return f"{-100 * r['relative']:.1f} % [{r['ci95_low']:.3f}, {r['ci95_high']:.3f} kJ]"
+    assert (f"{own_cell(new)} below the best fixed profile (`tuned_v1_friction`), paired, at "
+            f"{q['_paces'][0]:.3f} x the full-speed lift time") in own
+    assert f"3072 held-out lifts {own_cell(pooled)} at {q['_paces'][1]:.3f} x, no lift lost" in own
+    rec = json.loads((ROOT / "agents" / "trained" / "advantage_v1_friction" / "record.json")
+                     .read_text())
+    assert rec["heldout_third"]["fc_relative"] == pytest.approx(new["relative"], abs=1e-9)
+    assert rec["heldout_third"]["fc_ci95_kJ"] == pytest.approx(
+        [new["ci95_low"], new["ci95_high"]], abs=1e-9)
+    assert rec["heldout_third"]["lift_time_over_full_speed"] == pytest.approx(q["_paces"][0])
+    assert rec["pooled_3072"]["fc_relative"] == pytest.approx(pooled["relative"], abs=1e-9)
+    assert rec["pooled_3072"]["lift_time_over_full_speed"] == pytest.approx(q["_paces"][1])
+    assert "selection_data30" in rec["selection"]["kept"]
+    # it flies the new set's table (its first four lifts, flown together: flown as a batch of
+    # two, lift 1 gives 0.901 kJ, not 0.906, as the agent's README says)
+    from baselines.evaluate import evaluate
+    from baselines.scenario_sets import get_scenario_set
+    from scripts.select_candidate import read_episodes
+
+    got = evaluate(str(ROOT / "agents" / "trained" / "advantage_v1_friction"),
+                   get_scenario_set("heldout", 4, seed=12048), env_id="CraneLift-v1",
+                   env_kwargs={"reward_preset": "friction"}, progress=False)
+    want = sorted((r for r in read_episodes(rep / "heldout1024_third")
+                   if r["policy"] == "advantage_v1_friction" and r["episode"] < 4),
+                  key=lambda r: r["episode"])
+    for w, g in zip(want, got, strict=True):
+        assert g["fc_energy"] == pytest.approx(w["fc_energy"], rel=2e-3)  # (the digits)
+        assert g["lift_time"] == pytest.approx(w["lift_time"], rel=1e-4)
