@@ -1775,9 +1775,14 @@ def test_advantage_thirteen_rounds_the_ensemble_and_the_friction_target():
     for r in (pooled, new):
         assert r["relative"] <= -0.10 and r["ci95_high"] < 0
     assert max(q["_paces"]) <= 1.05 and q["_lost"] == 0
+    rel = [f"{100 * r['ci95_low'] / r['reference_mean']:.1f} % to "
+           f"{100 * r['ci95_high'] / r['reference_mean']:.1f} %" for r in (new, pooled)]
+    assert f"is {rel[0]} on the new lifts and {rel[1]} on all 3072" in flat
+    assert pooled["ci95_high"] / pooled["reference_mean"] > -0.10  # (it straddles 10 %)
     assert q["_ens"]["ci95_high"] < 0  # (the ensemble's saving over the agent, on the new set)
     # the docs and the record quote the same
     agents = agents_docs_text()
+    assert f"F+C, {rel[1]} on all 3072, straddles the 10 %" in agents
     assert (f"{q['AGENT_NEW']}, no lift lost, on 1024 held-out lifts (seeds 12 048 + i) flown "
             f"first after the protocol was committed, and {q['POOLED']} on all 3072 held-out "
             f"lifts") in agents
