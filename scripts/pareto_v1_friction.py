@@ -45,7 +45,7 @@ SOURCES: tuple[tuple[str, str, str, str, int], ...] = (
     ("DAgger residual agent (dagger_v1_friction)", "agent",
      f"{F}/own_flights/heldout_w125/episodes.csv", "r12_elite_stake", 256),
     ("advantage agent (advantage_v1_friction)", "agent",
-     f"{F}/advantage/heldout1024_data28/episodes.csv.gz", "adv16to28_mirror_h128l3_x0275", 256),
+     f"{F}/advantage/heldout1024_data30/episodes.csv.gz", "advantage_v1_friction", 256),
     ("observing planner, lift-off estimator", "planner",
      f"{F}/dagger_liftoff_more/teacher/episodes.csv", PLANNER, 256),
     ("the same, memoryless", "planner", f"{F}/dagger_liftoff_more/teacher_memoryless/episodes.csv",

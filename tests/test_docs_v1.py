@@ -1192,7 +1192,7 @@ def test_the_friction_pareto_of_every_policy_is_its_tables_means():
     by = {g["label"]: g for g in got}
     # the best committed agent is the agent of least F+C, every 256-lift planner below it
     agents = [g for g in got if g["kind"] == "agent"]
-    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "adv16to28_mirror_h128l3_x0275"
+    assert min(agents, key=lambda g: g["fc_energy"])["policy"] == "advantage_v1_friction"
     best = by["advantage agent (advantage_v1_friction)"]["fc_energy"]
     assert all(g["fc_energy"] < best for g in got if g["kind"] == "planner")
     assert (d / "pareto.png").stat().st_size > 20_000
@@ -1474,19 +1474,16 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
     """docs/agents_v1/friction/advantage/README.md from eleven rounds on: the selection rows
     (with the pace's bound) are recomputed from their CSVs, the rule with the margin on the
     pace chooses the committed candidate (and the rule without it the ones the report names),
-    the held-out figures on both held-out sets and on all 2048 come from the per-lift tables,
-    and docs/agents.md, README.md and the committed agent's record quote the same."""
+    the held-out figures on both held-out sets and on all 2048 come from the per-lift tables
+    (the agent it chose was committed until the second selection; the committed agent's
+    checks are in test_advantage_second_selection_and_the_committed_agent)."""
     import csv
-    import json
 
     import numpy as np
     import pytest
-    from test_docs import ROOT, agents_docs_text
+    from test_docs import ROOT
 
-    from agents.advantage import AdvantageStudent
-    from agents.distill import DistilledPolicy
     from baselines.evaluate import paired
-    from crane_env.io import file_sha256
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
     text = " ".join((rep / "README.md").read_text().split())
@@ -1590,59 +1587,6 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
     missing = [q for q in quotes if q not in text]
     assert not missing, f"advantage/README.md does not quote its tables: {missing}"
 
-    agents = agents_docs_text()  # (its figures of the three held-out sets: the next test)
-    q1024 = _fmt(float(fresh["relative"]), float(fresh["ci95_low"]), float(fresh["ci95_high"]))
-    pace1 = float(e1[chosen]["lift_time"]) / float(e1["full_speed"]["lift_time"])
-    assert (f"{100 * float(p1[(chosen, 'fc_energy')]['relative']):.1f} % (seeds 10 000 + i, "
-            f"{pace1:.3f} x), {q1024.split(' [')[0]} (11 024 + i, {pace2:.3f} x)") in agents
-    assert f"({100 * f1['relative']:.1f} % on the table's 256, {share_t:.0f} % of the" in agents
-    assert f"{100 * f1['relative']:.1f} % | {p256:.3f} |" in agents
-    # the committed agent
-    agent = ROOT / "agents" / "trained" / "advantage_v1_friction"
-    rec = json.loads((agent / "record.json").read_text())
-    assert rec["candidate"].startswith(chosen + " ")
-    assert rec["advantage_sha256"] == file_sha256(agent / "advantage.pt")
-    assert rec["distilled_sha256"] == file_sha256(agent / "distilled.pt")
-    for key, (ev, pr, _) in (("heldout", sets["heldout1024_fresh"]),
-                             ("heldout_first", sets["heldout1024_data28"])):
-        fc = pr[(chosen, "fc_energy")]
-        assert rec[key]["fc_relative"] == float(fc["relative"])
-        assert rec[key]["fc_ci95_kJ"] == [float(fc["ci95_low"]), float(fc["ci95_high"])]
-        assert rec[key]["lift_time_over_full_speed"] == (float(ev[chosen]["lift_time"])
-                                                         / float(ev["full_speed"]["lift_time"]))
-    assert (ROOT / rec["heldout"]["table"]).parent == rep / "heldout1024_fresh"
-    assert rec["pooled_2048"]["fc_relative"] == pytest.approx(pooled["relative"], abs=1e-9)
-    pol = AdvantageStudent.load(agent)
-    assert [st["scale"] for st in pol.stages] == [0.275]
-    training = pol.stages[0]["model"]["training"]
-    assert training["rounds"] == [16, 18, 20, 21, 22, 23, 24, 25, 26, 27, 28]
-    assert training["mirror"] is True
-    assert training["student"] == rec["student"]["directory"]
-    dagger = DistilledPolicy.load(ROOT / rec["student"]["directory"])
-    for a, b in ((pol.student.model, dagger.model), (pol.student.model["prior"],
-                                                     dagger.model["prior"])):
-        assert a["state"].keys() == b["state"].keys()
-        assert all((a["state"][k] == b["state"][k]).all() for k in a["state"])
-    assert (agent / "base.json").read_bytes() == (ROOT / rec["student"]["directory"]
-                                                  / "base.json").read_bytes()
-    # it flies the tables' lifts (the first two of each held-out set)
-    from baselines.evaluate import evaluate
-    from baselines.scenario_sets import get_scenario_set
-
-    for seed, rows in ((10000, r1), (11024, r2)):
-        got = evaluate(str(agent), get_scenario_set("heldout", 2, seed=seed),
-                       env_id="CraneLift-v1", env_kwargs={"reward_preset": "friction"},
-                       progress=False)
-        want = sorted((r for r in rows if r["policy"] == chosen and r["episode"] < 2),
-                      key=lambda r: r["episode"])
-        for w, g in zip(want, got, strict=True):
-            assert g["fc_energy"] == pytest.approx(w["fc_energy"], rel=2e-3)  # (the digits)
-            assert g["lift_time"] == pytest.approx(w["lift_time"], rel=1e-4)
-    # the committed agent's own 256-lift table is the first 256 of the first set
-    h256 = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout" / "paired.csv"))
-            if r["metric"] == "fc_energy"}["advantage_v1_friction"]
-    assert float(h256["difference"]) == pytest.approx(f1["difference"], abs=1e-4)
-
 
 def _thirteen_round_quotes() -> dict[str, str]:
     """The figures of the advantage report's thirteen-round section, from its per-lift tables
@@ -1722,13 +1666,10 @@ def test_advantage_thirteen_rounds_the_ensemble_and_the_friction_target():
     held-back figures are fit.log's, the selection rows and the rule's choice (the committed
     agent) come from scripts/select_candidate.py on the selection table, the paired and
     held-out figures (the new set, all 3072 lifts) from the per-lift tables; the friction
-    target holds as the protocol judges it; docs/agents.md, README.md and the agent's record
-    quote the same."""
-    import json
+    target holds for the agent then committed as the protocol judges it."""
     import re
 
-    import pytest
-    from test_docs import ROOT, agents_docs_text
+    from test_docs import ROOT
 
     from scripts.select_candidate import candidates, choose, markdown
 
@@ -1780,45 +1721,168 @@ def test_advantage_thirteen_rounds_the_ensemble_and_the_friction_target():
     assert f"is {rel[0]} on the new lifts and {rel[1]} on all 3072" in flat
     assert pooled["ci95_high"] / pooled["reference_mean"] > -0.10  # (it straddles 10 %)
     assert q["_ens"]["ci95_high"] < 0  # (the ensemble's saving over the agent, on the new set)
-    # the docs and the record quote the same
-    agents = agents_docs_text()
-    assert f"F+C, {rel[1]} on all 3072, straddles the 10 %" in agents
-    assert (f"{q['AGENT_NEW']}, no lift lost, on 1024 held-out lifts (seeds 12 048 + i) flown "
-            f"first after the protocol was committed, and {q['POOLED']} on all 3072 held-out "
-            f"lifts") in agents
-    readme = " ".join((ROOT / "README.md").read_text().split())
-    assert (f"{-100 * new['relative']:.1f} % at {q['_paces'][0]:.3f} x the full-speed time on "
-            f"1024 held-out lifts never flown before, {-100 * pooled['relative']:.1f} % on all "
-            f"3072 held-out lifts, no lift lost (`agents/trained/advantage_v1_friction`)"
-            in readme)
-    own = " ".join((ROOT / "agents" / "trained" / "advantage_v1_friction" / "README.md")
-                   .read_text().split())
-    def own_cell(r):
-        return f"{-100 * r['relative']:.1f} % [{r['ci95_low']:.3f}, {r['ci95_high']:.3f} kJ]"
-    assert (f"{own_cell(new)} below the best fixed profile (`tuned_v1_friction`), paired, at "
-            f"{q['_paces'][0]:.3f} x the full-speed lift time") in own
-    assert f"3072 held-out lifts {own_cell(pooled)} at {q['_paces'][1]:.3f} x, no lift lost" in own
-    rec = json.loads((ROOT / "agents" / "trained" / "advantage_v1_friction" / "record.json")
-                     .read_text())
-    assert rec["heldout_third"]["fc_relative"] == pytest.approx(new["relative"], abs=1e-9)
-    assert rec["heldout_third"]["fc_ci95_kJ"] == pytest.approx(
-        [new["ci95_low"], new["ci95_high"]], abs=1e-9)
-    assert rec["heldout_third"]["lift_time_over_full_speed"] == pytest.approx(q["_paces"][0])
-    assert rec["pooled_3072"]["fc_relative"] == pytest.approx(pooled["relative"], abs=1e-9)
-    assert rec["pooled_3072"]["lift_time_over_full_speed"] == pytest.approx(q["_paces"][1])
-    assert "selection_data30" in rec["selection"]["kept"]
-    # it flies the new set's table (its first four lifts, flown together: flown as a batch of
-    # two, lift 1 gives 0.901 kJ, not 0.906, as the agent's README says)
-    from baselines.evaluate import evaluate
-    from baselines.scenario_sets import get_scenario_set
+
+
+def _second_selection_figures() -> dict:
+    """The second selection's figures (docs/agents_v1/friction/advantage/README.md, "A second
+    selection, on lifts of its own"), from the per-lift tables: the choice's and the agent
+    committed before it (named `advantage_v1_friction` in those tables) on the 2048 new
+    held-out lifts, each set's, their paired difference, the new agent on the first 1024 (and
+    256) of seeds 10 000 + i."""
+    import numpy as np
+    from test_docs import ROOT
+
+    from baselines.evaluate import paired
     from scripts.select_candidate import read_episodes
 
-    got = evaluate(str(ROOT / "agents" / "trained" / "advantage_v1_friction"),
-                   get_scenario_set("heldout", 4, seed=12048), env_id="CraneLift-v1",
-                   env_kwargs={"reward_preset": "friction"}, progress=False)
-    want = sorted((r for r in read_episodes(rep / "heldout1024_third")
-                   if r["policy"] == "advantage_v1_friction" and r["episode"] < 4),
-                  key=lambda r: r["episode"])
-    for w, g in zip(want, got, strict=True):
-        assert g["fc_energy"] == pytest.approx(w["fc_energy"], rel=2e-3)  # (the digits)
-        assert g["lift_time"] == pytest.approx(w["lift_time"], rel=1e-4)
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
+    new, old = "adv16to30_mirror_h128l3_s0_x030", "advantage_v1_friction"
+
+    def fc(ep, p, ref="tuned_v1_friction", metric="fc_energy"):
+        return {q["metric"]: q for q in paired([r for r in ep if r["policy"] in (p, ref)], ref,
+                                               (metric,))}[metric]
+
+    def pace(ep, p):
+        return (np.mean([r["lift_time"] for r in ep if r["policy"] == p])
+                / np.mean([r["lift_time"] for r in ep if r["policy"] == "full_speed"]))
+    sets = [read_episodes(rep / t) for t in ("heldout1024_fourth", "heldout1024_fifth")]
+    both = [dict(r, episode=r["episode"] + 1024 * k) for k, ep in enumerate(sets) for r in ep]
+    out = {"sets": {p: [(fc(ep, p), pace(ep, p)) for ep in sets] for p in (new, old)},
+           "pooled": {p: (fc(both, p), pace(both, p)) for p in (new, old)},
+           "versus": (fc(both, new, old), fc(both, new, old, "lift_time")),
+           "lost": sum(not r["success"] for r in both if r["policy"] in (new, old))}
+    first = read_episodes(rep / "heldout1024_data30")
+    out["first_1024"] = (fc(first, old), pace(first, old))  # (the new agent, committed)
+    h256 = [r for r in first if r["episode"] < 256]
+    out["first_256"] = (fc(h256, old), pace(h256, old))
+    return out
+
+
+def test_advantage_second_selection_and_the_committed_agent():
+    """The second selection of docs/agents_v1/friction/advantage/README.md: its protocol stands
+    before its result, its table and choice come from scripts/select_candidate.py, the choice
+    meets the friction target on the 2048 new held-out lifts (so it is the committed agent,
+    whose files, record and README say so), and docs/agents.md and README.md quote the same;
+    the agent flies the tables' lifts."""
+    import csv
+    import json
+
+    import pytest
+    from test_docs import ROOT, agents_docs_text
+
+    from agents.advantage import AdvantageStudent
+    from agents.distill import DistilledPolicy
+    from baselines.evaluate import evaluate, paired
+    from baselines.scenario_sets import get_scenario_set
+    from crane_env.io import file_sha256
+    from scripts.select_candidate import candidates, choose, markdown, read_episodes
+
+    rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
+    text = (rep / "README.md").read_text()
+    flat = " ".join(text.split())
+    sec = text[text.index("### A second selection"):text.index("## Commands")]
+    assert sec.index("Its protocol, committed before") < sec.index("**The result.**")
+    rows = candidates([rep / "selection_second"])
+    assert markdown(rows) in sec
+    chosen = "adv16to30_mirror_h128l3_s0_x030"
+    assert choose(rows)["policy"] == chosen
+    f = _second_selection_figures()
+    pq, pp = f["pooled"][chosen]
+    # the target on the 2048 new lifts, as the protocol asks
+    assert pq["lifts"] == 2048 and pq["relative"] <= -0.10 and pq["ci95_high"] < 0
+    assert pp <= 1.05 and f["lost"] == 0
+
+    def cell(q, unit="kJ"):
+        return f"{100 * q['relative']:.1f} % [{q['ci95_low']:+.3f}, {q['ci95_high']:+.3f}] {unit}" \
+            .replace("+-", "-")
+    oq, op = f["pooled"]["advantage_v1_friction"]
+    v, vt = f["versus"]
+    rel = (f"{100 * pq['ci95_low'] / pq['reference_mean']:.1f} % to "
+           f"{100 * pq['ci95_high'] / pq['reference_mean']:.1f} %")
+    vs = f"{v['difference']:+.3f} kJ [{v['ci95_low']:+.3f}, {v['ci95_high']:+.3f}]" \
+        .replace("+-", "-")
+    f1, p1 = f["first_1024"]
+    f256, p256 = f["first_256"]
+    share_t, share_p = 100 * -f256["difference"] / 0.551, 100 * -f256["difference"] / 0.486
+    sets = [f"{100 * q['relative']:.1f} %" for q, _ in f["sets"][chosen]]
+    for want in (f"it saves **{cell(pq)} at {pp:.3f} x, no lift lost** ({sets[0]} and {sets[1]} "
+                 f"on the two sets alone)",
+                 f"The agent it replaces saves {cell(oq)} at {op:.3f} x there",
+                 f"Paired, the new agent is {vs} against it, at {vt['difference']:+.3f} s",
+                 f"has the interval {rel}, which straddles 10 %",
+                 f"it saves {cell(f1)} at {p1:.3f} x",
+                 f"On their first 256 it saves {cell(f256)} at {p256:.3f} x, that is "
+                 f"{share_t:.0f} % of the improvement teacher's saving there and {share_p:.0f} % "
+                 f"of the memoryless observing planner's"):
+        assert want in flat, want
+    # docs/agents.md and README.md
+    agents = agents_docs_text()
+    peak = {q["metric"]: q for q in paired(
+        [dict(r, episode=r["episode"] + 1024 * k)
+         for k, t in enumerate(("heldout1024_fourth", "heldout1024_fifth"))
+         for r in read_episodes(rep / t) if r["policy"] in (chosen, "tuned_v1_friction")],
+        "tuned_v1_friction", ("peak_power_1ms",))}["peak_power_1ms"]
+    for want in (f"saves {cell(pq)} at {pp:.3f} x, no lift lost, on 2048 held-out lifts (seeds "
+                 f"13 072 + i and 14 096 + i) flown first after the protocol of its selection was "
+                 f"committed; peak 1 ms power {100 * peak['relative']:+.1f} % there",
+                 f"F+C, {rel}, straddles the 10 %",
+                 f"{100 * oq['relative']:.1f} % on the new 2048; the two are not measurably "
+                 f"different there ({vs})",
+                 f"met it too: {_thirteen_round_quotes()['POOLED']} on the 3072 held-out lifts",
+                 f"({100 * f256['relative']:.1f} % on the table's 256, {share_t:.0f} % of the",
+                 f"{100 * f256['relative']:.1f} % | {p256:.3f} |"):
+        assert want in agents, want
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"{-100 * pq['relative']:.1f} % at {pp:.3f} x the full-speed time on 2048 held-out "
+            f"lifts never flown before, no lift lost (`agents/trained/advantage_v1_friction`)"
+            in readme)
+    # the committed agent: its files, record and README
+    agent = ROOT / "agents" / "trained" / "advantage_v1_friction"
+    rec = json.loads((agent / "record.json").read_text())
+    assert rec["candidate"].startswith(chosen + " ")
+    assert rec["advantage_sha256"] == file_sha256(agent / "advantage.pt")
+    assert rec["distilled_sha256"] == file_sha256(agent / "distilled.pt")
+    assert rec["heldout"]["fc_relative"] == pytest.approx(pq["relative"], abs=1e-12)
+    assert rec["heldout"]["fc_ci95_kJ"] == pytest.approx([pq["ci95_low"], pq["ci95_high"]])
+    assert rec["heldout"]["lift_time_over_full_speed"] == pytest.approx(pp)
+    assert rec["heldout"]["lifts_lost"] == 0
+    assert [s["fc_relative"] for s in rec["heldout_sets"]] == pytest.approx(
+        [q["relative"] for q, _ in f["sets"][chosen]])
+    assert rec["heldout_earlier"]["fc_relative"] == pytest.approx(f1["relative"])
+    assert rec["previous"]["paired_difference_kJ"] == pytest.approx(
+        [v["difference"], v["ci95_low"], v["ci95_high"]])
+    assert all((ROOT / t).is_file() for t in rec["heldout"]["tables"] + rec["selection"]["tables"])
+    pol = AdvantageStudent.load(agent)
+    assert [st["scale"] for st in pol.stages] == [0.3]
+    model = pol.stages[0]["model"]
+    assert "members" not in model and model["training"]["seed"] == 0
+    assert model["training"]["rounds"] == [16, 18, *range(20, 31)]
+    assert model["training"]["mirror"] is True and model["training"]["lifts"] == 2496
+    assert (model["hidden"], model["layers"]) == (128, 3)
+    dagger = DistilledPolicy.load(ROOT / rec["student"]["directory"])
+    for a, b in ((pol.student.model, dagger.model), (pol.student.model["prior"],
+                                                     dagger.model["prior"])):
+        assert a["state"].keys() == b["state"].keys()
+        assert all((a["state"][k] == b["state"][k]).all() for k in a["state"])
+    assert (agent / "base.json").read_bytes() == (ROOT / rec["student"]["directory"]
+                                                  / "base.json").read_bytes()
+    own = " ".join((agent / "README.md").read_text().split())
+    assert (f"{-100 * pq['relative']:.1f} % [{pq['ci95_low']:.3f}, {pq['ci95_high']:.3f} kJ] "
+            f"below the best fixed profile (`tuned_v1_friction`), paired, at {pp:.3f} x") in own
+    assert f"the saving's interval relative to the profile, {rel}, straddles" in own.lower()
+    assert "not measurably different" in own and vs in own
+    # the agent's 256-lift table is the first 256 of its 1024 on seeds 10 000 + i
+    h256 = {r["policy"]: r for r in csv.DictReader(open(rep / "heldout" / "paired.csv"))
+            if r["metric"] == "fc_energy"}["advantage_v1_friction"]
+    assert float(h256["difference"]) == pytest.approx(f256["difference"], abs=1e-4)
+    # it flies the tables' lifts (the first four of a new set and of seeds 10 000 + i)
+    for seed, table, name in ((13072, "heldout1024_fourth", chosen),
+                              (10000, "heldout1024_data30", "advantage_v1_friction")):
+        got = evaluate(str(agent), get_scenario_set("heldout", 4, seed=seed),
+                       env_id="CraneLift-v1", env_kwargs={"reward_preset": "friction"},
+                       progress=False)
+        want = sorted((r for r in read_episodes(rep / table)
+                       if r["policy"] == name and r["episode"] < 4), key=lambda r: r["episode"])
+        for w, g in zip(want, got, strict=True):
+            assert g["fc_energy"] == pytest.approx(w["fc_energy"], rel=2e-3)  # (the digits)
+            assert g["lift_time"] == pytest.approx(w["lift_time"], rel=1e-4)
