@@ -131,19 +131,32 @@ def _images(args, x, lev, adv):
     return np.concatenate(xs), np.concatenate([lev] * 4), np.concatenate([adv] * 4)
 
 
-def scale_cmd(args) -> int:
+def _copy_source(args):
+    """``scale``'s and ``member``'s source, loaded: None (the reason printed) when the
+    destination exists or the source is no advantage student or does not load."""
     from agents.advantage import AdvantageStudent
 
     if args.dest.exists():
         print(f"advantage_student: {args.dest} exists; choose another destination",
               file=sys.stderr)
-        return 2
+        return None
     if not AdvantageStudent.looks_like(args.source):
         print(f"advantage_student: {args.source} is not an advantage student (no "
               f"advantage.pt)", file=sys.stderr)
+        return None
+    try:
+        return AdvantageStudent.load(args.source)
+    except ValueError as e:  # (another student's files under the advantage, say)
+        print(f"advantage_student: {e}", file=sys.stderr)
+        return None
+
+
+def scale_cmd(args) -> int:
+    source = _copy_source(args)
+    if source is None:
         return 2
     try:
-        pol = AdvantageStudent.load(args.source).with_scale(args.scale, name=args.dest.name)
+        pol = source.with_scale(args.scale, name=args.dest.name)
     except ValueError as e:
         print(f"advantage_student: {e}", file=sys.stderr)
         return 2
@@ -297,12 +310,16 @@ def _seeds(args) -> list[int]:
     return seeds
 
 
-def _fit_members(args, seeds, x, lev, adv, kw):
-    """One fit per seed on the samples (with their mirror images when asked), and their
+def _fit_members(args, seeds, x, lev, adv, kw, training=None):
+    """One fit per seed on the samples (with their mirror images when asked), each with
+    ``training`` and its seed as its record when given, and their
     :func:`~agents.advantage.advantage_ensemble` when there are several."""
     from agents.advantage import advantage_ensemble, fit_advantage
 
     fits = [fit_advantage(*_images(args, x, lev, adv), **dict(kw, seed=s)) for s in seeds]
+    if training is not None:
+        for m, s in zip(fits, seeds, strict=True):
+            m["training"] = dict(training, seed=s)
     return fits, (fits[0] if len(fits) == 1 else advantage_ensemble(fits))
 
 
@@ -334,15 +351,12 @@ def fit_cmd(args) -> int:
                 print(f"seed {s}: held-back lifts ({h}): {scores(m)}", flush=True)
         val = (f"; held-back lifts ({h}): "
                + ("the ensemble's " if len(seeds) > 1 else "") + scores(part))
-    fits, model = _fit_members(args, seeds, x, lev, adv, kw)
-    for m, s in zip(fits, seeds, strict=True):
-        m["training"] = {"rounds": rounds, "lifts": len(recs), "plans": len(x),
-                         "cache": str(args.cache), "student": str(args.student),
-                         "spread_power": args.spread_power, "mirror": bool(args.mirror),
-                         **dict(kw, seed=s)}
-    if len(fits) > 1:
+    training = {"rounds": rounds, "lifts": len(recs), "plans": len(x), "cache": str(args.cache),
+                "student": str(args.student), "spread_power": args.spread_power,
+                "mirror": bool(args.mirror), **kw}
+    fits, model = _fit_members(args, seeds, x, lev, adv, kw, training)
+    if len(fits) > 1:  # (each member's record is under members_training)
         model["training"] = dict(fits[0]["training"], seeds=seeds)
-        model["members_training"] = [m["training"] for m in fits]
     if isinstance(student, AdvantageStudent):  # (the fit is its next stage)
         pol = student.with_stage(model, args.scale, name=args.save.name)
     else:
@@ -364,20 +378,14 @@ def member_cmd(args) -> int:
     ``index``-th member alone (same share): one seed's fit flown by itself."""
     from agents.advantage import AdvantageStudent
 
-    if args.dest.exists():
-        print(f"advantage_student: {args.dest} exists; choose another destination",
-              file=sys.stderr)
+    pol = _copy_source(args)
+    if pol is None:
         return 2
-    if not AdvantageStudent.looks_like(args.source):
-        print(f"advantage_student: {args.source} is not an advantage student (no "
-              f"advantage.pt)", file=sys.stderr)
-        return 2
-    pol = AdvantageStudent.load(args.source)
     last = pol.stages[-1]["model"]
     members = last.get("members", [])
     if not 0 <= args.index < len(members):
         print(f"advantage_student: {args.source}'s last stage has {len(members)} ensemble "
-              f"members; --index must lie in [0, {len(members) - 1}], got {args.index}"
+              f"members; INDEX must lie in [0, {len(members) - 1}], got {args.index}"
               if members else f"advantage_student: {args.source}'s last stage is a single "
               f"fit, not an ensemble", file=sys.stderr)
         return 2

@@ -307,7 +307,7 @@ def test_advantage_script_fits_scores_and_refuses(tmp_path, capsys):
     assert not np.allclose(e1, loaded.fitted[0].best(x))
     for bad_args, says in (
             (["member", str(tmp_path / "e"), "2", str(tmp_path / "e2")],
-             "2 ensemble members; --index must lie in [0, 1], got 2"),
+             "2 ensemble members; INDEX must lie in [0, 1], got 2"),
             (["member", str(tmp_path / "a"), "0", str(tmp_path / "e2")], "a single fit"),
             (["member", str(tmp_path / "e"), "0", str(tmp_path / "e1")], "exists"),
             (args + ["--seeds", "1", "--save", str(tmp_path / "e2")], "at least two different"),

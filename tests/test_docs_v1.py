@@ -1458,18 +1458,6 @@ def test_advantage_report_quotes_its_tables_to_six_rounds():
         (own / "README.md").read_text().split())
 
 
-def _pace_bound(rows: list[dict], full: list[dict], policy: str) -> tuple[float, float]:
-    """A policy's mean lift time over full speed's on the same lifts (``full``: full speed's
-    rows), and its one-sided 95 % upper bound (1.645 standard errors of the paired
-    difference to full speed's lift time; the rule's margin on the pace)."""
-    from baselines.evaluate import paired
-
-    q = paired([r for r in rows if r["policy"] == policy] + full, "full_speed",
-               ("lift_time",))[0]
-    m = q["reference_mean"]
-    return q["policy_mean"] / m, (m + q["difference"] + 1.645 * q["se"]) / m
-
-
 def test_advantage_eleven_rounds_and_the_committed_agent():
     """docs/agents_v1/friction/advantage/README.md from eleven rounds on: the selection rows
     (with the pace's bound) are recomputed from their CSVs, the rule with the margin on the
@@ -1484,23 +1472,23 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
     from test_docs import ROOT
 
     from baselines.evaluate import paired
+    from scripts.select_candidate import candidates
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
     text = " ".join((rep / "README.md").read_text().split())
-    full = [r for r in _adv_rows(rep / "selection" / "episodes.csv.gz")
-            if r["policy"] == "full_speed"]
     quotes, cands = [], {}
     tables = ("selection_data28", "selection_data28_share", "selection_data28_nets",
               "selection_data28_margin")
     for table in tables:
         ev = {r["policy"]: r for r in csv.DictReader(open(rep / table / "evaluation.csv"))}
         pr = {(r["policy"], r["metric"]): r for r in csv.DictReader(open(rep / table / "paired.csv"))}
-        rows = _adv_rows(rep / table / "episodes.csv.gz")
+        # (the pace and its bound: the selection rule's, against full speed's lifts)
+        rule_rows = {r["policy"]: r for r in candidates([rep / "selection", rep / table])}
         for p, r in ev.items():
             if p == "tuned_v1_friction" or p in cands:  # (flown again beside the next ones)
                 continue
             f, k = pr[(p, "fc_energy")], pr[(p, "peak_power_1ms")]
-            pace, bound = _pace_bound(rows, full, p)
+            pace, bound = rule_rows[p]["pace"], rule_rows[p]["pace_bound"]
             assert pace == pytest.approx(float(r["lift_time"]) / 14.9753, abs=2e-5)
             lost = round(1024 * (1 - float(r["success_rate"])))
             quotes.append(f"| `{p}` | {_fmt(float(f['relative']), float(f['ci95_low']), float(f['ci95_high']))}"
@@ -1588,14 +1576,33 @@ def test_advantage_eleven_rounds_and_the_committed_agent():
     assert not missing, f"advantage/README.md does not quote its tables: {missing}"
 
 
+def _vs(rows: list[dict], policy: str, ref: str = "tuned_v1_friction",
+        metric: str = "fc_energy") -> dict:
+    """``baselines.evaluate.paired``'s row of ``policy`` against ``ref`` in ``metric``."""
+    from baselines.evaluate import paired
+
+    return paired([r for r in rows if r["policy"] in (policy, ref)], ref, (metric,))[0]
+
+
+def _pace(rows: list[dict], policy: str) -> float:
+    """``policy``'s mean lift time over full speed's on the same rows."""
+    import numpy as np
+
+    return (np.mean([r["lift_time"] for r in rows if r["policy"] == policy])
+            / np.mean([r["lift_time"] for r in rows if r["policy"] == "full_speed"]))
+
+
+def _pooled(sets: list[list[dict]]) -> list[dict]:
+    """Per-lift rows of several 1024-lift tables as one table (episodes renumbered)."""
+    return [dict(r, episode=r["episode"] + 1024 * k) for k, ep in enumerate(sets) for r in ep]
+
+
 def _thirteen_round_quotes() -> dict[str, str]:
     """The figures of the advantage report's thirteen-round section, from its per-lift tables
     (the selection lifts, the three held-out sets): the name of each placeholder it once had,
     and the text it must hold there."""
-    import numpy as np
     from test_docs import ROOT
 
-    from baselines.evaluate import paired
     from scripts.select_candidate import read_episodes
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
@@ -1610,8 +1617,7 @@ def _thirteen_round_quotes() -> dict[str, str]:
         return out
 
     def diff(ep, a, b, metric="fc_energy", unit="kJ"):
-        q = {x["metric"]: x for x in paired([r for r in ep if r["policy"] in (a, b)], b,
-                                            (metric,))}[metric]
+        q = _vs(ep, a, b, metric)
         return (f"{q['difference']:+.3f} {unit} [{q['ci95_low']:+.3f}, "
                 f"{q['ci95_high']:+.3f}]").replace("+-", "-"), q
 
@@ -1629,9 +1635,7 @@ def _thirteen_round_quotes() -> dict[str, str]:
         return f"{100 * q['relative']:+.1f} % [{q['ci95_low']:+.3f}, {q['ci95_high']:+.3f}]" \
             .replace("+-", "-")
 
-    def pace(ep, p):
-        return (np.mean([r["lift_time"] for r in ep if r["policy"] == p])
-                / np.mean([r["lift_time"] for r in ep if r["policy"] == "full_speed"]))
+    pace = _pace
     third = sets[2]
     lines = []
     for p in ("full_speed", "dagger_v1_friction", agent, m + "s0_x030", m + "e3_x0275"):
@@ -1643,8 +1647,7 @@ def _thirteen_round_quotes() -> dict[str, str]:
     out["AGENT_NEW"] = (cell(third, agent).replace("]", "] kJ")
                         + f" at {pace(third, agent):.3f} x")
     out["NEW_PCT"] = f"{100 * new['relative']:.1f} %"
-    both = [dict(r, episode=r["episode"] + 1024 * k) for k, ep in enumerate(sets) for r in ep
-            if r["policy"] in ("tuned_v1_friction", "full_speed", agent)]
+    both = _pooled(sets)
     pooled = diff(both, agent, "tuned_v1_friction")[1]
     assert pooled["lifts"] == 3072
     out["POOLED"] = (f"{100 * pooled['relative']:.1f} % [{pooled['ci95_low']:+.3f}, "
@@ -1727,30 +1730,23 @@ def _second_selection_figures() -> dict:
     """The second selection's figures (docs/agents_v1/friction/advantage/README.md, "A second
     selection, on lifts of its own"), from the per-lift tables: the choice's and the agent
     committed before it (named `advantage_v1_friction` in those tables) on the 2048 new
-    held-out lifts, each set's, their paired difference, the new agent on the first 1024 (and
-    256) of seeds 10 000 + i."""
-    import numpy as np
+    held-out lifts, each set's, their paired difference, the choice's peak 1 ms power there,
+    the new agent on the first 1024 (and 256) of seeds 10 000 + i."""
     from test_docs import ROOT
 
-    from baselines.evaluate import paired
     from scripts.select_candidate import read_episodes
 
     rep = ROOT / "docs" / "agents_v1" / "friction" / "advantage"
     new, old = "adv16to30_mirror_h128l3_s0_x030", "advantage_v1_friction"
 
-    def fc(ep, p, ref="tuned_v1_friction", metric="fc_energy"):
-        return {q["metric"]: q for q in paired([r for r in ep if r["policy"] in (p, ref)], ref,
-                                               (metric,))}[metric]
-
-    def pace(ep, p):
-        return (np.mean([r["lift_time"] for r in ep if r["policy"] == p])
-                / np.mean([r["lift_time"] for r in ep if r["policy"] == "full_speed"]))
+    fc, pace = _vs, _pace
     sets = [read_episodes(rep / t) for t in ("heldout1024_fourth", "heldout1024_fifth")]
-    both = [dict(r, episode=r["episode"] + 1024 * k) for k, ep in enumerate(sets) for r in ep]
+    both = _pooled(sets)
     out = {"sets": {p: [(fc(ep, p), pace(ep, p)) for ep in sets] for p in (new, old)},
            "pooled": {p: (fc(both, p), pace(both, p)) for p in (new, old)},
            "versus": (fc(both, new, old), fc(both, new, old, "lift_time")),
-           "lost": sum(not r["success"] for r in both if r["policy"] in (new, old))}
+           "lost": sum(not r["success"] for r in both if r["policy"] in (new, old)),
+           "peak": fc(both, new, metric="peak_power_1ms")}
     first = read_episodes(rep / "heldout1024_data30")
     out["first_1024"] = (fc(first, old), pace(first, old))  # (the new agent, committed)
     h256 = [r for r in first if r["episode"] < 256]
@@ -1772,7 +1768,7 @@ def test_advantage_second_selection_and_the_committed_agent():
 
     from agents.advantage import AdvantageStudent
     from agents.distill import DistilledPolicy
-    from baselines.evaluate import evaluate, paired
+    from baselines.evaluate import evaluate
     from baselines.scenario_sets import get_scenario_set
     from crane_env.io import file_sha256
     from scripts.select_candidate import candidates, choose, markdown, read_episodes
@@ -1817,11 +1813,7 @@ def test_advantage_second_selection_and_the_committed_agent():
         assert want in flat, want
     # docs/agents.md and README.md
     agents = agents_docs_text()
-    peak = {q["metric"]: q for q in paired(
-        [dict(r, episode=r["episode"] + 1024 * k)
-         for k, t in enumerate(("heldout1024_fourth", "heldout1024_fifth"))
-         for r in read_episodes(rep / t) if r["policy"] in (chosen, "tuned_v1_friction")],
-        "tuned_v1_friction", ("peak_power_1ms",))}["peak_power_1ms"]
+    peak = f["peak"]
     for want in (f"saves {cell(pq)} at {pp:.3f} x, no lift lost, on 2048 held-out lifts (seeds "
                  f"13 072 + i and 14 096 + i) flown first after the protocol of its selection was "
                  f"committed; peak 1 ms power {100 * peak['relative']:+.1f} % there",
